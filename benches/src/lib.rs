@@ -1,0 +1,1 @@
+//! Shared helpers of the criterion benchmarks (the benchmarks themselves are in `benches/`).

@@ -1,0 +1,1 @@
+//! 2D soccer physics matching rcssserver 14.0.3.

@@ -1,0 +1,1 @@
+//! Tile coding (CMAC) that refuses hash collisions. Work in progress: see issue 3.
