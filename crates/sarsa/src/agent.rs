@@ -1,0 +1,572 @@
+//! The agent: weights, episode state and the three entry points.
+
+use rand::Rng;
+
+use crate::config::{check_unit, ConfigError, SarsaConfig};
+use crate::select::epsilon_greedy;
+use crate::traces::Traces;
+
+/// How an episode ended, in Gymnasium's two kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EpisodeEnd<'a> {
+    /// A terminal state of the task: the target is the reward alone (no bootstrap).
+    Terminated,
+    /// A cut from outside the task (a time limit) in the state with these active features: the agent
+    /// bootstraps from them with an action drawn by the ε-greedy rule, as in [`SarsaAgent::step`].
+    Truncated(&'a [u32]),
+}
+
+/// A linear SMDP Sarsa(λ) agent over sparse binary features, after keepaway's `LinearSarsaAgent`.
+///
+/// A state is the list of its active feature indices (`&[u32]`); Q(s, a) is the sum of the weights
+/// of `a` at those indices. The `A` weights of a feature sit side by side (weight `f · A + a`), and the
+/// table grows, with zeros, to the largest index seen while learning.
+///
+/// Call [`start_episode`](Self::start_episode), then [`step`](Self::step) at every later decision
+/// point, then [`end_episode`](Self::end_episode). Each call receives the generator that ε-greedy
+/// selection draws from; the agent holds no randomness of its own.
+///
+/// ```
+/// use rand::SeedableRng;
+/// use sarsa::{EpisodeEnd, SarsaAgent, SarsaConfig};
+/// let mut agent = SarsaAgent::new(SarsaConfig { alpha: 0.5, ..SarsaConfig::new(2) })?;
+/// let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+/// let a = agent.start_episode(&[0, 1], &mut rng);
+/// agent.end_episode(1.0, 1, EpisodeEnd::Terminated, &mut rng);
+/// // One update removes the fraction α of the error: Q(s, a) went from 0 to 0.5.
+/// assert_eq!(agent.q_values(&[0, 1])[a], 0.5);
+/// # Ok::<(), sarsa::ConfigError>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct SarsaAgent {
+    pub(crate) config: SarsaConfig,
+    /// `num_features · A` weights, the `A` of a feature side by side.
+    pub(crate) weights: Vec<f64>,
+    /// The effective trace cut-off: the configured one, raised when too many traces were live.
+    pub(crate) trace_cutoff: f64,
+    /// Whether λ-traces are kept (γ·λ at least the cut-off); otherwise one-step Sarsa.
+    use_traces: bool,
+    frozen: bool,
+    in_episode: bool,
+    last_features: Vec<u32>,
+    last_action: usize,
+    traces: Traces,
+    /// Scratch: Q(s', ·).
+    q: Vec<f64>,
+    /// Scratch: new weights of the one-step update.
+    updated: Vec<f64>,
+}
+
+impl SarsaAgent {
+    /// An agent with all weights at 0 and no feature seen yet.
+    ///
+    /// # Errors
+    /// The first field of `config` that [`SarsaConfig::validate`] refuses.
+    pub fn new(config: SarsaConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self::from_parts(config, Vec::new(), config.trace_cutoff))
+    }
+
+    /// Builds an agent from validated parts (`weights.len()` a multiple of `A`).
+    pub(crate) fn from_parts(config: SarsaConfig, weights: Vec<f64>, trace_cutoff: f64) -> Self {
+        debug_assert_eq!(weights.len() % config.num_actions as usize, 0);
+        Self {
+            use_traces: config.gamma * config.lambda >= config.trace_cutoff,
+            config,
+            weights,
+            trace_cutoff,
+            frozen: false,
+            in_episode: false,
+            last_features: Vec::new(),
+            last_action: 0,
+            traces: Traces::default(),
+            q: vec![0.0; config.num_actions as usize],
+            updated: Vec::new(),
+        }
+    }
+
+    /// The configuration (with the current α and ε).
+    #[must_use]
+    pub fn config(&self) -> &SarsaConfig {
+        &self.config
+    }
+
+    /// The number of actions `A`.
+    #[must_use]
+    pub fn num_actions(&self) -> usize {
+        self.config.num_actions as usize
+    }
+
+    /// The size of the weight table in features: one more than the largest index seen while learning.
+    #[must_use]
+    pub fn num_features(&self) -> usize {
+        self.weights.len() / self.num_actions()
+    }
+
+    /// All weights, feature-major: the weight of action `a` at feature `f` is `weights()[f · A + a]`.
+    #[must_use]
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The trace cut-off in force: the configured one, or higher if `max_traces` was reached.
+    #[must_use]
+    pub fn trace_cutoff(&self) -> f64 {
+        self.trace_cutoff
+    }
+
+    /// The number of live eligibility traces (always 0 for one-step Sarsa, which keeps none).
+    #[must_use]
+    pub fn live_traces(&self) -> usize {
+        self.traces.len()
+    }
+
+    /// Whether an episode is running (between `start_episode` and `end_episode`).
+    #[must_use]
+    pub fn in_episode(&self) -> bool {
+        self.in_episode
+    }
+
+    /// Sets the step size α for later updates (for a schedule, say).
+    ///
+    /// # Errors
+    /// [`ConfigError::OutOfRange`] if `alpha` is not in `[0, 1]`; the agent is then unchanged.
+    pub fn set_alpha(&mut self, alpha: f64) -> Result<(), ConfigError> {
+        check_unit("alpha", alpha)?;
+        self.config.alpha = alpha;
+        Ok(())
+    }
+
+    /// Sets the exploration rate ε for later selections.
+    ///
+    /// # Errors
+    /// [`ConfigError::OutOfRange`] if `epsilon` is not in `[0, 1]`; the agent is then unchanged.
+    pub fn set_epsilon(&mut self, epsilon: f64) -> Result<(), ConfigError> {
+        check_unit("epsilon", epsilon)?;
+        self.config.epsilon = epsilon;
+        Ok(())
+    }
+
+    /// Freezes (`true`) or thaws the agent. A frozen agent acts greedily (ε = 0, ties still broken at
+    /// random from the generator passed in), makes no update (α = 0), keeps no traces and does not grow
+    /// its table: the mode for evaluation. The configured α and ε are kept for when it thaws.
+    ///
+    /// Meant for use between episodes. Mid-episode, traces restart from the current (s, a).
+    pub fn set_frozen(&mut self, frozen: bool) {
+        self.frozen = frozen;
+        if self.use_traces {
+            self.traces.clear();
+            if self.in_episode && !frozen {
+                self.ensure_features_of_last();
+                self.trace_state(self.last_action);
+            }
+        }
+    }
+
+    /// Whether the agent is frozen (see [`set_frozen`](Self::set_frozen)).
+    #[must_use]
+    pub fn is_frozen(&self) -> bool {
+        self.frozen
+    }
+
+    /// Q(s, ·) for the state with active `features` (indices beyond the table count as weight 0).
+    #[must_use]
+    pub fn q_values(&self, features: &[u32]) -> Vec<f64> {
+        let mut q = vec![0.0; self.num_actions()];
+        self.q_values_into(features, &mut q);
+        q
+    }
+
+    /// Writes Q(s, ·) for the state with active `features` into `out`.
+    ///
+    /// # Panics
+    /// If `out.len()` is not the number of actions.
+    pub fn q_values_into(&self, features: &[u32], out: &mut [f64]) {
+        assert_eq!(out.len(), self.num_actions(), "one output per action");
+        accumulate(&self.weights, features, out);
+    }
+
+    /// Starts an episode in the state with active `features` and returns the first action.
+    ///
+    /// Clears all traces, selects `a` ε-greedily and traces the tiles of (s, a).
+    ///
+    /// # Panics
+    /// If a feature index is not below `max_features`.
+    pub fn start_episode<R: Rng + ?Sized>(&mut self, features: &[u32], rng: &mut R) -> usize {
+        self.traces.clear();
+        let action = self.select(features, rng);
+        self.remember(features, action);
+        if self.use_traces && !self.frozen {
+            self.trace_state(action);
+        }
+        self.in_episode = true;
+        action
+    }
+
+    /// A new decision point: the last action lasted `duration_cycles` cycles (τ) and earned the summed
+    /// `reward`; the state now has active `features`. Returns the next action.
+    ///
+    /// With `δ = reward + γ^τ · Q(s', a') − Q(s, a)`, every traced weight moves by `(α / m) · δ · e`,
+    /// `m` being the number of active features of `s`. Traces then decay by γ·λ, the other actions'
+    /// traces at `s'` are cleared and those of (s', a') set to 1 (replacing traces).
+    ///
+    /// # Panics
+    /// Outside an episode, if `reward` is not finite, or if a feature index is not below
+    /// `max_features`.
+    pub fn step<R: Rng + ?Sized>(
+        &mut self,
+        reward: f64,
+        duration_cycles: u32,
+        features: &[u32],
+        rng: &mut R,
+    ) -> usize {
+        assert!(
+            self.in_episode,
+            "SarsaAgent::step called outside an episode"
+        );
+        assert!(reward.is_finite(), "non-finite reward {reward}");
+        if self.frozen {
+            let action = self.select(features, rng);
+            self.remember(features, action);
+            return action;
+        }
+        let mut delta = reward - self.q_last();
+        let action = self.select(features, rng);
+        delta += self.discount(duration_cycles) * self.q[action];
+        self.update(delta);
+        if self.use_traces {
+            self.traces
+                .decay(self.config.gamma * self.config.lambda, self.trace_cutoff);
+            let n = self.num_actions();
+            for &f in features {
+                for b in (0..n).filter(|&b| b != action) {
+                    self.traces.remove(f as usize * n + b);
+                }
+            }
+        }
+        self.remember(features, action);
+        if self.use_traces {
+            self.trace_state(action);
+        }
+        action
+    }
+
+    /// Ends the episode: the last action lasted `duration_cycles` cycles and earned the summed
+    /// `reward`, and the episode ended as `end` says.
+    ///
+    /// The target is `reward` for [`EpisodeEnd::Terminated`], and
+    /// `reward + γ^τ · Q(s_T, a_T)` for [`EpisodeEnd::Truncated`], with `a_T` drawn from `rng` by the
+    /// ε-greedy rule (a Sarsa target, not a max). A frozen agent makes no update and no draw.
+    ///
+    /// # Panics
+    /// Outside an episode, if `reward` is not finite, or if a feature index is not below
+    /// `max_features`.
+    pub fn end_episode<R: Rng + ?Sized>(
+        &mut self,
+        reward: f64,
+        duration_cycles: u32,
+        end: EpisodeEnd<'_>,
+        rng: &mut R,
+    ) {
+        assert!(
+            self.in_episode,
+            "SarsaAgent::end_episode called outside an episode"
+        );
+        assert!(reward.is_finite(), "non-finite reward {reward}");
+        if !self.frozen {
+            let mut delta = reward - self.q_last();
+            if let EpisodeEnd::Truncated(features) = end {
+                let action = self.select(features, rng);
+                delta += self.discount(duration_cycles) * self.q[action];
+            }
+            self.update(delta);
+        }
+        self.traces.clear();
+        self.in_episode = false;
+    }
+
+    /// Grows the table for `features` (when learning), fills `self.q` and selects an action.
+    fn select<R: Rng + ?Sized>(&mut self, features: &[u32], rng: &mut R) -> usize {
+        if !self.frozen {
+            self.ensure_features(features);
+        }
+        accumulate(&self.weights, features, &mut self.q);
+        let epsilon = if self.frozen {
+            0.0
+        } else {
+            self.config.epsilon
+        };
+        epsilon_greedy(&self.q, epsilon, rng)
+    }
+
+    fn remember(&mut self, features: &[u32], action: usize) {
+        self.last_features.clear();
+        self.last_features.extend_from_slice(features);
+        self.last_action = action;
+    }
+
+    /// Q(s, a) of the remembered decision, with the current weights.
+    fn q_last(&self) -> f64 {
+        let n = self.num_actions();
+        let mut q = 0.0;
+        for &f in &self.last_features {
+            if let Some(w) = self.weights.get(f as usize * n + self.last_action) {
+                q += w;
+            }
+        }
+        q
+    }
+
+    fn discount(&self, duration_cycles: u32) -> f64 {
+        self.config
+            .gamma
+            .powi(i32::try_from(duration_cycles).unwrap_or(i32::MAX))
+    }
+
+    /// Moves every traced weight by `(α / m) · δ · e`, `m` the feature count of the remembered state.
+    fn update(&mut self, delta: f64) {
+        let m = self.last_features.len();
+        if m == 0 {
+            return;
+        }
+        let step = self.config.alpha / m as f64 * delta;
+        if self.use_traces {
+            for (slot, e) in self.traces.iter() {
+                self.weights[slot] += step * e;
+            }
+        } else {
+            // The implicit traces are the tiles of (s, a), each 1. Reading every old weight before
+            // writing any makes a repeated index move once, as a single replacing trace would.
+            let n = self.num_actions();
+            let a = self.last_action;
+            self.updated.clear();
+            self.updated.extend(
+                self.last_features
+                    .iter()
+                    .map(|&f| self.weights[f as usize * n + a] + step * 1.0),
+            );
+            for (&f, &w) in self.last_features.iter().zip(&self.updated) {
+                self.weights[f as usize * n + a] = w;
+            }
+        }
+        debug_assert!(
+            self.weights.iter().all(|w| w.is_finite()),
+            "a weight became non-finite"
+        );
+    }
+
+    /// Sets the traces of (remembered state, `action`) to 1, raising the cut-off if there is no room.
+    fn trace_state(&mut self, action: usize) {
+        let n = self.num_actions();
+        let capacity = self.config.max_traces as usize;
+        for &f in &self.last_features {
+            let slot = f as usize * n + action;
+            while !self.traces.set(slot, 1.0, capacity) {
+                self.trace_cutoff *= 1.1;
+                self.traces.drop_below(self.trace_cutoff);
+            }
+        }
+    }
+
+    fn ensure_features_of_last(&mut self) {
+        let features = std::mem::take(&mut self.last_features);
+        self.ensure_features(&features);
+        self.last_features = features;
+    }
+
+    fn ensure_features(&mut self, features: &[u32]) {
+        let Some(&max) = features.iter().max() else {
+            return;
+        };
+        assert!(
+            max < self.config.max_features,
+            "feature index {max} is not below max_features = {}",
+            self.config.max_features
+        );
+        let needed = (max as usize + 1) * self.num_actions();
+        if needed > self.weights.len() {
+            self.weights.resize(needed, 0.0);
+        }
+    }
+
+    /// Test hook: keep the trace list even where one-step Sarsa would do.
+    #[cfg(test)]
+    pub(crate) fn force_traces(&mut self) {
+        self.use_traces = true;
+    }
+}
+
+/// `out[a] = Σ_f weights[f · A + a]` over `features`, skipping indices beyond the table.
+fn accumulate(weights: &[f64], features: &[u32], out: &mut [f64]) {
+    let n = out.len();
+    out.fill(0.0);
+    for &f in features {
+        let start = f as usize * n;
+        if let Some(row) = weights.get(start..start + n) {
+            for (q, w) in out.iter_mut().zip(row) {
+                *q += w;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg;
+
+    fn agent(config: SarsaConfig) -> SarsaAgent {
+        SarsaAgent::new(config).unwrap()
+    }
+
+    /// Runs a fixed random episode sequence and returns the actions chosen.
+    fn drive(agent: &mut SarsaAgent, seed: u64, episodes: usize) -> Vec<usize> {
+        let mut env = Pcg64Mcg::seed_from_u64(seed);
+        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0xE);
+        let mut actions = Vec::new();
+        let feats = |env: &mut Pcg64Mcg| -> Vec<u32> {
+            (0..4).map(|_| env.random_range(0..12u32)).collect()
+        };
+        for _ in 0..episodes {
+            let s = feats(&mut env);
+            actions.push(agent.start_episode(&s, &mut rng));
+            for _ in 0..env.random_range(0..6) {
+                let s = feats(&mut env);
+                let r = env.random_range(-2i32..3) as f64;
+                actions.push(agent.step(r, env.random_range(1..4), &s, &mut rng));
+            }
+            let r = env.random_range(-2i32..3) as f64;
+            if env.random_bool(0.5) {
+                agent.end_episode(r, 2, EpisodeEnd::Terminated, &mut rng);
+            } else {
+                let s = feats(&mut env);
+                agent.end_episode(r, 2, EpisodeEnd::Truncated(&s), &mut rng);
+            }
+        }
+        actions
+    }
+
+    #[test]
+    fn one_step_fast_path_equals_trace_list() {
+        // Repeated indices included (features drawn with replacement from 12).
+        let config = SarsaConfig {
+            alpha: 0.3,
+            epsilon: 0.2,
+            gamma: 0.9,
+            ..SarsaConfig::new(3)
+        };
+        let mut fast = agent(config);
+        let mut listed = agent(config);
+        listed.force_traces();
+        let a = drive(&mut fast, 5, 200);
+        let b = drive(&mut listed, 5, 200);
+        assert_eq!(a, b);
+        assert_eq!(fast.weights(), listed.weights());
+        assert!(fast.weights().iter().any(|&w| w != 0.0));
+    }
+
+    #[test]
+    fn replacing_traces_by_hand() {
+        // Two actions, gamma = 1, lambda = 0.5, alpha = 1, epsilon = 0; features distinct per state.
+        let config = SarsaConfig {
+            alpha: 1.0,
+            epsilon: 0.0,
+            lambda: 0.5,
+            ..SarsaConfig::new(2)
+        };
+        let mut ag = agent(config);
+        let mut rng = Pcg64Mcg::seed_from_u64(0);
+        let a0 = ag.start_episode(&[0], &mut rng);
+        let a1 = ag.step(0.0, 1, &[1], &mut rng); // all Q are 0: delta = 0
+        assert_eq!(ag.live_traces(), 2); // (0, a0) at 0.5 and (1, a1) at 1
+        ag.end_episode(1.0, 1, EpisodeEnd::Terminated, &mut rng);
+        // delta = 1 - Q(1, a1) = 1; w(1, a1) += 1, w(0, a0) += 0.5.
+        assert_eq!(ag.q_values(&[1])[a1], 1.0);
+        assert_eq!(ag.q_values(&[0])[a0], 0.5);
+        assert_eq!(ag.live_traces(), 0);
+    }
+
+    #[test]
+    fn other_actions_traces_are_cleared_on_revisit() {
+        let config = SarsaConfig {
+            alpha: 1.0,
+            epsilon: 0.0,
+            lambda: 1.0,
+            ..SarsaConfig::new(2)
+        };
+        let mut ag = agent(config);
+        // Make action 1 greedy at feature 0 once, action 0 afterwards.
+        ag.weights = vec![0.0, 1.0];
+        let mut rng = Pcg64Mcg::seed_from_u64(0);
+        assert_eq!(ag.start_episode(&[0], &mut rng), 1);
+        ag.weights = vec![2.0, 1.0];
+        assert_eq!(ag.step(0.0, 1, &[0], &mut rng), 0);
+        // The trace of (0, 1) was cleared, (0, 0) set to 1: a single live trace.
+        assert_eq!(ag.live_traces(), 1);
+    }
+
+    #[test]
+    fn max_traces_raises_the_cutoff() {
+        let config = SarsaConfig {
+            lambda: 0.9,
+            max_traces: 8,
+            ..SarsaConfig::new(2)
+        };
+        let mut ag = agent(config);
+        let mut rng = Pcg64Mcg::seed_from_u64(0);
+        ag.start_episode(&[0, 1, 2, 3], &mut rng);
+        ag.step(0.0, 1, &[4, 5, 6, 7], &mut rng);
+        assert_eq!(ag.live_traces(), 8);
+        ag.step(0.0, 1, &[8, 9, 10, 11], &mut rng);
+        assert!(ag.live_traces() <= 8);
+        assert!(ag.trace_cutoff() > 0.81, "{}", ag.trace_cutoff());
+    }
+
+    #[test]
+    fn frozen_agent_neither_learns_nor_grows() {
+        let mut ag = agent(SarsaConfig::new(3));
+        drive(&mut ag, 1, 20);
+        let before = ag.weights().to_vec();
+        ag.set_frozen(true);
+        let mut rng = Pcg64Mcg::seed_from_u64(9);
+        ag.start_episode(&[1_000], &mut rng);
+        ag.step(-1.0, 1, &[2, 3], &mut rng);
+        ag.end_episode(5.0, 1, EpisodeEnd::Truncated(&[2_000]), &mut rng);
+        assert_eq!(ag.weights(), &before[..]);
+    }
+
+    #[test]
+    fn smdp_discount_uses_duration() {
+        let config = SarsaConfig {
+            alpha: 1.0,
+            epsilon: 0.0,
+            gamma: 0.5,
+            ..SarsaConfig::new(1)
+        };
+        let mut ag = agent(config);
+        ag.weights = vec![0.0, 8.0];
+        let mut rng = Pcg64Mcg::seed_from_u64(0);
+        ag.start_episode(&[0], &mut rng);
+        ag.step(1.0, 3, &[1], &mut rng);
+        // delta = 1 + 0.5^3 · 8 - 0 = 2.
+        assert_eq!(ag.weights()[0], 2.0);
+    }
+
+    #[test]
+    #[should_panic(expected = "outside an episode")]
+    fn step_outside_an_episode_panics() {
+        let mut ag = agent(SarsaConfig::new(2));
+        ag.step(0.0, 1, &[0], &mut Pcg64Mcg::seed_from_u64(0));
+    }
+
+    #[test]
+    #[should_panic(expected = "not below max_features")]
+    fn feature_beyond_max_panics() {
+        let mut ag = agent(SarsaConfig {
+            max_features: 10,
+            ..SarsaConfig::new(2)
+        });
+        ag.start_episode(&[10], &mut Pcg64Mcg::seed_from_u64(0));
+    }
+}
