@@ -1,0 +1,246 @@
+//! Plane vectors and the server's angle helpers.
+//!
+//! The arithmetic here follows rcssserver's `PVector` and `utility.h` operation by
+//! operation (same formulas, same order), because the simulator is checked against the
+//! real server to the last printed digit.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// The server's small constant `EPS` (`src/utility.h`).
+pub const EPS: f64 = 1.0e-10;
+
+/// Degrees → radians, multiplying by the constant `π/180` as the server does (`Deg2Rad`).
+#[inline]
+pub fn deg_to_rad(deg: f64) -> f64 {
+    deg * (PI / 180.0)
+}
+
+/// Radians → degrees, multiplying by the constant `180/π` as the server does (`Rad2Deg`).
+#[inline]
+pub fn rad_to_deg(rad: f64) -> f64 {
+    rad * (180.0 / PI)
+}
+
+/// The server's angle normaliser (`normalize_angle`): `fmod` by 2π when |a| > 2π, then at
+/// most one correction by ±2π into [−π, π].
+///
+/// ```
+/// use soccer_sim::geom::normalize_angle;
+/// use std::f64::consts::PI;
+/// assert!((normalize_angle(1.5 * PI) + 0.5 * PI).abs() < 1e-12);
+/// let a = normalize_angle(7.0);
+/// assert_eq!(normalize_angle(a), a); // idempotent
+/// ```
+#[inline]
+pub fn normalize_angle(mut a: f64) -> f64 {
+    if a.abs() > 2.0 * PI {
+        a %= 2.0 * PI; // C fmod: the sign follows the dividend, as Rust's %
+    }
+    if a < -PI {
+        a += 2.0 * PI;
+    }
+    if a > PI {
+        a -= 2.0 * PI;
+    }
+    a
+}
+
+/// Normalises an angle in degrees into [−180, 180] (the same rule in degrees).
+#[inline]
+pub fn normalize_deg(mut a: f64) -> f64 {
+    if a.abs() > 360.0 {
+        a %= 360.0;
+    }
+    if a < -180.0 {
+        a += 360.0;
+    }
+    if a > 180.0 {
+        a -= 360.0;
+    }
+    a
+}
+
+/// `clip(lo, v, hi) = min(max(lo, v), hi)` (`rcss::bound`).
+#[inline]
+pub fn clip(lo: f64, v: f64, hi: f64) -> f64 {
+    hi.min(lo.max(v))
+}
+
+/// A plane vector in metres (positions) or metres per cycle (velocities), in the
+/// server's frame: +x towards the right goal, +y towards the bottom touch line.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Vec2 {
+    /// x component.
+    pub x: f64,
+    /// y component.
+    pub y: f64,
+}
+
+impl Vec2 {
+    /// The zero vector.
+    pub const ZERO: Vec2 = Vec2 { x: 0.0, y: 0.0 };
+
+    /// A vector from its components.
+    #[inline]
+    pub const fn new(x: f64, y: f64) -> Self {
+        Vec2 { x, y }
+    }
+
+    /// `polar(r, a) = (r·cos a, r·sin a)`, `a` in radians (`PVector::fromPolar`).
+    #[inline]
+    pub fn polar(r: f64, a: f64) -> Self {
+        let (s, c) = a.sin_cos();
+        Vec2::new(r * c, r * s)
+    }
+
+    /// Euclidean length (`PVector::r`).
+    #[inline]
+    pub fn r(self) -> f64 {
+        (self.x * self.x + self.y * self.y).sqrt()
+    }
+
+    /// Squared length.
+    #[inline]
+    pub fn r2(self) -> f64 {
+        self.x * self.x + self.y * self.y
+    }
+
+    /// Direction `atan2(y, x)` in radians, 0 for the zero vector (`PVector::th`).
+    #[inline]
+    pub fn th(self) -> f64 {
+        if self.x == 0.0 && self.y == 0.0 {
+            0.0
+        } else {
+            self.y.atan2(self.x)
+        }
+    }
+
+    /// Distance to another point.
+    #[inline]
+    pub fn distance(self, other: Vec2) -> f64 {
+        (self - other).r()
+    }
+
+    /// Sets the length to `len` by multiplying by `len / max(|v|, EPS)`
+    /// (`PVector::normalize`).
+    #[inline]
+    pub fn with_length(self, len: f64) -> Self {
+        self * (len / self.r().max(EPS))
+    }
+
+    /// Rotates by `ang` radians the way the server does (`PVector::rotate`: back to polar
+    /// form and forward again).
+    #[inline]
+    pub fn rotated(self, ang: f64) -> Self {
+        Vec2::polar(self.r(), self.th() + ang)
+    }
+
+    /// True when both components are finite.
+    #[inline]
+    pub fn is_finite(self) -> bool {
+        self.x.is_finite() && self.y.is_finite()
+    }
+
+    /// True for the exact zero vector.
+    #[inline]
+    pub fn is_zero(self) -> bool {
+        self.x == 0.0 && self.y == 0.0
+    }
+}
+
+impl Add for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn add(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x + o.x, self.y + o.y)
+    }
+}
+impl AddAssign for Vec2 {
+    #[inline]
+    fn add_assign(&mut self, o: Vec2) {
+        self.x += o.x;
+        self.y += o.y;
+    }
+}
+impl Sub for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn sub(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x - o.x, self.y - o.y)
+    }
+}
+impl SubAssign for Vec2 {
+    #[inline]
+    fn sub_assign(&mut self, o: Vec2) {
+        self.x -= o.x;
+        self.y -= o.y;
+    }
+}
+impl Mul<f64> for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn mul(self, k: f64) -> Vec2 {
+        Vec2::new(self.x * k, self.y * k)
+    }
+}
+impl MulAssign<f64> for Vec2 {
+    #[inline]
+    fn mul_assign(&mut self, k: f64) {
+        self.x *= k;
+        self.y *= k;
+    }
+}
+impl Div<f64> for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn div(self, k: f64) -> Vec2 {
+        Vec2::new(self.x / k, self.y / k)
+    }
+}
+impl Neg for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn neg(self) -> Vec2 {
+        Vec2::new(-self.x, -self.y)
+    }
+}
+
+impl From<(f64, f64)> for Vec2 {
+    fn from((x, y): (f64, f64)) -> Self {
+        Vec2::new(x, y)
+    }
+}
+
+impl From<[f64; 2]> for Vec2 {
+    fn from([x, y]: [f64; 2]) -> Self {
+        Vec2::new(x, y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normalize_matches_server_rule() {
+        assert_eq!(normalize_angle(0.0), 0.0);
+        assert!((normalize_angle(PI + 0.1) - (-PI + 0.1)).abs() < 1e-12);
+        assert!((normalize_angle(-PI - 0.1) - (PI - 0.1)).abs() < 1e-12);
+        assert!((normalize_angle(5.0 * PI) - PI).abs() < 1e-9);
+        assert_eq!(normalize_deg(190.0), -170.0);
+        assert_eq!(normalize_deg(-540.0), -180.0);
+    }
+
+    #[test]
+    fn polar_and_heading_round_trip() {
+        let v = Vec2::polar(2.0, 0.5);
+        assert!((v.r() - 2.0).abs() < 1e-12);
+        assert!((v.th() - 0.5).abs() < 1e-12);
+        assert_eq!(Vec2::ZERO.th(), 0.0);
+        let w = Vec2::new(3.0, 4.0).with_length(10.0);
+        assert!((w.x - 6.0).abs() < 1e-12 && (w.y - 8.0).abs() < 1e-12);
+        assert_eq!(Vec2::ZERO.with_length(1.0), Vec2::ZERO);
+    }
+}

@@ -1,0 +1,1077 @@
+//! The world: ball, players, commands, the simulation step and the trainer's operations.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+use crate::error::{CommandError, ParamError};
+use crate::geom::{clip, deg_to_rad, normalize_angle, rad_to_deg, Vec2, EPS};
+use crate::params::{PlayerType, ServerParams};
+
+/// Pitch length, m (a constant of the server, not a parameter).
+pub const PITCH_LENGTH: f64 = 105.0;
+/// Pitch width, m.
+pub const PITCH_WIDTH: f64 = 68.0;
+/// Goal width, m.
+pub const GOAL_WIDTH: f64 = 14.02;
+/// Goal-post radius, m (`ServerParam::goalPostRadius`).
+pub const GOAL_POST_RADIUS: f64 = 0.06;
+/// Wind weight constant (`WIND_WEIGHT`).
+pub const WIND_WEIGHT: f64 = 10000.0;
+/// Velocity factor applied once to every object that collided in a step
+/// (`MPObject::updateCollisionVel`).
+pub const COLLISION_VELOCITY_FACTOR: f64 = -0.1;
+/// Largest number of players per side.
+pub const MAX_PLAYERS_PER_SIDE: u8 = 11;
+
+/// `drand(a, b)` of `src/random.h`: a uniform draw in [a, b), or the midpoint **without
+/// drawing** when `b − a < 1e−10`.
+#[inline]
+fn drand<R: Rng + ?Sized>(rng: &mut R, a: f64, b: f64) -> f64 {
+    if b - a < EPS {
+        (a + b) * 0.5
+    } else {
+        a + (b - a) * rng.random::<f64>()
+    }
+}
+
+/// `polar(U(0, max), U(−π, π))`, the shape of every motion and kick noise. A zero maximum
+/// gives the zero vector without drawing (the server would draw an angle and multiply it
+/// by 0; the result is the same vector).
+#[inline]
+fn polar_noise<R: Rng + ?Sized>(rng: &mut R, max: f64) -> Vec2 {
+    if max == 0.0 {
+        return Vec2::ZERO;
+    }
+    let r = drand(rng, 0.0, max);
+    let a = drand(rng, -PI, PI);
+    Vec2::polar(r, a)
+}
+
+/// A team side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Side {
+    /// The left team (`l`).
+    Left,
+    /// The right team (`r`).
+    Right,
+}
+
+impl Side {
+    /// The server's side letter, `l` or `r`.
+    pub fn letter(self) -> char {
+        match self {
+            Side::Left => 'l',
+            Side::Right => 'r',
+        }
+    }
+}
+
+/// A player's handle in a [`World`]: the order in which players were added, from 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct PlayerId(pub usize);
+
+/// A main command (at most one per player per cycle).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Command {
+    /// `(dash power dir)`: power in [−100, 100], direction in degrees relative to the body.
+    Dash {
+        /// Power.
+        power: f64,
+        /// Direction, degrees relative to the body.
+        dir: f64,
+    },
+    /// `(turn moment)`: moment in degrees.
+    Turn {
+        /// Moment, degrees.
+        moment: f64,
+    },
+    /// `(kick power dir)`: power in [−100, 100], direction in degrees relative to the body.
+    Kick {
+        /// Power.
+        power: f64,
+        /// Direction, degrees relative to the body.
+        dir: f64,
+    },
+}
+
+/// The ball.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ball {
+    pos: Vec2,
+    vel: Vec2,
+    accel: Vec2,
+    collided: bool,
+}
+
+impl Ball {
+    /// Position, m.
+    pub fn pos(&self) -> Vec2 {
+        self.pos
+    }
+    /// Velocity, m/cycle: already decayed, i.e. what the next step adds to the position
+    /// before any new acceleration (the value the server reports).
+    pub fn vel(&self) -> Vec2 {
+        self.vel
+    }
+    /// Acceleration accumulated this cycle by kicks (consumed by the next step).
+    pub fn pending_accel(&self) -> Vec2 {
+        self.accel
+    }
+    /// True when the ball collided with a player in the last step.
+    pub fn collided(&self) -> bool {
+        self.collided
+    }
+}
+
+/// A player of the default type.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Player {
+    side: Side,
+    unum: u8,
+    pos: Vec2,
+    vel: Vec2,
+    accel: Vec2,
+    body: f64,
+    body_next: f64,
+    neck: f64,
+    stamina: f64,
+    effort: f64,
+    recovery: f64,
+    capacity: f64,
+    command_done: bool,
+    last_command: Option<CommandKind>,
+    collided_ball: bool,
+    collided_player: bool,
+    #[serde(skip)]
+    coll_sum: Vec2,
+    #[serde(skip)]
+    coll_count: u32,
+}
+
+/// Which main command a player executed in a cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CommandKind {
+    /// A dash.
+    Dash,
+    /// A turn.
+    Turn,
+    /// A kick (successful or not).
+    Kick,
+}
+
+impl Player {
+    /// Team side.
+    pub fn side(&self) -> Side {
+        self.side
+    }
+    /// Uniform number, 1…11.
+    pub fn unum(&self) -> u8 {
+        self.unum
+    }
+    /// Position, m.
+    pub fn pos(&self) -> Vec2 {
+        self.pos
+    }
+    /// Velocity, m/cycle (already decayed, as the server reports it).
+    pub fn vel(&self) -> Vec2 {
+        self.vel
+    }
+    /// Acceleration accumulated this cycle by a dash.
+    pub fn pending_accel(&self) -> Vec2 {
+        self.accel
+    }
+    /// Committed body direction, radians in [−π, π].
+    pub fn body(&self) -> f64 {
+        self.body
+    }
+    /// Committed body direction, degrees in [−180, 180].
+    pub fn body_deg(&self) -> f64 {
+        rad_to_deg(self.body)
+    }
+    /// Neck angle relative to the body, radians (always 0 here: no `turn_neck`).
+    pub fn neck(&self) -> f64 {
+        self.neck
+    }
+    /// Stamina.
+    pub fn stamina(&self) -> f64 {
+        self.stamina
+    }
+    /// Effort (dash efficiency factor).
+    pub fn effort(&self) -> f64 {
+        self.effort
+    }
+    /// Recovery (stamina recovery factor).
+    pub fn recovery(&self) -> f64 {
+        self.recovery
+    }
+    /// Remaining stamina capacity.
+    pub fn capacity(&self) -> f64 {
+        self.capacity
+    }
+    /// True when the player already executed a main command this cycle.
+    pub fn acted(&self) -> bool {
+        self.command_done
+    }
+    /// The main command executed in the previous cycle (the server's `k` flag of
+    /// `see_global` is `Some(Kick)` here).
+    pub fn last_command(&self) -> Option<CommandKind> {
+        self.last_command
+    }
+    /// True when the player collided with the ball in the last step or trainer move.
+    pub fn collided_with_ball(&self) -> bool {
+        self.collided_ball
+    }
+    /// True when the player collided with another player in the last step or trainer move.
+    pub fn collided_with_player(&self) -> bool {
+        self.collided_player
+    }
+}
+
+/// A player's observable state, for [`World::set_player_state`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlayerState {
+    /// Position, m.
+    pub pos: Vec2,
+    /// Velocity, m/cycle (decayed, as reported).
+    pub vel: Vec2,
+    /// Body direction, degrees.
+    pub body_deg: f64,
+    /// Stamina.
+    pub stamina: f64,
+    /// Effort.
+    pub effort: f64,
+    /// Recovery.
+    pub recovery: f64,
+    /// Stamina capacity.
+    pub capacity: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Wind {
+    vector: Vec2,
+    rand: f64,
+}
+
+/// Per-object movement constants of `MPObject::_inc`.
+#[derive(Debug, Clone, Copy)]
+struct Motion {
+    size: f64,
+    decay: f64,
+    randp: f64,
+    weight: f64,
+    max_speed: f64,
+    max_accel: f64,
+}
+
+/// The simulated world: one ball and up to 11 players a side, moving by the physics of
+/// rcssserver 14.0.3 in `play_on` with the referees off (the trainer alone controls the
+/// game, as in the server's coach mode).
+///
+/// All randomness (motion, kick and turn noise, collision tie-breaks) comes from the
+/// generator `R` the caller gives; with the same parameters, generator state and
+/// commands, two worlds evolve bit for bit identically.
+#[derive(Debug, Clone)]
+pub struct World<R> {
+    params: ServerParams,
+    ptype: PlayerType,
+    kickable_area: f64,
+    ball: Ball,
+    players: Vec<Player>,
+    /// Player indices in the server's collision order: left 1…11, then right 1…11.
+    order: Vec<usize>,
+    wind: Wind,
+    time: u64,
+    rng: R,
+}
+
+impl<R: Rng> World<R> {
+    /// A world at time 0 with the ball at rest at the centre and no players.
+    ///
+    /// Fails if the parameters do not validate ([`ServerParams::validate`]). With
+    /// `wind_random`, the wind is drawn here from `rng`, as the server does at start-up.
+    pub fn new(params: ServerParams, mut rng: R) -> Result<Self, ParamError> {
+        params.validate()?;
+        let ptype = params.default_player_type();
+        let wind = if params.wind_none {
+            Wind {
+                vector: Vec2::ZERO,
+                rand: 0.0,
+            }
+        } else if params.wind_random {
+            let force = drand(&mut rng, 0.0, 100.0);
+            let dir = drand(&mut rng, -PI, PI);
+            Wind {
+                vector: Vec2::polar(force, dir),
+                rand: drand(&mut rng, 0.0, 0.5),
+            }
+        } else {
+            Wind {
+                vector: Vec2::polar(params.wind_force, deg_to_rad(params.wind_dir)),
+                rand: params.wind_rand,
+            }
+        };
+        Ok(World {
+            kickable_area: ptype.kickable_area(params.ball_size),
+            ptype,
+            params,
+            ball: Ball {
+                pos: Vec2::ZERO,
+                vel: Vec2::ZERO,
+                accel: Vec2::ZERO,
+                collided: false,
+            },
+            players: Vec::new(),
+            order: Vec::new(),
+            wind,
+            time: 0,
+            rng,
+        })
+    }
+
+    /// Adds a player at rest with full stamina (stamina_max, effort_max, recover_init,
+    /// stamina_capacity). `body_deg` is clipped to [−180, 180]. No collision check.
+    pub fn add_player(
+        &mut self,
+        side: Side,
+        unum: u8,
+        pos: Vec2,
+        body_deg: f64,
+    ) -> Result<PlayerId, CommandError> {
+        if !(1..=MAX_PLAYERS_PER_SIDE).contains(&unum) {
+            return Err(CommandError::BadUniformNumber(unum));
+        }
+        if self
+            .players
+            .iter()
+            .any(|p| p.side == side && p.unum == unum)
+        {
+            return Err(CommandError::DuplicatePlayer {
+                side: side.letter(),
+                unum,
+            });
+        }
+        check_finite(
+            "add_player",
+            &[("x", pos.x), ("y", pos.y), ("body", body_deg)],
+        )?;
+        let body = deg_to_rad(clip(-180.0, body_deg, 180.0));
+        let p = &self.params;
+        self.players.push(Player {
+            side,
+            unum,
+            pos,
+            vel: Vec2::ZERO,
+            accel: Vec2::ZERO,
+            body,
+            body_next: body,
+            neck: 0.0,
+            stamina: p.stamina_max,
+            effort: self.ptype.effort_max,
+            recovery: p.recover_init,
+            capacity: p.stamina_capacity,
+            command_done: false,
+            last_command: None,
+            collided_ball: false,
+            collided_player: false,
+            coll_sum: Vec2::ZERO,
+            coll_count: 0,
+        });
+        let id = self.players.len() - 1;
+        self.order.push(id);
+        let players = &self.players;
+        self.order
+            .sort_by_key(|&i| (players[i].side, players[i].unum));
+        Ok(PlayerId(id))
+    }
+
+    /// The parameters in force.
+    pub fn params(&self) -> &ServerParams {
+        &self.params
+    }
+    /// The player type of every player (the default type 0).
+    pub fn player_type(&self) -> &PlayerType {
+        &self.ptype
+    }
+    /// Kickable distance between ball and player centres, m.
+    pub fn kickable_area(&self) -> f64 {
+        self.kickable_area
+    }
+    /// The ball.
+    pub fn ball(&self) -> &Ball {
+        &self.ball
+    }
+    /// All players, in the order they were added (index = [`PlayerId`]).
+    pub fn players(&self) -> &[Player] {
+        &self.players
+    }
+    /// One player.
+    pub fn player(&self, id: PlayerId) -> Option<&Player> {
+        self.players.get(id.0)
+    }
+    /// Simulation cycles run so far.
+    pub fn time(&self) -> u64 {
+        self.time
+    }
+    /// The random generator (to inspect or reseed it).
+    pub fn rng_mut(&mut self) -> &mut R {
+        &mut self.rng
+    }
+    /// True when the ball is within the kickable area of the player.
+    pub fn is_kickable(&self, id: PlayerId) -> bool {
+        self.players.get(id.0).is_some_and(|p| {
+            (self.ball.pos - p.pos).r2() <= self.kickable_area * self.kickable_area
+        })
+    }
+
+    fn player_for_command(
+        &mut self,
+        id: PlayerId,
+        command: &'static str,
+        args: &[(&'static str, f64)],
+    ) -> Result<(), CommandError> {
+        check_finite(command, args)?;
+        let p = self
+            .players
+            .get_mut(id.0)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?;
+        if p.command_done {
+            return Err(CommandError::AlreadyActed(id.0));
+        }
+        p.command_done = true;
+        Ok(())
+    }
+
+    /// Executes a main command now (on the state of this cycle), as the server does
+    /// when the command arrives. See [`World::dash`], [`World::turn`], [`World::kick`].
+    pub fn command(&mut self, id: PlayerId, command: Command) -> Result<(), CommandError> {
+        match command {
+            Command::Dash { power, dir } => self.dash(id, power, dir),
+            Command::Turn { moment } => self.turn(id, moment),
+            Command::Kick { power, dir } => self.kick(id, power, dir).map(|_| ()),
+        }
+    }
+
+    /// `(dash power dir)` (14.0.3 `Player::dash`).
+    ///
+    /// Power is clipped to [`min_dash_power`, `max_dash_power`] = [−100, 100] and the
+    /// direction (degrees, relative to the body) to [−180, 180], then rounded (half to even)
+    /// to a multiple of `dash_angle_step` (45°). A negative power dashes backwards at the
+    /// efficiency of the given direction and costs twice its magnitude in stamina; the power
+    /// delivered shrinks when stamina + `extra_stamina` cannot pay. The efficiency is 1 at
+    /// 0°, `side_dash_rate` at ±90° and `back_dash_rate` at 180°, linear in between. The
+    /// acceleration is `effort · power · rate · dash_power_rate` and acts in the next step.
+    pub fn dash(&mut self, id: PlayerId, power: f64, dir: f64) -> Result<(), CommandError> {
+        self.player_for_command(id, "dash", &[("power", power), ("dir", dir)])?;
+        let sp = &self.params;
+        let pt = &self.ptype;
+        let p = &mut self.players[id.0];
+        p.last_command = Some(CommandKind::Dash);
+        let mut power = clip(sp.min_dash_power, power, sp.max_dash_power);
+        let mut dir = clip(sp.min_dash_angle, dir, sp.max_dash_angle);
+        if sp.dash_angle_step >= EPS {
+            dir = sp.dash_angle_step * (dir / sp.dash_angle_step).round_ties_even();
+        }
+        let back = power < 0.0;
+        let mut need = if back { -2.0 * power } else { power };
+        need = need.min(p.stamina + pt.extra_stamina);
+        p.stamina = (p.stamina - need).max(0.0);
+        power = if back { -need / 2.0 } else { need };
+        let side = sp.side_dash_rate;
+        let back_r = sp.back_dash_rate;
+        let rate = if dir.abs() <= 90.0 {
+            side + (1.0 - side) * (1.0 - dir.abs() / 90.0)
+        } else {
+            back_r - (back_r - side) * (1.0 - (dir.abs() - 90.0) / 90.0)
+        };
+        let rate = clip(0.0, rate, 1.0);
+        let mut mag = (p.effort * power * rate * pt.dash_power_rate).abs();
+        if p.pos.y < 0.0 {
+            mag /= match p.side {
+                Side::Left => sp.slowness_on_top_for_left_team,
+                Side::Right => sp.slowness_on_top_for_right_team,
+            };
+        }
+        let dir_a = dir + if back { 180.0 } else { 0.0 };
+        p.accel += Vec2::polar(mag, normalize_angle(p.body + deg_to_rad(dir_a)));
+        Ok(())
+    }
+
+    /// `(turn moment)` (`Player::turn`).
+    ///
+    /// The moment (degrees) is clipped to [`minmoment`, `maxmoment`] = [−180, 180]; the new
+    /// body direction, committed in the next step, is
+    /// `body + (1 + U(−player_rand, player_rand)) · moment / (1 + inertia_moment · |v|)`.
+    /// Turning never rotates the velocity.
+    pub fn turn(&mut self, id: PlayerId, moment: f64) -> Result<(), CommandError> {
+        self.player_for_command(id, "turn", &[("moment", moment)])?;
+        let sp = &self.params;
+        let moment = deg_to_rad(clip(sp.minmoment, moment, sp.maxmoment));
+        let randp = player_randp(sp, self.players[id.0].side);
+        let noise = 1.0 + drand(&mut self.rng, -randp, randp);
+        let p = &mut self.players[id.0];
+        p.last_command = Some(CommandKind::Turn);
+        p.body_next = normalize_angle(
+            p.body + noise * moment / (1.0 + self.ptype.inertia_moment * p.vel.r()),
+        );
+        Ok(())
+    }
+
+    /// `(kick power dir)` (`Player::kick`). Returns whether the ball was kickable.
+    ///
+    /// Power is clipped to [`minpower`, `maxpower`] = [−100, 100] and the direction
+    /// (degrees, relative to the body) to [`minmoment`, `maxmoment`]. A ball farther than
+    /// the kickable area (1.085 m between centres) is not touched, but the kick still
+    /// counts as the cycle's command. The effective power loses up to 25 % for a ball
+    /// behind the body and up to 25 % for a ball at the edge of the kickable area; kick
+    /// noise grows with the power, the ball's offset and its speed. The acceleration is
+    /// added to the ball's and capped in the next step.
+    pub fn kick(&mut self, id: PlayerId, power: f64, dir: f64) -> Result<bool, CommandError> {
+        self.player_for_command(id, "kick", &[("power", power), ("dir", dir)])?;
+        let sp = &self.params;
+        let pt = &self.ptype;
+        let p = &mut self.players[id.0];
+        p.last_command = Some(CommandKind::Kick);
+        let power = clip(sp.minpower, power, sp.maxpower);
+        let dir = deg_to_rad(clip(sp.minmoment, dir, sp.maxmoment));
+        let rel = self.ball.pos - p.pos;
+        if rel.r2() > self.kickable_area * self.kickable_area {
+            return Ok(false);
+        }
+        let dir_diff = normalize_angle(rel.th() - p.body).abs();
+        let dist_ball = rel.r() - pt.player_size - sp.ball_size;
+        let eff = power
+            * pt.kick_power_rate
+            * (1.0 - 0.25 * dir_diff / PI - 0.25 * dist_ball / pt.kickable_margin);
+        let mut accel = Vec2::polar(eff, dir + p.body);
+        let pos_rate = 0.5 + 0.25 * (dir_diff / PI + dist_ball / pt.kickable_margin);
+        let speed_rate = 0.5 + 0.5 * (self.ball.vel.r() / (sp.ball_speed_max * sp.ball_decay));
+        let kick_rand = pt.kick_rand
+            * if sp.team_actuator_noise {
+                match p.side {
+                    Side::Left => sp.kick_rand_factor_l,
+                    Side::Right => sp.kick_rand_factor_r,
+                }
+            } else {
+                1.0
+            };
+        let max_rand = kick_rand * (power / sp.maxpower) * (pos_rate + speed_rate);
+        accel += polar_noise(&mut self.rng, max_rand);
+        self.ball.accel += accel;
+        Ok(true)
+    }
+
+    /// Trainer `(move (ball) x y 0 vx vy)`: sets the ball's position and velocity and clears
+    /// its pending acceleration (a kick already executed this cycle is lost). No collision
+    /// check, as in the server.
+    pub fn move_ball(&mut self, pos: Vec2, vel: Vec2) -> Result<(), CommandError> {
+        check_finite(
+            "move_ball",
+            &[("x", pos.x), ("y", pos.y), ("vx", vel.x), ("vy", vel.y)],
+        )?;
+        self.ball.pos = pos;
+        self.ball.vel = vel;
+        self.ball.accel = Vec2::ZERO;
+        Ok(())
+    }
+
+    /// Trainer `(move (player T N) x y [body [vx vy]])`: sets the position and, when given,
+    /// the body direction (degrees, clipped to [−180, 180]; both committed and pending) and
+    /// the velocity. The pending acceleration is kept. Then the collision resolver runs at
+    /// once, so a player moved onto the ball or another player is separated immediately
+    /// (and the velocities of all that collided are multiplied by −0.1).
+    pub fn move_player(
+        &mut self,
+        id: PlayerId,
+        pos: Vec2,
+        body_deg: Option<f64>,
+        vel: Option<Vec2>,
+    ) -> Result<(), CommandError> {
+        let mut args = vec![("x", pos.x), ("y", pos.y)];
+        if let Some(b) = body_deg {
+            args.push(("body", b));
+        }
+        if let Some(v) = vel {
+            args.push(("vx", v.x));
+            args.push(("vy", v.y));
+        }
+        check_finite("move_player", &args)?;
+        let p = self
+            .players
+            .get_mut(id.0)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?;
+        p.pos = pos;
+        if let Some(b) = body_deg {
+            p.body = deg_to_rad(clip(-180.0, b, 180.0));
+            p.body_next = p.body;
+        }
+        if let Some(v) = vel {
+            p.vel = v;
+        }
+        self.resolve_collisions();
+        Ok(())
+    }
+
+    /// Sets a player's whole state at once, with no collision check: for mirroring a
+    /// state observed elsewhere (a recording, a live server). Not a server operation. The
+    /// body is given in degrees and clipped to [−180, 180]; the pending acceleration is
+    /// cleared.
+    pub fn set_player_state(&mut self, id: PlayerId, s: &PlayerState) -> Result<(), CommandError> {
+        check_finite(
+            "set_player_state",
+            &[
+                ("x", s.pos.x),
+                ("y", s.pos.y),
+                ("vx", s.vel.x),
+                ("vy", s.vel.y),
+                ("body", s.body_deg),
+                ("stamina", s.stamina),
+                ("effort", s.effort),
+                ("recovery", s.recovery),
+                ("capacity", s.capacity),
+            ],
+        )?;
+        let p = self
+            .players
+            .get_mut(id.0)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?;
+        p.pos = s.pos;
+        p.vel = s.vel;
+        p.accel = Vec2::ZERO;
+        p.body = deg_to_rad(clip(-180.0, s.body_deg, 180.0));
+        p.body_next = p.body;
+        p.stamina = s.stamina;
+        p.effort = s.effort;
+        p.recovery = s.recovery;
+        p.capacity = s.capacity;
+        Ok(())
+    }
+
+    /// Trainer `(recover)`: every player gets stamina_max, recovery 1 (`recover_init`),
+    /// effort_max and the full stamina capacity, immediately.
+    pub fn recover(&mut self) {
+        for p in &mut self.players {
+            p.stamina = self.params.stamina_max;
+            p.recovery = self.params.recover_init;
+            p.effort = self.ptype.effort_max;
+            p.capacity = self.params.stamina_capacity;
+        }
+    }
+
+    /// Runs one simulation step (cycle t → t+1) in `play_on` (`Stadium::step`): clear the
+    /// command flags, move the ball and then each player (`MPObject::_inc`: acceleration
+    /// cap, speed cap, body commit, motion noise, wind, goal posts, position, decay),
+    /// resolve collisions, update every player's stamina.
+    ///
+    /// The server shuffles the moving objects before moving them; each move reads only its
+    /// own object, so the order changes nothing but which random number goes where, and
+    /// this simulator moves them in a fixed order.
+    pub fn step(&mut self) {
+        for p in &mut self.players {
+            if !p.command_done {
+                p.last_command = None;
+            }
+            p.command_done = false;
+            p.collided_ball = false;
+            p.collided_player = false;
+        }
+        self.ball.collided = false;
+
+        let sp = &self.params;
+        let ball_motion = Motion {
+            size: sp.ball_size,
+            decay: sp.ball_decay,
+            randp: sp.ball_rand,
+            weight: sp.ball_weight,
+            max_speed: sp.ball_speed_max,
+            max_accel: sp.ball_accel_max,
+        };
+        let ball = &mut self.ball;
+        inc(
+            &mut ball.pos,
+            &mut ball.vel,
+            &mut ball.accel,
+            &ball_motion,
+            &self.wind,
+            &mut self.rng,
+        );
+        for p in &mut self.players {
+            let slowness = if p.pos.y < 0.0 {
+                match p.side {
+                    Side::Left => sp.slowness_on_top_for_left_team,
+                    Side::Right => sp.slowness_on_top_for_right_team,
+                }
+            } else {
+                1.0
+            };
+            let motion = Motion {
+                size: self.ptype.player_size,
+                decay: self.ptype.player_decay,
+                randp: player_randp(sp, p.side),
+                weight: sp.player_weight,
+                max_speed: self.ptype.player_speed_max * slowness,
+                max_accel: sp.player_accel_max * slowness,
+            };
+            // `Player::updateAngle`, inside `_inc` after the caps; it reads nothing the
+            // caps change, so committing first is the same.
+            p.body = p.body_next;
+            inc(
+                &mut p.pos,
+                &mut p.vel,
+                &mut p.accel,
+                &motion,
+                &self.wind,
+                &mut self.rng,
+            );
+        }
+        self.resolve_collisions();
+        for p in &mut self.players {
+            update_stamina(p, &self.params, &self.ptype);
+        }
+        self.time += 1;
+    }
+
+    /// `Stadium::collisions` for `play_on`: up to 10 passes; in each, every overlapping
+    /// ball–player pair (players in the order left 1…11, right 1…11) and then every
+    /// overlapping player pair proposes positions for both objects, and each object moves
+    /// to the mean of its proposals. Afterwards every object that collided has its velocity
+    /// multiplied by −0.1 once.
+    fn resolve_collisions(&mut self) {
+        let ball_r = self.params.ball_size;
+        let player_r = self.ptype.player_size;
+        let mut ball_collided = false;
+        let mut any_player_collided = false;
+        for _pass in 0..10 {
+            let mut ball_sum = Vec2::ZERO;
+            let mut ball_count = 0u32;
+            let mut found = false;
+            for &i in &self.order {
+                let p = &mut self.players[i];
+                if (self.ball.pos - p.pos).r() < ball_r + player_r {
+                    let (pb, pp) =
+                        collision_pos(self.ball.pos, p.pos, ball_r, player_r, &mut self.rng);
+                    ball_sum += pb;
+                    ball_count += 1;
+                    p.coll_sum += pp;
+                    p.coll_count += 1;
+                    p.collided_ball = true;
+                    found = true;
+                }
+            }
+            for a in 0..self.order.len() {
+                for b in (a + 1)..self.order.len() {
+                    let (ia, ib) = (self.order[a], self.order[b]);
+                    let (pa, pb) = (self.players[ia].pos, self.players[ib].pos);
+                    if (pa - pb).r() < player_r + player_r {
+                        let (na, nb) = collision_pos(pa, pb, player_r, player_r, &mut self.rng);
+                        for (i, np) in [(ia, na), (ib, nb)] {
+                            let p = &mut self.players[i];
+                            p.coll_sum += np;
+                            p.coll_count += 1;
+                            p.collided_player = true;
+                        }
+                        found = true;
+                    }
+                }
+            }
+            if !found {
+                break;
+            }
+            if ball_count > 0 {
+                self.ball.pos = ball_sum / f64::from(ball_count);
+                ball_collided = true;
+            }
+            for p in &mut self.players {
+                if p.coll_count > 0 {
+                    p.pos = p.coll_sum / f64::from(p.coll_count);
+                    any_player_collided = true;
+                }
+                p.coll_sum = Vec2::ZERO;
+                p.coll_count = 0;
+            }
+        }
+        if ball_collided {
+            self.ball.vel *= COLLISION_VELOCITY_FACTOR;
+            self.ball.collided = true;
+        }
+        if any_player_collided {
+            for p in &mut self.players {
+                if p.collided_ball || p.collided_player {
+                    p.vel *= COLLISION_VELOCITY_FACTOR;
+                }
+            }
+        }
+    }
+}
+
+fn check_finite(command: &'static str, args: &[(&'static str, f64)]) -> Result<(), CommandError> {
+    for &(argument, value) in args {
+        if !value.is_finite() {
+            return Err(CommandError::NonFinite {
+                command,
+                argument,
+                value,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn player_randp(sp: &ServerParams, side: Side) -> f64 {
+    if sp.team_actuator_noise {
+        sp.player_rand
+            * match side {
+                Side::Left => sp.prand_factor_l,
+                Side::Right => sp.prand_factor_r,
+            }
+    } else {
+        sp.player_rand
+    }
+}
+
+/// `Stadium::calcCollisionPos`: both objects end symmetrically about their midpoint, just
+/// over `ra + rb` apart, on the line through their centres (a random line if they
+/// coincide).
+fn collision_pos<R: Rng + ?Sized>(
+    pa: Vec2,
+    pb: Vec2,
+    ra: f64,
+    rb: f64,
+    rng: &mut R,
+) -> (Vec2, Vec2) {
+    let m = (pa + pb) / 2.0;
+    let mut ea = pa - m;
+    let mut eb = pb - m;
+    let len = (ra + rb) / 2.0 + EPS;
+    if ea.r() < EPS && eb.r() < EPS {
+        let a = drand(rng, -PI, PI);
+        ea = Vec2::polar(len, a);
+        eb = -ea;
+    } else {
+        ea = ea.with_length(len);
+        eb = eb.with_length(len);
+    }
+    let min2 = (ra + rb) * (ra + rb);
+    let mut tries = 0;
+    while ((m + ea) - (m + eb)).r2() < min2 && tries < 10 {
+        ea *= 1.0001;
+        eb *= 1.0001;
+        tries += 1;
+    }
+    (m + ea, m + eb)
+}
+
+/// `MPObject::_inc` for one object (the body commit of players is done by the caller).
+fn inc<R: Rng + ?Sized>(
+    pos: &mut Vec2,
+    vel: &mut Vec2,
+    accel: &mut Vec2,
+    m: &Motion,
+    wind: &Wind,
+    rng: &mut R,
+) {
+    if !accel.is_zero() {
+        let a = accel.r();
+        if a > m.max_accel {
+            *accel *= m.max_accel / a;
+        }
+        *vel += *accel;
+        let s = vel.r();
+        if s > m.max_speed {
+            *vel *= m.max_speed / s;
+        }
+    }
+    if m.randp > 0.0 {
+        *vel += polar_noise(rng, m.randp * vel.r());
+    }
+    if wind.rand >= EPS {
+        let speed = vel.r();
+        let w = m.weight * WIND_WEIGHT;
+        let wx = speed * (wind.vector.x + drand(rng, -wind.rand, wind.rand)) / w;
+        let wy = speed * (wind.vector.y + drand(rng, -wind.rand, wind.rand)) / w;
+        *vel += Vec2::new(wx, wy);
+    }
+    let new_pos = goal_posts(pos, vel, m.size, rng);
+    *pos = new_pos;
+    *vel *= m.decay;
+    *accel = Vec2::ZERO;
+}
+
+/// A post as a circle grown by the object's radius (`nearestPost`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Circle {
+    c: Vec2,
+    r: f64,
+}
+
+fn nearest_post(pos: Vec2, size: f64) -> Circle {
+    let x = PITCH_LENGTH * 0.5 - GOAL_POST_RADIUS;
+    let y = GOAL_WIDTH * 0.5 + GOAL_POST_RADIUS;
+    let c = Vec2::new(
+        if pos.x > 0.0 { x } else { -x },
+        if pos.y > 0.0 { y } else { -y },
+    );
+    Circle {
+        c,
+        r: GOAL_POST_RADIUS + size,
+    }
+}
+
+/// Goal-post handling of `MPObject::_inc`: pushes an object out of a post it overlaps
+/// (reflecting the velocity component towards the post), then cuts a path that would cross
+/// a post at the contact point and reflects the rest elastically. Returns the new position
+/// (before decay); `vel` gets the new direction. Far from the goals this is `pos + vel`.
+fn goal_posts<R: Rng + ?Sized>(pos: &mut Vec2, vel: &mut Vec2, size: f64, rng: &mut R) -> Vec2 {
+    // Bounded loops: the server's are unbounded, but each pass moves the object out.
+    const MAX_PASSES: usize = 32;
+    let mut post = nearest_post(*pos, size);
+    let mut passes = 0;
+    while (*pos - post.c).r() < post.r && passes < MAX_PASSES {
+        passes += 1;
+        let mut diff = *pos - post.c;
+        if diff.is_zero() {
+            diff = Vec2::polar(post.r, drand(rng, -PI, PI));
+        } else {
+            diff = diff.with_length(post.r);
+        }
+        *pos = post.c + diff;
+        let mut grow = 0;
+        while (*pos - post.c).r() < post.r && grow < MAX_PASSES {
+            diff = diff.with_length(diff.r() * 1.01);
+            *pos = post.c + diff;
+            grow += 1;
+        }
+        if !vel.is_zero() {
+            let to_centre = (post.c - *pos).th();
+            let mut v = vel.rotated(-to_centre);
+            v.x = -v.x;
+            *vel = v.rotated(to_centre);
+        }
+        post = nearest_post(*pos, size);
+    }
+
+    let mut new_pos = *pos + *vel;
+    let mut second_post = nearest_post(new_pos, size);
+    passes = 0;
+    while *pos != new_pos && passes < MAX_PASSES {
+        let hit = match intersect(*pos, new_pos, post) {
+            Some(p) => Some((p, post)),
+            None if post != second_post => {
+                intersect(*pos, new_pos, second_post).map(|p| (p, second_post))
+            }
+            None => None,
+        };
+        let Some((inter, circle)) = hit else { break };
+        passes += 1;
+        *pos = inter;
+        let to_centre = (circle.c - *pos).th();
+        let mut rem = (new_pos - *pos).rotated(-to_centre);
+        rem.x = -rem.x;
+        let rem = rem.rotated(to_centre);
+        new_pos = *pos + rem;
+        post = nearest_post(*pos, size);
+        second_post = nearest_post(new_pos, size);
+        *vel = Vec2::polar(vel.r(), rem.th());
+    }
+    new_pos
+}
+
+/// Is `p` inside the axis-aligned box spanned by `begin` and `end` (`PVector::between`)?
+fn between(p: Vec2, begin: Vec2, end: Vec2) -> bool {
+    let (begin, end) = if begin.x > end.x {
+        (end, begin)
+    } else {
+        (begin, end)
+    };
+    if begin.x <= p.x && p.x <= end.x {
+        if begin.y < end.y {
+            begin.y <= p.y && p.y <= end.y
+        } else {
+            begin.y >= p.y && p.y >= end.y
+        }
+    } else {
+        false
+    }
+}
+
+/// First intersection of the segment `begin → end` with a circle, if the segment enters
+/// it (the anonymous `intersect` of `src/object.cpp`).
+fn intersect(begin: Vec2, end: Vec2, circle: Circle) -> Option<Vec2> {
+    if begin == end {
+        return None;
+    }
+    if (begin - end).r() < (begin - circle.c).r() - circle.r {
+        return None; // cannot reach the circle
+    }
+    let b = begin - circle.c;
+    let e = end - circle.c;
+    let dx = e.x - b.x;
+    let dy = e.y - b.y;
+    let dr = (dx * dx + dy * dy).sqrt();
+    let d = b.x * e.y - e.x * b.y;
+    let disc = circle.r * circle.r * dr * dr - d * d;
+    if disc <= 0.0 {
+        return None; // misses or touches
+    }
+    let sq = disc.sqrt();
+    let dr2 = dr * dr;
+    let x1 = (d * dy + dx * sq) / dr2;
+    let x2 = (d * dy - dx * sq) / dr2;
+    let y1 = (-d * dx + dy.abs() * sq) / dr2;
+    let y2 = (-d * dx - dy.abs() * sq) / dr2;
+    let (first, second) = if dy < 0.0 {
+        (Vec2::new(x2, y1), Vec2::new(x1, y2))
+    } else {
+        (Vec2::new(x1, y1), Vec2::new(x2, y2))
+    };
+    let first_in = between(first, b, e);
+    let second_in = between(second, b, e);
+    let (inter, other) = match (first_in, second_in) {
+        (false, false) => return None,
+        (false, true) => (second, first),
+        (true, false) => (first, second),
+        (true, true) => {
+            if (b - first).r() < (b - second).r() {
+                (first, second)
+            } else {
+                (second, first)
+            }
+        }
+    };
+    if inter == b && !between(other, b, e) {
+        return None; // tangent and moving away
+    }
+    Some(inter + circle.c)
+}
+
+/// `Player::updateStamina` (recovery, effort, stamina, capacity), once per step.
+fn update_stamina(p: &mut Player, sp: &ServerParams, pt: &PlayerType) {
+    let s = p.stamina;
+    if s <= sp.recover_dec_thr * sp.stamina_max {
+        if p.recovery > sp.recover_min {
+            p.recovery -= sp.recover_dec;
+        }
+        if p.recovery < sp.recover_min {
+            p.recovery = sp.recover_min;
+        }
+    }
+    if s <= sp.effort_dec_thr * sp.stamina_max {
+        if p.effort > pt.effort_min {
+            p.effort -= sp.effort_dec;
+        }
+        if p.effort < pt.effort_min {
+            p.effort = pt.effort_min;
+        }
+    }
+    if s >= sp.effort_inc_thr * sp.stamina_max && p.effort < pt.effort_max {
+        p.effort = (p.effort + sp.effort_inc).min(pt.effort_max);
+    }
+    let mut inc = (p.recovery * pt.stamina_inc_max).min(sp.stamina_max - s);
+    if sp.stamina_capacity >= 0.0 {
+        inc = inc.min(p.capacity);
+    }
+    p.stamina = (s + inc).min(sp.stamina_max);
+    if sp.stamina_capacity >= 0.0 {
+        p.capacity = (p.capacity - inc).max(0.0);
+    }
+}
