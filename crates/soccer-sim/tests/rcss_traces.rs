@@ -49,8 +49,9 @@ struct Trace {
     name: String,
     noise: bool,
     params: ServerParams,
-    /// Player keys (`l1`, `r1`, …) with side and uniform number, in command order.
-    players: Vec<(String, Side, u8)>,
+    /// Player keys (`l1`, `r1`, …) with team name, side and uniform number, in command
+    /// order (left 1…11, then right 1…11).
+    players: Vec<(String, String, Side, u8)>,
     frames: Vec<Value>,
 }
 
@@ -76,7 +77,7 @@ fn load(path: &Path) -> Trace {
         }
     }
     let params: ServerParams = serde_json::from_value(pj).unwrap();
-    let mut players: Vec<(String, Side, u8)> = v["players"]
+    let mut players: Vec<(String, String, Side, u8)> = v["players"]
         .as_object()
         .expect("players")
         .iter()
@@ -86,10 +87,11 @@ fn load(path: &Path) -> Trace {
                 "r" => Side::Right,
                 s => panic!("unknown side {s}"),
             };
-            (k.clone(), side, p["unum"].as_u64().unwrap() as u8)
+            let team = p["team"].as_str().expect("team name").to_string();
+            (k.clone(), team, side, p["unum"].as_u64().unwrap() as u8)
         })
         .collect();
-    players.sort_by_key(|(_, s, u)| (*s, *u));
+    players.sort_by_key(|(_, _, s, u)| (*s, *u));
     let frames = v["frames"].as_array().expect("frames").clone();
     Trace {
         name,
@@ -113,7 +115,7 @@ fn vec_at(v: &Value, i: usize) -> Vec2 {
 fn world_at(trace: &Trace, frame: &Value, seed: u64) -> (Sim, BTreeMap<String, PlayerId>) {
     let mut w = World::new(trace.params.clone(), Pcg64Mcg::seed_from_u64(seed)).unwrap();
     let mut ids = BTreeMap::new();
-    for (key, side, unum) in &trace.players {
+    for (key, _, side, unum) in &trace.players {
         let sg = &frame[key.as_str()];
         let id = w.add_player(*side, *unum, vec_at(sg, 0), 0.0).unwrap();
         let rcg = &frame["rcg"][key.as_str()];
@@ -188,15 +190,10 @@ fn apply_commands(
                 "move" if t[1] == "player" => {
                     let team = &t[2];
                     let unum: u8 = t[3].parse().unwrap();
-                    let side = if team.eq_ignore_ascii_case(&trace_team(trace, Side::Left)) {
-                        Side::Left
-                    } else {
-                        Side::Right
-                    };
-                    let (key, _, _) = trace
+                    let (key, _, _, _) = trace
                         .players
                         .iter()
-                        .find(|(_, s, u)| *s == side && *u == unum)
+                        .find(|(_, tm, _, u)| tm == team && *u == unum)
                         .unwrap_or_else(|| panic!("{}: unknown player in {c}", trace.name));
                     let n: Vec<f64> = t[4..].iter().map(|s| f(s)).collect();
                     let pos = Vec2::new(n[0], n[1]);
@@ -211,7 +208,7 @@ fn apply_commands(
         }
     }
     let mut kicked = false;
-    for (key, _, _) in &trace.players {
+    for (key, _, _, _) in &trace.players {
         let Some(c) = cmd[key.as_str()].as_str() else {
             continue;
         };
@@ -230,15 +227,6 @@ fn apply_commands(
         r.unwrap_or_else(|e| panic!("{}: {c}: {e}", trace.name));
     }
     kicked
-}
-
-fn trace_team(trace: &Trace, side: Side) -> String {
-    // The recorder names its teams by side; players' keys start with the side letter.
-    let _ = trace;
-    match side {
-        Side::Left => "L".into(),
-        Side::Right => "R".into(),
-    }
 }
 
 /// Half a unit of the 6th significant digit of a printed value.
@@ -268,7 +256,7 @@ impl Check {
             self.worst_what = format!("t={frame} {what}");
         }
         // A small relative slack absorbs floating-point noise at the rounding boundary.
-        if !(err <= bound * (1.0 + 1e-6)) {
+        if err.is_nan() || err > bound * (1.0 + 1e-6) {
             self.failures.push(format!(
                 "frame {frame}: {what}: expected {expected}, got {got} (error {err:.3e}, bound {bound:.1e})"
             ));
@@ -309,7 +297,7 @@ fn replay_noise_free(trace: &Trace) -> Check {
             let e = num(&b[i]);
             check.value(t, q, e, got, sig6_bound(e));
         }
-        for (key, _, _) in &trace.players {
+        for (key, _, _, _) in &trace.players {
             let p = w.player(ids[key]).unwrap();
             let sg = &fr[key.as_str()];
             for (i, (q, got)) in [
@@ -395,7 +383,7 @@ fn has_player_commands(trace: &Trace, frame: &Value) -> bool {
     trace
         .players
         .iter()
-        .any(|(k, _, _)| frame["cmd"][k.as_str()].is_string())
+        .any(|(k, _, _, _)| frame["cmd"][k.as_str()].is_string())
 }
 
 const MIN_TRIALS: usize = 2000;
@@ -425,7 +413,7 @@ fn noise_statistics(trace: &Trace) -> (Vec<String>, bool) {
     // (1) The ball's displacement over the step of each segment's first kick.
     let kick_at = |seg: &std::ops::Range<usize>| {
         seg.clone().filter(|&k| k + 1 < seg.end).find(|&k| {
-            trace.players.iter().any(|(p, _, _)| {
+            trace.players.iter().any(|(p, _, _, _)| {
                 trace.frames[k]["cmd"][p.as_str()]
                     .as_str()
                     .is_some_and(|c| c.starts_with("(kick"))
