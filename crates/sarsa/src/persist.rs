@@ -320,6 +320,91 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PersistError> {
 mod tests {
     use super::*;
 
+    /// A well-framed file (right magic, version, length, checksum) around any body.
+    fn framed(
+        config: &SarsaConfig,
+        trace_cutoff: f64,
+        num_features: u32,
+        weights: &[f64],
+    ) -> Vec<u8> {
+        let body = codec::encode(&BodyRef {
+            config,
+            trace_cutoff,
+            num_features,
+            weights,
+        });
+        let mut out = MAGIC.to_vec();
+        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        out.extend_from_slice(&fnv1a64(&body).to_le_bytes());
+        out.extend_from_slice(&body);
+        out
+    }
+
+    #[test]
+    fn checksummed_but_invalid_bodies_are_refused() {
+        let ok = SarsaConfig::new(2);
+        let err = |bytes: Vec<u8>| SarsaAgent::from_bytes(&bytes).unwrap_err().to_string();
+        assert!(SarsaAgent::from_bytes(&framed(&ok, 0.01, 2, &[1.0, 2.0, 3.0, 4.0])).is_ok());
+        let cases = [
+            (
+                framed(&ok, 0.01, 2, &[1.0, 2.0, 3.0]),
+                "saved agent is malformed: 3 weights where 2 features of 2 actions need 4",
+            ),
+            (
+                framed(&ok, 0.01, 1, &[1.0, f64::NAN]),
+                "saved agent is malformed: weight 1 is NaN",
+            ),
+            (
+                framed(&ok, 0.001, 0, &[]),
+                "saved agent is malformed: trace cut-off 0.001 is below the configured 0.01",
+            ),
+            (
+                framed(
+                    &SarsaConfig {
+                        max_features: 1,
+                        ..ok
+                    },
+                    0.01,
+                    2,
+                    &[0.0; 4],
+                ),
+                "saved agent is malformed: 2 features exceed max_features = 1",
+            ),
+            (
+                framed(&SarsaConfig { alpha: 2.0, ..ok }, 0.01, 0, &[]),
+                "saved agent has an invalid configuration: alpha = 2 is outside [0, 1]",
+            ),
+        ];
+        for (bytes, message) in cases {
+            assert_eq!(err(bytes), message);
+        }
+        // A weight count of u64::MAX with no weights behind it: an error, not an allocation.
+        let mut body = codec::encode(&BodyRef {
+            config: &ok,
+            trace_cutoff: 0.01,
+            num_features: 0,
+            weights: &[],
+        });
+        assert_eq!(body.pop(), Some(0));
+        body.push(253);
+        body.extend_from_slice(&u64::MAX.to_le_bytes());
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(&fnv1a64(&body).to_le_bytes());
+        bytes.extend_from_slice(&body);
+        assert!(err(bytes).starts_with("saved agent is malformed: "));
+        // A body that bincode cannot read, with a valid checksum.
+        let body = [0xffu8; 5];
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        bytes.extend_from_slice(&5u64.to_le_bytes());
+        bytes.extend_from_slice(&fnv1a64(&body).to_le_bytes());
+        bytes.extend_from_slice(&body);
+        assert!(err(bytes).starts_with("saved agent is malformed: "));
+    }
+
     #[test]
     fn fnv1a64_reference_values() {
         assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
