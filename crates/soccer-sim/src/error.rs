@@ -46,6 +46,18 @@ pub enum CommandError {
         /// The value given.
         value: f64,
     },
+    /// A trainer value too large to be a position or velocity on any pitch.
+    #[error("{command}: argument `{argument}` = {value} exceeds ±{limit}")]
+    TooLarge {
+        /// The operation.
+        command: &'static str,
+        /// The argument's name.
+        argument: &'static str,
+        /// The value given.
+        value: f64,
+        /// The largest magnitude accepted.
+        limit: f64,
+    },
     /// No player with this id in the world.
     #[error("no player with id {0}")]
     NoSuchPlayer(usize),

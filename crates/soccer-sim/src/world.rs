@@ -38,14 +38,31 @@ fn drand<R: Rng + ?Sized>(rng: &mut R, a: f64, b: f64) -> f64 {
 /// `polar(U(0, max), U(−π, π))`, the shape of every motion and kick noise. A zero maximum
 /// gives the zero vector without drawing (the server would draw an angle and multiply it
 /// by 0; the result is the same vector).
+///
+/// The uniform direction is drawn by rejection (a uniform point of the unit disc, scaled
+/// to length 1) rather than through `sin`/`cos` of a uniform angle: the same distribution,
+/// at a third of the cost.
 #[inline]
 fn polar_noise<R: Rng + ?Sized>(rng: &mut R, max: f64) -> Vec2 {
     if max == 0.0 {
         return Vec2::ZERO;
     }
     let r = drand(rng, 0.0, max);
-    let a = drand(rng, -PI, PI);
-    Vec2::polar(r, a)
+    uniform_direction(rng) * r
+}
+
+/// A uniformly distributed unit vector.
+#[inline]
+fn uniform_direction<R: Rng + ?Sized>(rng: &mut R) -> Vec2 {
+    loop {
+        let x = 2.0 * rng.random::<f64>() - 1.0;
+        let y = 2.0 * rng.random::<f64>() - 1.0;
+        let s = x * x + y * y;
+        if s <= 1.0 && s > 1e-12 {
+            let k = 1.0 / s.sqrt();
+            return Vec2::new(x * k, y * k);
+        }
+    }
 }
 
 /// A team side.
@@ -561,11 +578,12 @@ impl<R: Rng> World<R> {
         Ok(true)
     }
 
-    /// Trainer `(move (ball) x y 0 vx vy)`: sets the ball's position and velocity and clears
+    /// Trainer `(move (ball) x y 0 vx vy)` (values beyond ±[`MAX_TRAINER_VALUE`] are
+    /// refused): sets the ball's position and velocity and clears
     /// its pending acceleration (a kick already executed this cycle is lost). No collision
     /// check, as in the server.
     pub fn move_ball(&mut self, pos: Vec2, vel: Vec2) -> Result<(), CommandError> {
-        check_finite(
+        check_trainer(
             "move_ball",
             &[("x", pos.x), ("y", pos.y), ("vx", vel.x), ("vy", vel.y)],
         )?;
@@ -595,7 +613,7 @@ impl<R: Rng> World<R> {
             args.push(("vx", v.x));
             args.push(("vy", v.y));
         }
-        check_finite("move_player", &args)?;
+        check_trainer("move_player", &args)?;
         let p = self
             .players
             .get_mut(id.0)
@@ -617,7 +635,7 @@ impl<R: Rng> World<R> {
     /// body is given in degrees and clipped to [−180, 180]; the pending acceleration is
     /// cleared.
     pub fn set_player_state(&mut self, id: PlayerId, s: &PlayerState) -> Result<(), CommandError> {
-        check_finite(
+        check_trainer(
             "set_player_state",
             &[
                 ("x", s.pos.x),
@@ -804,6 +822,10 @@ impl<R: Rng> World<R> {
     }
 }
 
+/// Largest magnitude accepted for a position or velocity set by the trainer (m, m/cycle):
+/// far beyond any pitch, small enough that squares stay finite.
+pub const MAX_TRAINER_VALUE: f64 = 1.0e6;
+
 fn check_finite(command: &'static str, args: &[(&'static str, f64)]) -> Result<(), CommandError> {
     for &(argument, value) in args {
         if !value.is_finite() {
@@ -811,6 +833,21 @@ fn check_finite(command: &'static str, args: &[(&'static str, f64)]) -> Result<(
                 command,
                 argument,
                 value,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn check_trainer(command: &'static str, args: &[(&'static str, f64)]) -> Result<(), CommandError> {
+    check_finite(command, args)?;
+    for &(argument, value) in args {
+        if value.abs() > MAX_TRAINER_VALUE && argument != "body" {
+            return Err(CommandError::TooLarge {
+                command,
+                argument,
+                value,
+                limit: MAX_TRAINER_VALUE,
             });
         }
     }
@@ -922,6 +959,13 @@ fn nearest_post(pos: Vec2, size: f64) -> Circle {
 /// a post at the contact point and reflects the rest elastically. Returns the new position
 /// (before decay); `vel` gets the new direction. Far from the goals this is `pos + vel`.
 fn goal_posts<R: Rng + ?Sized>(pos: &mut Vec2, vel: &mut Vec2, size: f64, rng: &mut R) -> Vec2 {
+    // Fast path: a step that stays clear of the posts' x band cannot touch a post (every
+    // test below needs a point within the grown post circle). The margin covers rounding.
+    let band = PITCH_LENGTH * 0.5 - GOAL_POST_RADIUS - (GOAL_POST_RADIUS + size) - 1e-6;
+    let end = *pos + *vel;
+    if pos.x.abs() < band && end.x.abs() < band {
+        return end;
+    }
     // Bounded loops: the server's are unbounded, but each pass moves the object out.
     const MAX_PASSES: usize = 32;
     let mut post = nearest_post(*pos, size);
@@ -1073,5 +1117,296 @@ fn update_stamina(p: &mut Player, sp: &ServerParams, pt: &PlayerType) {
     p.stamina = (s + inc).min(sp.stamina_max);
     if sp.stamina_capacity >= 0.0 {
         p.capacity = (p.capacity - inc).max(0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg;
+
+    fn quiet() -> World<Pcg64Mcg> {
+        World::new(ServerParams::noiseless(), Pcg64Mcg::seed_from_u64(1)).unwrap()
+    }
+
+    #[test]
+    fn bad_command_values_are_rejected_and_leave_state_alone() {
+        let mut w = quiet();
+        let id = w
+            .add_player(Side::Left, 1, Vec2::new(0.0, 0.0), 0.0)
+            .unwrap();
+        let before = w.player(id).unwrap().clone();
+        for r in [
+            w.dash(id, f64::NAN, 0.0),
+            w.dash(id, 100.0, f64::INFINITY),
+            w.turn(id, f64::NEG_INFINITY),
+            w.kick(id, f64::NAN, 0.0).map(|_| ()),
+            w.move_ball(Vec2::new(f64::NAN, 0.0), Vec2::ZERO),
+            w.move_player(id, Vec2::new(0.0, 1.0), Some(f64::NAN), None),
+        ] {
+            assert!(matches!(r, Err(CommandError::NonFinite { .. })), "{r:?}");
+        }
+        assert_eq!(w.player(id).unwrap(), &before);
+        assert!(
+            !w.player(id).unwrap().acted(),
+            "a refused command is not the cycle's command"
+        );
+        assert_eq!(
+            w.dash(PlayerId(9), 1.0, 0.0),
+            Err(CommandError::NoSuchPlayer(9))
+        );
+        assert!(matches!(
+            w.add_player(Side::Left, 1, Vec2::ZERO, 0.0),
+            Err(CommandError::DuplicatePlayer { .. })
+        ));
+        assert_eq!(
+            w.add_player(Side::Right, 12, Vec2::ZERO, 0.0),
+            Err(CommandError::BadUniformNumber(12))
+        );
+    }
+
+    #[test]
+    fn one_main_command_per_cycle() {
+        let mut w = quiet();
+        let id = w.add_player(Side::Left, 1, Vec2::ZERO, 0.0).unwrap();
+        w.dash(id, 100.0, 0.0).unwrap();
+        assert_eq!(w.turn(id, 90.0), Err(CommandError::AlreadyActed(0)));
+        w.step();
+        assert_eq!(
+            w.player(id).unwrap().last_command(),
+            Some(CommandKind::Dash)
+        );
+        assert!(
+            (w.player(id).unwrap().body()).abs() < 1e-12,
+            "the ignored turn did nothing"
+        );
+        w.turn(id, 90.0).unwrap();
+        w.step();
+        assert_eq!(
+            w.player(id).unwrap().last_command(),
+            Some(CommandKind::Turn)
+        );
+        w.step();
+        assert_eq!(w.player(id).unwrap().last_command(), None);
+    }
+
+    /// (power, dir) → (expected acceleration along x, along y, stamina after the dash).
+    #[test]
+    fn dash_clamps_rounds_and_rates_like_the_server() {
+        let cases: &[(f64, f64, f64, f64, f64)] = &[
+            (100.0, 0.0, 0.6, 0.0, 7900.0),
+            (150.0, 0.0, 0.6, 0.0, 7900.0),     // power clipped to 100
+            (-100.0, 0.0, -0.6, 0.0, 7800.0),   // back dash, full rate, double cost
+            (100.0, 180.0, -0.36, 0.0, 7900.0), // back_dash_rate 0.6
+            (100.0, 90.0, 0.0, 0.24, 7900.0),   // side_dash_rate 0.4
+            (100.0, 20.0, 0.6, 0.0, 7900.0),    // rounded to 0
+            (100.0, 22.5, 0.6, 0.0, 7900.0),    // 0.5 rounds to even: 0
+            (100.0, 67.5, 0.0, 0.24, 7900.0),   // 1.5 rounds to even: 90
+            (100.0, 400.0, -0.36, 0.0, 7900.0), // clipped to 180
+        ];
+        for &(power, dir, ax, ay, stamina) in cases {
+            let mut w = quiet();
+            let id = w
+                .add_player(Side::Left, 1, Vec2::new(0.0, 5.0), 0.0)
+                .unwrap();
+            w.dash(id, power, dir).unwrap();
+            let p = w.player(id).unwrap();
+            let a = p.pending_accel();
+            assert!(
+                (a.x - ax).abs() < 1e-9 && (a.y - ay).abs() < 1e-9,
+                "{power} {dir}: {a:?}"
+            );
+            assert!(
+                (p.stamina() - stamina).abs() < 1e-9,
+                "{power} {dir}: {}",
+                p.stamina()
+            );
+        }
+    }
+
+    #[test]
+    fn dash_overdraw_delivers_only_what_stamina_allows() {
+        let mut w = quiet();
+        let id = w
+            .add_player(Side::Left, 1, Vec2::new(0.0, 5.0), 0.0)
+            .unwrap();
+        let s = PlayerState {
+            pos: Vec2::new(0.0, 5.0),
+            vel: Vec2::ZERO,
+            body_deg: 0.0,
+            stamina: 10.0,
+            effort: 1.0,
+            recovery: 1.0,
+            capacity: 1000.0,
+        };
+        w.set_player_state(id, &s).unwrap();
+        w.dash(id, 100.0, 0.0).unwrap();
+        let p = w.player(id).unwrap();
+        assert_eq!(p.stamina(), 0.0);
+        assert!((p.pending_accel().x - 60.0 * 0.006).abs() < 1e-12); // 10 + 50 extra
+        w.step();
+        assert!((w.player(id).unwrap().stamina() - 45.0 * 0.998).abs() < 1e-9);
+    }
+
+    #[test]
+    fn turn_slows_with_speed_and_is_clipped() {
+        for (speed, moment, expected) in [
+            (0.0, 90.0, 90.0),
+            (0.0, 300.0, 180.0),
+            (0.24, 180.0, 81.818_181_818),
+            (0.4, 180.0, 60.0),
+            (1.0, 180.0, 30.0),
+        ] {
+            let mut w = quiet();
+            let id = w
+                .add_player(Side::Left, 1, Vec2::new(0.0, 5.0), 0.0)
+                .unwrap();
+            w.move_player(id, Vec2::new(0.0, 5.0), None, Some(Vec2::new(speed, 0.0)))
+                .unwrap();
+            w.turn(id, moment).unwrap();
+            w.step();
+            let p = w.player(id).unwrap();
+            assert!(
+                (p.body_deg() - expected).abs() < 1e-6,
+                "{speed} {moment}: {}",
+                p.body_deg()
+            );
+            assert!(
+                p.vel().y.abs() < 1e-15,
+                "turning never rotates the velocity"
+            );
+        }
+    }
+
+    #[test]
+    fn kick_out_of_reach_has_no_effect_but_counts() {
+        let mut w = quiet();
+        let id = w
+            .add_player(Side::Left, 1, Vec2::new(-10.0, 0.0), 0.0)
+            .unwrap();
+        w.move_ball(Vec2::new(-10.0 + 1.09, 0.0), Vec2::ZERO)
+            .unwrap();
+        assert_eq!(w.kick(id, 100.0, 0.0), Ok(false));
+        assert!(w.player(id).unwrap().acted());
+        w.step();
+        assert_eq!(w.ball().pos(), Vec2::new(-10.0 + 1.09, 0.0));
+    }
+
+    #[test]
+    fn ball_speed_cap_only_with_acceleration() {
+        let mut w = quiet();
+        let id = w
+            .add_player(Side::Left, 1, Vec2::new(0.0, 10.0), 0.0)
+            .unwrap();
+        w.move_ball(Vec2::new(0.0, 0.0), Vec2::new(3.5, 0.0))
+            .unwrap();
+        w.step();
+        assert!((w.ball().pos().x - 3.5).abs() < 1e-12, "no kick: no cap");
+        // A tiny kick makes the cap bind: |v + a| <= 3.0.
+        w.move_ball(Vec2::new(0.5, 10.0), Vec2::new(3.5, 0.0))
+            .unwrap();
+        w.kick(id, 1.0, 0.0).unwrap();
+        w.step();
+        assert!(
+            (w.ball().pos().x - 3.5).abs() < 1e-12,
+            "capped at 3.0: {:?}",
+            w.ball().pos()
+        );
+        assert!((w.ball().vel().x - 3.0 * 0.94).abs() < 1e-12);
+    }
+
+    #[test]
+    fn moving_a_player_onto_the_ball_separates_them_at_once() {
+        let mut w = quiet();
+        let id = w
+            .add_player(Side::Left, 1, Vec2::new(-20.0, 0.0), 0.0)
+            .unwrap();
+        w.move_ball(Vec2::new(0.0, 0.0), Vec2::ZERO).unwrap();
+        w.move_player(id, Vec2::new(0.1, 0.0), None, Some(Vec2::new(0.5, 0.0)))
+            .unwrap();
+        let d = w.ball().pos().distance(w.player(id).unwrap().pos());
+        assert!(d >= 0.385, "separated: {d}");
+        assert!(
+            (w.player(id).unwrap().vel().x + 0.05).abs() < 1e-12,
+            "velocity x -0.1"
+        );
+        assert!(w.player(id).unwrap().collided_with_ball());
+    }
+
+    #[test]
+    fn coincident_players_separate_in_some_direction() {
+        let mut w = quiet();
+        let a = w
+            .add_player(Side::Left, 1, Vec2::new(5.0, 5.0), 0.0)
+            .unwrap();
+        let b = w
+            .add_player(Side::Right, 1, Vec2::new(-5.0, 5.0), 0.0)
+            .unwrap();
+        w.move_player(b, Vec2::new(5.0, 5.0), None, None).unwrap();
+        let d = w
+            .player(a)
+            .unwrap()
+            .pos()
+            .distance(w.player(b).unwrap().pos());
+        assert!(d >= 0.6, "{d}");
+    }
+
+    #[test]
+    fn ball_bounces_off_a_goal_post() {
+        let mut w = quiet();
+        // Rolling straight at the post centre (52.44, 7.07) from the left.
+        w.move_ball(Vec2::new(51.0, 7.07), Vec2::new(2.0, 0.0))
+            .unwrap();
+        w.step();
+        let b = w.ball();
+        assert!(
+            b.pos().x < 52.44 - 0.06 - 0.085 + 1e-9,
+            "stopped at the post: {:?}",
+            b.pos()
+        );
+        assert!(b.vel().x < 0.0, "reflected: {:?}", b.vel());
+        assert!((b.vel().r() - 2.0 * 0.94).abs() < 1e-9, "elastic");
+    }
+
+    #[test]
+    fn stamina_capacity_limits_recovery() {
+        let params = ServerParams {
+            stamina_capacity: 100.0,
+            ..ServerParams::noiseless()
+        };
+        let mut w = World::new(params, Pcg64Mcg::seed_from_u64(3)).unwrap();
+        let id = w
+            .add_player(Side::Left, 1, Vec2::new(0.0, 5.0), 0.0)
+            .unwrap();
+        for _ in 0..5 {
+            w.dash(id, 100.0, 0.0).unwrap();
+            w.step();
+        }
+        let p = w.player(id).unwrap();
+        // 5 dashes cost 500; 45 recovered per cycle until the 100 of capacity ran out.
+        assert!(
+            (p.stamina() - (8000.0 - 500.0 + 100.0)).abs() < 1e-9,
+            "{}",
+            p.stamina()
+        );
+        assert_eq!(p.capacity(), 0.0);
+        w.recover();
+        assert_eq!(w.player(id).unwrap().capacity(), 100.0);
+        assert_eq!(w.player(id).unwrap().stamina(), 8000.0);
+    }
+
+    #[test]
+    fn noise_moves_a_rolling_ball_and_only_then() {
+        let mut w = World::new(ServerParams::default(), Pcg64Mcg::seed_from_u64(5)).unwrap();
+        w.move_ball(Vec2::new(0.0, 0.0), Vec2::ZERO).unwrap();
+        w.step();
+        assert_eq!(w.ball().pos(), Vec2::ZERO, "a still ball gets no noise");
+        w.move_ball(Vec2::new(0.0, 0.0), Vec2::new(2.0, 0.0))
+            .unwrap();
+        w.step();
+        let p = w.ball().pos();
+        assert!(p != Vec2::new(2.0, 0.0));
+        assert!(p.distance(Vec2::new(2.0, 0.0)) <= 0.05 * 2.0 + 1e-12);
     }
 }
