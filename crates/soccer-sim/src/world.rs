@@ -765,7 +765,7 @@ impl<R: Rng> World<R> {
             let mut found = false;
             for &i in &self.order {
                 let p = &mut self.players[i];
-                if (self.ball.pos - p.pos).r() < ball_r + player_r {
+                if overlap(self.ball.pos, p.pos, ball_r + player_r) {
                     let (pb, pp) =
                         collision_pos(self.ball.pos, p.pos, ball_r, player_r, &mut self.rng);
                     ball_sum += pb;
@@ -780,7 +780,7 @@ impl<R: Rng> World<R> {
                 for b in (a + 1)..self.order.len() {
                     let (ia, ib) = (self.order[a], self.order[b]);
                     let (pa, pb) = (self.players[ia].pos, self.players[ib].pos);
-                    if (pa - pb).r() < player_r + player_r {
+                    if overlap(pa, pb, player_r + player_r) {
                         let (na, nb) = collision_pos(pa, pb, player_r, player_r, &mut self.rng);
                         for (i, np) in [(ia, na), (ib, nb)] {
                             let p = &mut self.players[i];
@@ -854,6 +854,16 @@ fn check_trainer(command: &'static str, args: &[(&'static str, f64)]) -> Result<
     Ok(())
 }
 
+/// `|a − b| < reach`, the server's overlap test, with a cheap rejection of far pairs first.
+#[inline]
+fn overlap(a: Vec2, b: Vec2, reach: f64) -> bool {
+    let d = a - b;
+    if d.x.abs() >= reach || d.y.abs() >= reach {
+        return false;
+    }
+    d.r() < reach
+}
+
 fn player_randp(sp: &ServerParams, side: Side) -> f64 {
     if sp.team_actuator_noise {
         sp.player_rand
@@ -908,14 +918,16 @@ fn inc<R: Rng + ?Sized>(
     rng: &mut R,
 ) {
     if !accel.is_zero() {
-        let a = accel.r();
-        if a > m.max_accel {
-            *accel *= m.max_accel / a;
+        // `|a| > max` tested on squares: the two tests can only disagree within an ulp of
+        // the cap, where the scale factor is 1 to within an ulp as well.
+        let a2 = accel.r2();
+        if a2 > m.max_accel * m.max_accel {
+            *accel *= m.max_accel / a2.sqrt();
         }
         *vel += *accel;
-        let s = vel.r();
-        if s > m.max_speed {
-            *vel *= m.max_speed / s;
+        let s2 = vel.r2();
+        if s2 > m.max_speed * m.max_speed {
+            *vel *= m.max_speed / s2.sqrt();
         }
     }
     if m.randp > 0.0 {
