@@ -1,0 +1,696 @@
+//! [`TileCoder`]: from an input point to the keys of its active tiles, and through an [`IndexTable`] to indices.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ConfigError, TileError};
+use crate::hash::{hash_words, multiplier, MAX_KEY_WORDS};
+use crate::table::{Batch, ClaimLog, IndexTable};
+
+/// The largest number of tilings a coder accepts.
+pub const MAX_TILINGS: u32 = 4096;
+
+/// Marks, in the output of a read-only lookup ([`TileCoder::lookup_into`]), a tile the table has never seen.
+///
+/// It is larger than any index, so a weight vector indexed with `get` treats it as "no weight".
+pub const UNSEEN: u32 = u32::MAX;
+
+/// How far tiling `t` is shifted along each dimension, in quanta of `1/tilings` of a tile.
+///
+/// Tiling `t` is displaced by `t · d_i / tilings` of a tile along dimension `i` (modulo one tile), in the
+/// negative direction as in tiles3: its tile boundaries sit at `x_i / width_i = m − t · d_i / tilings`.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Displacement {
+    /// `d = (1, 1, …, 1)`: every dimension of tiling `t` is offset by `t / tilings` of its width (Albus' CMAC, and
+    /// the "each layer offset by 1/32 of the tile width" of a 32-layer CMAC). Generalisation is strongest along
+    /// the diagonal.
+    Uniform,
+    /// `d_j = 2j + 1` for the `j`-th continuous input *of each group* (1, 3, 5, …), as in Sutton's tiles and
+    /// Sutton & Barto §9.5.4 (Miller & Glanz 1996). Best with `tilings` a power of two and at least 4 × the
+    /// number of dimensions of a group.
+    OddIntegers,
+    /// One entry per continuous input, in quanta; reduced modulo `tilings`. Choose entries coprime to `tilings`
+    /// so that each dimension sees `tilings` distinct offsets.
+    Explicit(Vec<i32>),
+}
+
+/// One set of `tilings` tilings over some of the inputs.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Group {
+    /// Positions of the continuous inputs tiled jointly, in the order their offsets are assigned.
+    pub continuous: Vec<u32>,
+    /// Positions of the integer inputs carried in this group's keys (no generalisation across their values).
+    pub ints: Vec<u32>,
+}
+
+impl Group {
+    /// A group over the given continuous and integer inputs.
+    #[must_use]
+    pub fn new(continuous: &[u32], ints: &[u32]) -> Self {
+        Self { continuous: continuous.to_vec(), ints: ints.to_vec() }
+    }
+}
+
+/// Which inputs are tiled together. Each group contributes `tilings` active tiles.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Layout {
+    /// One group over every continuous and integer input (a joint CMAC).
+    Joint,
+    /// One group per continuous input, each carrying every integer input (Stone, Sutton & Kuhlmann's "1-D
+    /// CMACs"). With no continuous input, one group of the integers.
+    PerVariable,
+    /// Any list of groups.
+    Groups(Vec<Group>),
+}
+
+/// The saved and validated description of a coder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct CoderConfig {
+    widths: Vec<f64>,
+    tilings: u32,
+    displacement: Displacement,
+    wrap: Vec<Option<u32>>,
+    ints: u32,
+    layout: Layout,
+}
+
+/// Sets up a [`TileCoder`]: start from [`TileCoder::builder`], finish with [`build`](Self::build).
+#[derive(Clone, Debug)]
+#[must_use]
+pub struct TileCoderBuilder {
+    config: CoderConfig,
+    bad_wrap: Option<usize>,
+}
+
+impl TileCoderBuilder {
+    /// The displacement vector (default [`Displacement::Uniform`]).
+    pub fn displacement(mut self, displacement: Displacement) -> Self {
+        self.config.displacement = displacement;
+        self
+    }
+
+    /// Wraps continuous input `input` with a period of `period_tiles` tiles (so of `period_tiles × width` in
+    /// input units): tile coordinates are reduced with a floor modulo, so `x` and `x + period` share every tile
+    /// and the tile straddling the seam is one tile. For an angle in degrees with 20° tiles, `wrap(i, 18)`.
+    pub fn wrap(mut self, input: usize, period_tiles: u32) -> Self {
+        match self.config.wrap.get_mut(input) {
+            Some(w) => *w = Some(period_tiles),
+            None => self.bad_wrap = Some(input),
+        }
+        self
+    }
+
+    /// Number of integer inputs (default 0), passed to [`TileCoder::encode_with_ints`].
+    pub fn ints(mut self, count: u32) -> Self {
+        self.config.ints = count;
+        self
+    }
+
+    /// The layout (default [`Layout::Joint`]).
+    pub fn layout(mut self, layout: Layout) -> Self {
+        self.config.layout = layout;
+        self
+    }
+
+    /// Checks the configuration and builds the coder.
+    ///
+    /// # Errors
+    /// A [`ConfigError`] naming the first problem found.
+    pub fn build(self) -> Result<TileCoder, ConfigError> {
+        if let Some(index) = self.bad_wrap {
+            return Err(ConfigError::BadWrap { index });
+        }
+        TileCoder::try_from(self.config)
+    }
+}
+
+#[derive(Clone, Debug)]
+struct GroupPlan {
+    dims: Vec<u32>,
+    ints: Vec<u32>,
+    group_word: Option<u32>,
+    /// `tilings × dims.len()` offsets in quanta, each in `0..tilings`.
+    offsets: Vec<u32>,
+}
+
+/// A tile coder (CMAC): maps a point to one tile per tiling and group, and tiles to indices through an
+/// [`IndexTable`].
+///
+/// # Coding
+/// Continuous input `x_i` is divided by its tile width and quantised to `q_i = floor(tilings · x_i / width_i)`.
+/// In tiling `t` its tile coordinate is `c_i = floor((q_i + (t · d_i mod tilings)) / tilings)` (reduced with a
+/// floor modulo when the input wraps), with `d` the [`Displacement`]. The key of the tile is
+///
+/// `[t, g, c_0, …, c_{k−1}, n_0, …, n_{m−1}, 0, …]`
+///
+/// with `g` the group number (present only when the layout has more than one group), the group's coordinates,
+/// its integer inputs `n`, and zeros up to [`key_width`](Self::key_width) words. Floor, not truncation, is used,
+/// so negative inputs are tiled like positive ones.
+///
+/// # Compatibility with tiles3
+/// [`TileCoder::tiles3`] (unit widths, [`Displacement::OddIntegers`], one group, tiling number first) gives the
+/// same keys as Sutton's tiles3 up to a relabelling within each tiling, so with a dense [`IndexTable`] the
+/// indices equal those of tiles3's `IHT` (and of the crates.io `tilecoding` 0.3.0 `IHT`, checked by a
+/// differential test) for any sequence of inputs, as long as the `IHT` is not full. That crate truncates instead
+/// of flooring, so for negative inputs it differs from tiles3 and from this crate: it merges the tiles on both
+/// sides of 0.
+///
+/// # Example
+/// ```
+/// use tilecoding::{IndexTable, TileCoder};
+/// let coder = TileCoder::new(&[0.5, 0.5], 8)?;      // tile width per dimension, number of tilings
+/// let mut table = IndexTable::with_capacity(4096);
+/// let mut active = Vec::new();
+/// coder.encode(&[3.2, -1.0], &mut table, &mut active)?;
+/// assert_eq!(active, [0, 1, 2, 3, 4, 5, 6, 7]);     // dense indices, in first-seen order
+/// coder.encode(&[3.21, -1.0], &mut table, &mut active)?;
+/// assert_eq!(active.len(), 8);
+/// assert!(active.iter().filter(|&&i| i < 8).count() >= 6);  // a close point shares most tiles
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(try_from = "CoderConfig", into = "CoderConfig")]
+pub struct TileCoder {
+    config: CoderConfig,
+    /// `tilings / width_i`.
+    scale: Vec<f64>,
+    /// Scaled inputs must satisfy `|x · scale| < limit`.
+    limit: f64,
+    /// `log2(tilings)` when it is a power of two.
+    shift: Option<u32>,
+    plans: Vec<GroupPlan>,
+    key_width: usize,
+}
+
+/// # Construction
+impl TileCoder {
+    /// A joint coder over `widths.len()` continuous inputs with [`Displacement::Uniform`], no wrap and no integer
+    /// inputs. Use [`builder`](Self::builder) for anything else.
+    ///
+    /// # Errors
+    /// [`ConfigError::BadWidth`], [`ConfigError::Tilings`], [`ConfigError::NoInputs`], [`ConfigError::KeyTooWide`].
+    pub fn new(widths: &[f64], tilings: u32) -> Result<Self, ConfigError> {
+        Self::builder(widths, tilings).build()
+    }
+
+    /// Starts a coder over `widths.len()` continuous inputs, tile width `widths[i]` for input `i` (in the input's
+    /// units), with `tilings` tilings per group.
+    pub fn builder(widths: &[f64], tilings: u32) -> TileCoderBuilder {
+        TileCoderBuilder {
+            config: CoderConfig {
+                widths: widths.to_vec(),
+                tilings,
+                displacement: Displacement::Uniform,
+                wrap: vec![None; widths.len()],
+                ints: 0,
+                layout: Layout::Joint,
+            },
+            bad_wrap: None,
+        }
+    }
+
+    /// A coder that reproduces tiles3's `tiles(iht, tilings, floats, ints)`: `dims` continuous inputs already
+    /// scaled to unit tiles, `ints` integer inputs, [`Displacement::OddIntegers`], one joint group. For
+    /// `tileswrap`, use `builder(&vec![1.0; dims], tilings).displacement(Displacement::OddIntegers)` with
+    /// [`wrap`](TileCoderBuilder::wrap) and [`ints`](TileCoderBuilder::ints).
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn tiles3(dims: usize, tilings: u32, ints: u32) -> Result<Self, ConfigError> {
+        Self::builder(&vec![1.0; dims], tilings)
+            .displacement(Displacement::OddIntegers)
+            .ints(ints)
+            .build()
+    }
+}
+
+impl TryFrom<CoderConfig> for TileCoder {
+    type Error = ConfigError;
+
+    fn try_from(config: CoderConfig) -> Result<Self, ConfigError> {
+        let dims = config.widths.len();
+        let n = config.tilings;
+        if dims == 0 && config.ints == 0 {
+            return Err(ConfigError::NoInputs);
+        }
+        if n == 0 || n > MAX_TILINGS {
+            return Err(ConfigError::Tilings { tilings: n, max: MAX_TILINGS });
+        }
+        let mut scale = Vec::with_capacity(dims);
+        for (index, &w) in config.widths.iter().enumerate() {
+            let s = f64::from(n) / w;
+            if !(w.is_finite() && w > 0.0 && s.is_finite()) {
+                return Err(ConfigError::BadWidth { index });
+            }
+            scale.push(s);
+        }
+        if config.wrap.len() != dims {
+            return Err(ConfigError::BadWrap { index: dims });
+        }
+        for (index, w) in config.wrap.iter().enumerate() {
+            if matches!(w, Some(p) if *p == 0 || *p > i32::MAX as u32) {
+                return Err(ConfigError::BadWrap { index });
+            }
+        }
+        if let Displacement::Explicit(d) = &config.displacement {
+            if d.len() != dims {
+                return Err(ConfigError::DisplacementLength { expected: dims, found: d.len() });
+            }
+        }
+        let all_ints: Vec<u32> = (0..config.ints).collect();
+        let groups = match &config.layout {
+            Layout::Joint => vec![Group { continuous: (0..dims as u32).collect(), ints: all_ints }],
+            Layout::PerVariable if dims == 0 => vec![Group { continuous: Vec::new(), ints: all_ints }],
+            Layout::PerVariable => (0..dims as u32)
+                .map(|i| Group { continuous: vec![i], ints: all_ints.clone() })
+                .collect(),
+            Layout::Groups(g) => g.clone(),
+        };
+        if groups.is_empty() {
+            return Err(ConfigError::BadGroup { group: 0 });
+        }
+        let multi = groups.len() > 1;
+        let mut key_width = 0;
+        let mut plans = Vec::with_capacity(groups.len());
+        for (gi, g) in groups.iter().enumerate() {
+            let bad = ConfigError::BadGroup { group: gi };
+            if g.continuous.is_empty() && g.ints.is_empty() {
+                return Err(bad);
+            }
+            if g.continuous.iter().any(|&i| i as usize >= dims) || g.ints.iter().any(|&i| i >= config.ints) {
+                return Err(bad);
+            }
+            let mut c = g.continuous.clone();
+            c.sort_unstable();
+            c.dedup();
+            let mut k = g.ints.clone();
+            k.sort_unstable();
+            k.dedup();
+            if c.len() != g.continuous.len() || k.len() != g.ints.len() {
+                return Err(bad);
+            }
+            let width = 1 + usize::from(multi) + g.continuous.len() + g.ints.len();
+            if width > MAX_KEY_WORDS {
+                return Err(ConfigError::KeyTooWide { group: gi, width, max: MAX_KEY_WORDS });
+            }
+            key_width = key_width.max(width);
+            let nd = g.continuous.len();
+            let mut offsets = Vec::with_capacity(n as usize * nd);
+            for t in 0..i64::from(n) {
+                for (j, &i) in g.continuous.iter().enumerate() {
+                    let d = match &config.displacement {
+                        Displacement::Uniform => 1,
+                        Displacement::OddIntegers => 2 * j as i64 + 1,
+                        Displacement::Explicit(d) => i64::from(d[i as usize]),
+                    };
+                    offsets.push((t * d).rem_euclid(i64::from(n)) as u32);
+                }
+            }
+            plans.push(GroupPlan {
+                dims: g.continuous.clone(),
+                ints: g.ints.clone(),
+                group_word: multi.then_some(gi as u32),
+                offsets,
+            });
+        }
+        Ok(Self {
+            limit: f64::from(n) * f64::from(1u32 << 30),
+            shift: n.is_power_of_two().then(|| n.trailing_zeros()),
+            config,
+            scale,
+            plans,
+            key_width,
+        })
+    }
+}
+
+impl From<TileCoder> for CoderConfig {
+    fn from(c: TileCoder) -> Self {
+        c.config
+    }
+}
+
+/// # Properties
+impl TileCoder {
+    /// Number of continuous inputs.
+    #[must_use]
+    pub fn dims(&self) -> usize {
+        self.scale.len()
+    }
+
+    /// Number of integer inputs.
+    #[must_use]
+    pub fn num_ints(&self) -> usize {
+        self.config.ints as usize
+    }
+
+    /// Tilings per group.
+    #[must_use]
+    pub fn tilings(&self) -> u32 {
+        self.config.tilings
+    }
+
+    /// Number of groups of the layout.
+    #[must_use]
+    pub fn groups(&self) -> usize {
+        self.plans.len()
+    }
+
+    /// Active tiles per input: `tilings × groups`. Group `g`'s tiles are entries `g · tilings .. (g + 1) · tilings`
+    /// of every output, in tiling order.
+    #[must_use]
+    pub fn num_active(&self) -> usize {
+        self.config.tilings as usize * self.plans.len()
+    }
+
+    /// Words per key.
+    #[must_use]
+    pub fn key_width(&self) -> usize {
+        self.key_width
+    }
+
+    /// Tile widths, one per continuous input.
+    #[must_use]
+    pub fn widths(&self) -> &[f64] {
+        &self.config.widths
+    }
+
+    /// Wrap periods in tiles, one per continuous input.
+    #[must_use]
+    pub fn wraps(&self) -> &[Option<u32>] {
+        &self.config.wrap
+    }
+
+    /// The displacement vector.
+    #[must_use]
+    pub fn displacement(&self) -> &Displacement {
+        &self.config.displacement
+    }
+
+    /// The layout as configured.
+    #[must_use]
+    pub fn layout(&self) -> &Layout {
+        &self.config.layout
+    }
+}
+
+/// # Encoding
+impl TileCoder {
+    /// Clears `out` and fills it with the [`num_active`](Self::num_active) indices of the tiles of `input`,
+    /// inserting new tiles in `table`. For a coder without integer inputs.
+    ///
+    /// # Errors
+    /// As [`encode_into`](Self::encode_into).
+    pub fn encode(&self, input: &[f64], table: &mut IndexTable, out: &mut Vec<u32>) -> Result<(), TileError> {
+        self.encode_with_ints(input, &[], table, out)
+    }
+
+    /// As [`encode`](Self::encode), with integer inputs.
+    ///
+    /// # Errors
+    /// As [`encode_into`](Self::encode_into).
+    pub fn encode_with_ints(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        table: &mut IndexTable,
+        out: &mut Vec<u32>,
+    ) -> Result<(), TileError> {
+        out.clear();
+        out.resize(self.num_active(), 0);
+        let r = self.encode_into(input, ints, table, out);
+        if r.is_err() {
+            out.clear();
+        }
+        r
+    }
+
+    /// Writes the indices of the tiles of `input` (continuous values) and `ints` (integer values) into `out`,
+    /// which must have [`num_active`](Self::num_active) entries, inserting new tiles in `table`. Allocation-free
+    /// once the table has room.
+    ///
+    /// A call inserts all of its new tiles or none: on error the table holds the same keys as before.
+    ///
+    /// # Errors
+    /// [`TileError::NonFinite`] or [`TileError::OutOfRange`] for a bad input value (the first one),
+    /// [`TileError::DimensionMismatch`] / [`TileError::IntCountMismatch`] / [`TileError::OutputLength`] for
+    /// slices of the wrong length, [`TileError::KeyWidthMismatch`] for a table used with another key width,
+    /// [`TileError::TableFull`] / [`TileError::HashCollision`] when the table refuses a new tile.
+    pub fn encode_into(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        table: &mut IndexTable,
+        out: &mut [u32],
+    ) -> Result<(), TileError> {
+        self.check_out(out.len())?;
+        let n = self.config.tilings as usize;
+        let mut misses = 0;
+        self.for_each_batch(input, ints, |g, b| {
+            misses += table.lookup_batch_mut(b, &mut out[g * n..(g + 1) * n])?;
+            Ok(())
+        })?;
+        if misses == 0 {
+            return Ok(());
+        }
+        table.reserve_new(misses)?;
+        let mut log = ClaimLog::default();
+        let r = self.for_each_batch(input, ints, |g, b| {
+            let out = &mut out[g * n..(g + 1) * n];
+            if out.contains(&UNSEEN) {
+                table.insert_batch(b, out, &mut log)?;
+            }
+            Ok(())
+        });
+        if r.is_err() {
+            table.rollback(&mut log);
+        }
+        r
+    }
+
+    /// Read-only lookup: writes the index of every tile of `input` into `out` (which must have
+    /// [`num_active`](Self::num_active) entries), or [`UNSEEN`] for a tile the table does not hold, and returns
+    /// the number of unseen tiles. The table is not changed (its lookup counter excepted).
+    ///
+    /// # Errors
+    /// As [`encode_into`](Self::encode_into), except the refusals.
+    pub fn lookup_into(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        table: &IndexTable,
+        out: &mut [u32],
+    ) -> Result<usize, TileError> {
+        self.check_out(out.len())?;
+        let n = self.config.tilings as usize;
+        let mut misses = 0;
+        self.for_each_batch(input, ints, |g, b| {
+            misses += table.lookup_batch(b, &mut out[g * n..(g + 1) * n])? as usize;
+            Ok(())
+        })?;
+        Ok(misses)
+    }
+
+    /// Read-only lookup into a vector of options (`None` for an unseen tile), like tiles3's `readonly=True`.
+    ///
+    /// # Errors
+    /// As [`lookup_into`](Self::lookup_into).
+    pub fn lookup(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        table: &IndexTable,
+        out: &mut Vec<Option<u32>>,
+    ) -> Result<(), TileError> {
+        let mut idx = vec![0; self.num_active()];
+        self.lookup_into(input, ints, table, &mut idx)?;
+        out.clear();
+        out.extend(idx.iter().map(|&i| (i != UNSEEN).then_some(i)));
+        Ok(())
+    }
+
+    /// The raw keys of the active tiles, without a table (tiles3's `tiles(None, …)`): clears `out` and appends
+    /// [`num_active`](Self::num_active) keys of [`key_width`](Self::key_width) words each.
+    ///
+    /// # Errors
+    /// As [`lookup_into`](Self::lookup_into).
+    pub fn keys(&self, input: &[f64], ints: &[i32], out: &mut Vec<i32>) -> Result<(), TileError> {
+        out.clear();
+        let n = self.config.tilings as usize;
+        let kw = self.key_width;
+        let mut key = [0u32; MAX_KEY_WORDS];
+        self.for_each_batch(input, ints, |_, b| {
+            for t in 0..n {
+                b.key(t, &mut key);
+                out.extend(key[..kw].iter().map(|&w| w as i32));
+            }
+            Ok(())
+        })
+    }
+
+    fn check_out(&self, found: usize) -> Result<(), TileError> {
+        let expected = self.num_active();
+        if found != expected {
+            return Err(TileError::OutputLength { expected, found });
+        }
+        Ok(())
+    }
+
+    /// Validates the input, then describes each group's keys as a [`Batch`] and hands it to `visit`.
+    #[inline]
+    fn for_each_batch(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        mut visit: impl FnMut(usize, &Batch<'_>) -> Result<(), TileError>,
+    ) -> Result<(), TileError> {
+        if input.len() != self.scale.len() {
+            return Err(TileError::DimensionMismatch { expected: self.scale.len(), found: input.len() });
+        }
+        if ints.len() != self.config.ints as usize {
+            return Err(TileError::IntCountMismatch { expected: self.config.ints as usize, found: ints.len() });
+        }
+        for (index, (&x, &s)) in input.iter().zip(&self.scale).enumerate() {
+            if !x.is_finite() {
+                return Err(TileError::NonFinite { index });
+            }
+            if !((x * s).abs() < self.limit) {
+                return Err(TileError::OutOfRange { index });
+            }
+        }
+        let n = i64::from(self.config.tilings);
+        let kw = self.key_width;
+        let mut base = [0u32; MAX_KEY_WORDS];
+        let mut thr = [0u32; MAX_KEY_WORDS];
+        let mut dw = [0u32; MAX_KEY_WORDS];
+        let mut dh = [0u64; MAX_KEY_WORDS];
+        for (g, plan) in self.plans.iter().enumerate() {
+            base[..kw].fill(0);
+            let mut first_dim = 1;
+            if let Some(gw) = plan.group_word {
+                base[1] = gw;
+                first_dim = 2;
+            }
+            let nd = plan.dims.len();
+            for (j, &d) in plan.dims.iter().enumerate() {
+                let d = d as usize;
+                let q = floor_i64(input[d] * self.scale[d]);
+                let (a, r) = match self.shift {
+                    Some(s) => (q >> s, q & (n - 1)),
+                    None => (q.div_euclid(n), q.rem_euclid(n)),
+                };
+                let (c, delta) = match self.config.wrap[d] {
+                    Some(p) => {
+                        let p = i64::from(p);
+                        let c = a.rem_euclid(p);
+                        (c, if c == p - 1 { 1 - p } else { 1 })
+                    }
+                    None => (a, 1),
+                };
+                base[first_dim + j] = c as i32 as u32;
+                thr[j] = (n - r) as u32;
+                dw[j] = delta as i32 as u32;
+                dh[j] = multiplier(first_dim + j).wrapping_mul(delta as u64);
+            }
+            for (k, &i) in plan.ints.iter().enumerate() {
+                base[first_dim + nd + k] = ints[i as usize] as u32;
+            }
+            let batch = Batch {
+                base: &base[..kw],
+                h_base: hash_words(base[..kw].iter().copied()),
+                first_dim,
+                nd,
+                offsets: &plan.offsets,
+                thr: &thr[..nd],
+                dw: &dw[..nd],
+                dh: &dh[..nd],
+            };
+            visit(g, &batch)?;
+        }
+        Ok(())
+    }
+}
+
+/// `floor(v)` for `|v| < 2^62`, without a libm call.
+#[inline(always)]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_matches_std() {
+        for v in [-2.5, -2.0, -1e-300, 0.0, -0.0, 0.5, 1.0, 7.999999, -7.0000001, 1e15 + 0.5] {
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+        }
+    }
+
+    #[test]
+    fn keys_follow_the_documented_formula() {
+        // 2 tilings, widths 1: q = floor(2x); c = floor((q + t·d mod 2) / 2).
+        let coder = TileCoder::builder(&[1.0, 1.0], 2).displacement(Displacement::OddIntegers).ints(1).build().unwrap();
+        let mut keys = Vec::new();
+        coder.keys(&[0.6, -0.2], &[9], &mut keys).unwrap();
+        // q = (1, -1); t = 0: c = (0, -1); t = 1: offsets (1, 3 mod 2 = 1): c = (1, 0).
+        assert_eq!(keys, [0, 0, -1, 9, 1, 1, 0, 9]);
+    }
+
+    #[test]
+    fn wrap_uses_floor_modulo() {
+        let coder = TileCoder::builder(&[1.0], 4).wrap(0, 3).build().unwrap();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        coder.keys(&[-0.1], &[], &mut a).unwrap();
+        coder.keys(&[2.9], &[], &mut b).unwrap();
+        assert_eq!(a, b);
+        assert!(a.chunks(2).all(|k| (0..3).contains(&k[1])));
+    }
+
+    #[test]
+    fn config_errors() {
+        use ConfigError as E;
+        assert_eq!(TileCoder::new(&[], 8).unwrap_err(), E::NoInputs);
+        assert_eq!(TileCoder::new(&[1.0, 0.0], 8).unwrap_err(), E::BadWidth { index: 1 });
+        assert_eq!(TileCoder::new(&[f64::NAN], 8).unwrap_err(), E::BadWidth { index: 0 });
+        assert_eq!(TileCoder::new(&[1e-320], 8).unwrap_err(), E::BadWidth { index: 0 });
+        assert_eq!(TileCoder::new(&[1.0], 0).unwrap_err(), E::Tilings { tilings: 0, max: MAX_TILINGS });
+        assert_eq!(TileCoder::builder(&[1.0], 8).wrap(1, 4).build().unwrap_err(), E::BadWrap { index: 1 });
+        assert_eq!(TileCoder::builder(&[1.0], 8).wrap(0, 0).build().unwrap_err(), E::BadWrap { index: 0 });
+        assert_eq!(
+            TileCoder::builder(&[1.0], 8).displacement(Displacement::Explicit(vec![1, 3])).build().unwrap_err(),
+            E::DisplacementLength { expected: 1, found: 2 }
+        );
+        let groups = |g: Vec<Group>| TileCoder::builder(&[1.0, 1.0], 8).ints(1).layout(Layout::Groups(g)).build();
+        assert_eq!(groups(vec![]).unwrap_err(), E::BadGroup { group: 0 });
+        assert_eq!(groups(vec![Group::new(&[0], &[]), Group::new(&[2], &[])]).unwrap_err(), E::BadGroup { group: 1 });
+        assert_eq!(groups(vec![Group::new(&[0, 0], &[])]).unwrap_err(), E::BadGroup { group: 0 });
+        assert_eq!(groups(vec![Group::new(&[], &[1])]).unwrap_err(), E::BadGroup { group: 0 });
+        assert!(groups(vec![Group::new(&[], &[0]), Group::new(&[1, 0], &[0])]).is_ok());
+        assert!(matches!(TileCoder::new(&[1.0; 40], 8).unwrap_err(), E::KeyTooWide { .. }));
+    }
+
+    #[test]
+    fn input_errors_never_panic() {
+        let coder = TileCoder::builder(&[1.0, 2.0], 8).ints(1).build().unwrap();
+        let mut t = IndexTable::growable();
+        let mut out = Vec::new();
+        let e = |x: &[f64], i: &[i32], t: &mut IndexTable, o: &mut Vec<u32>| coder.encode_with_ints(x, i, t, o);
+        assert_eq!(e(&[1.0, f64::NAN], &[0], &mut t, &mut out), Err(TileError::NonFinite { index: 1 }));
+        assert_eq!(e(&[f64::INFINITY, f64::NAN], &[0], &mut t, &mut out), Err(TileError::NonFinite { index: 0 }));
+        assert_eq!(e(&[1e300, 0.0], &[0], &mut t, &mut out), Err(TileError::OutOfRange { index: 0 }));
+        assert_eq!(e(&[1.0], &[0], &mut t, &mut out), Err(TileError::DimensionMismatch { expected: 2, found: 1 }));
+        assert_eq!(e(&[1.0, 1.0], &[], &mut t, &mut out), Err(TileError::IntCountMismatch { expected: 1, found: 0 }));
+        assert_eq!(
+            coder.encode_into(&[1.0, 1.0], &[0], &mut t, &mut [0; 3]),
+            Err(TileError::OutputLength { expected: 8, found: 3 })
+        );
+        assert!(t.is_empty());
+        assert_eq!(e(&[-1e8, 1e8], &[i32::MIN], &mut t, &mut out), Ok(()));
+    }
+}

@@ -1,0 +1,1071 @@
+//! [`IndexTable`]: maps the exact key of a tile to a weight index, and never lets two keys share one.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ConfigError, TileError};
+use crate::hash::{
+    hash_words, multiplier, unh_hash_words, unh_random_table, MAX_KEY_WORDS, UNH_INCREMENT,
+};
+
+/// Slot marker of an empty slot of the exact table.
+const EMPTY: u32 = u32::MAX;
+/// Most keys an exact table can hold (indices `0..MAX_KEYS`; `u32::MAX` marks "empty").
+pub const MAX_KEYS: u32 = u32::MAX - 1;
+/// Log2 of the number of slots of a new exact table.
+const MIN_BITS: u32 = 4;
+/// Version of the saved format.
+const FORMAT: u32 = 1;
+
+/// How many keys an exact table may hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Capacity {
+    /// No limit but memory (and [`MAX_KEYS`]): the table and the weights grow as new tiles are seen.
+    Grow,
+    /// At most this many keys. A call that would add a key beyond it fails with [`TileError::TableFull`] and adds
+    /// none: nothing is ever merged or hashed modulo the size.
+    Fixed(u32),
+}
+
+/// What a hashed ([`Scheme::Unh`]) table does when a new key's slot holds another key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum OnCollision {
+    /// Return [`TileError::HashCollision`]: a key lives in its home slot or not at all.
+    Refuse,
+    /// Probe on with Sutton's odd step `1 + 2 · h'` (`h'` = the UNH hash modulo `(2^31 − 1) / 4`), comparing full
+    /// keys, until the key or a free slot is found; [`TileError::TableFull`] after `memory_size` probes. With a
+    /// power-of-two `memory_size` the step visits every slot.
+    Probe,
+}
+
+/// Configuration of a Miller–Glanz / UNH hashed table (tiles v2's `collision_table`, with full keys).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct UnhConfig {
+    /// Number of slots, which is also the number of weights: indices are in `0..memory_size`. Default `1 << 20`
+    /// (keepaway's `RL_MEMORY_SIZE`).
+    pub memory_size: u32,
+    /// Seed of the random table ([`unh_random_table`](crate::hash::unh_random_table)). Default 0.
+    pub seed: u64,
+    /// Policy for a new key whose slot is taken. Default [`OnCollision::Probe`].
+    pub on_collision: OnCollision,
+}
+
+impl Default for UnhConfig {
+    fn default() -> Self {
+        Self { memory_size: 1 << 20, seed: 0, on_collision: OnCollision::Probe }
+    }
+}
+
+/// How an [`IndexTable`] turns keys into indices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Scheme {
+    /// Exact, dense: a new key gets the next index (0, 1, 2, … in first-seen order), like tiles3's `IHT`.
+    Dense(Capacity),
+    /// Miller–Glanz / UNH hashing: the index is the key's slot in a table of `memory_size` slots, as in Sutton's
+    /// tiles v2 and keepaway, but full keys are stored and compared, so a collision is detected and handled by
+    /// the [`OnCollision`] policy instead of silently sharing a weight.
+    Unh(UnhConfig),
+}
+
+/// Counters of an [`IndexTable`], the analogue of tiles v2's `calls` / `collisions`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TableStats {
+    /// Keys stored.
+    pub keys: u32,
+    /// Most keys the table may hold (`None` for [`Capacity::Grow`]).
+    pub capacity: Option<u32>,
+    /// Keys looked up, read-only lookups included.
+    pub lookups: u64,
+    /// Slots examined beyond each key's home slot. These are probing steps, never shared weights: every key has
+    /// its own index.
+    pub probes: u64,
+    /// New keys refused ([`TileError::TableFull`] or [`TileError::HashCollision`]).
+    pub refused: u64,
+}
+
+/// A map from the exact key of a tile to its weight index. Two different keys never get the same index.
+///
+/// Keys are fixed-width lists of 32-bit words; the table adopts the width of the first key it sees and refuses
+/// other widths with [`TileError::KeyWidthMismatch`]. A [`TileCoder`](crate::TileCoder) produces keys of
+/// [`key_width`](crate::TileCoder::key_width) words and writes indices through the table; the raw-key methods
+/// ([`get`](Self::get), [`get_or_insert`](Self::get_or_insert)) serve other uses and tests.
+///
+/// # Saving
+/// The table implements `Serialize` / `Deserialize`. The saved form holds the scheme, the key width, the keys (in
+/// index order for [`Scheme::Dense`], with their slots for [`Scheme::Unh`]) and the counters, all in fixed-width
+/// integers (`u32`, `i32`, `u64`): it does not depend on the platform's `usize`, on hash-map iteration order or on
+/// the in-memory hash. Loading checks the data and rebuilds the slots, so `load(save(t))` gives every key the
+/// index it had.
+///
+/// # Example
+/// ```
+/// use tilecoding::{Capacity, IndexTable, TileError};
+/// let mut table = IndexTable::new(Capacity::Fixed(2));
+/// assert_eq!(table.get_or_insert(&[0, 7])?, 0);
+/// assert_eq!(table.get_or_insert(&[1, 7])?, 1);
+/// assert_eq!(table.get_or_insert(&[0, 7])?, 0);
+/// assert_eq!(table.get_or_insert(&[2, 7]), Err(TileError::TableFull { capacity: 2 }));
+/// assert_eq!(table.get(&[2, 7]), None);
+/// # Ok::<(), TileError>(())
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(into = "SavedTable", try_from = "SavedTable")]
+pub struct IndexTable {
+    inner: Inner,
+    lookups: AtomicU64,
+    probes: AtomicU64,
+    refused: u64,
+}
+
+#[derive(Clone, Debug)]
+enum Inner {
+    Dense(Dense),
+    Unh(Unh),
+}
+
+impl Clone for IndexTable {
+    fn clone(&self) -> Self {
+        Self {
+            inner: self.inner.clone(),
+            lookups: AtomicU64::new(self.lookups.load(Ordering::Relaxed)),
+            probes: AtomicU64::new(self.probes.load(Ordering::Relaxed)),
+            refused: self.refused,
+        }
+    }
+}
+
+impl Default for IndexTable {
+    /// A growable exact table.
+    fn default() -> Self {
+        Self::new(Capacity::Grow)
+    }
+}
+
+/// # Construction
+impl IndexTable {
+    /// An exact, dense table with the given capacity policy. Memory is taken as keys arrive, whatever the policy.
+    #[must_use]
+    pub fn new(capacity: Capacity) -> Self {
+        Self::from_inner(Inner::Dense(Dense::new(capacity)))
+    }
+
+    /// An exact, dense table that refuses a key beyond `capacity` keys ([`Capacity::Fixed`]).
+    #[must_use]
+    pub fn with_capacity(capacity: u32) -> Self {
+        Self::new(Capacity::Fixed(capacity))
+    }
+
+    /// An exact, dense table without a limit ([`Capacity::Grow`]).
+    #[must_use]
+    pub fn growable() -> Self {
+        Self::new(Capacity::Grow)
+    }
+
+    /// A Miller–Glanz / UNH hashed table of `config.memory_size` slots, with full-key collision detection.
+    ///
+    /// # Errors
+    /// [`ConfigError::ZeroSize`] if `memory_size` is 0.
+    pub fn unh(config: UnhConfig) -> Result<Self, ConfigError> {
+        if config.memory_size == 0 {
+            return Err(ConfigError::ZeroSize);
+        }
+        Ok(Self::from_inner(Inner::Unh(Unh::new(config))))
+    }
+
+    /// A table of the given scheme.
+    ///
+    /// # Errors
+    /// As [`unh`](Self::unh).
+    pub fn with_scheme(scheme: Scheme) -> Result<Self, ConfigError> {
+        match scheme {
+            Scheme::Dense(c) => Ok(Self::new(c)),
+            Scheme::Unh(u) => Self::unh(u),
+        }
+    }
+
+    fn from_inner(inner: Inner) -> Self {
+        Self { inner, lookups: AtomicU64::new(0), probes: AtomicU64::new(0), refused: 0 }
+    }
+}
+
+/// # Queries
+impl IndexTable {
+    /// The scheme the table was built with.
+    #[must_use]
+    pub fn scheme(&self) -> Scheme {
+        match &self.inner {
+            Inner::Dense(d) => Scheme::Dense(d.capacity),
+            Inner::Unh(u) => Scheme::Unh(u.config),
+        }
+    }
+
+    /// Number of keys stored.
+    #[must_use]
+    pub fn len(&self) -> u32 {
+        match &self.inner {
+            Inner::Dense(d) => d.len,
+            Inner::Unh(u) => u.len,
+        }
+    }
+
+    /// Whether no key is stored.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Number of weights a learner needs so that every index the table can return is in range: the number of
+    /// keys for a dense table (indices are `0..len`), `memory_size` for a hashed one.
+    #[must_use]
+    pub fn index_bound(&self) -> u32 {
+        match &self.inner {
+            Inner::Dense(d) => d.len,
+            Inner::Unh(u) => u.config.memory_size,
+        }
+    }
+
+    /// Words per key, once the first key has been stored (`None` before).
+    #[must_use]
+    pub fn key_width(&self) -> Option<usize> {
+        let w = match &self.inner {
+            Inner::Dense(d) => d.key_width,
+            Inner::Unh(u) => u.key_width,
+        };
+        (w > 0).then_some(w)
+    }
+
+    /// The counters.
+    #[must_use]
+    pub fn stats(&self) -> TableStats {
+        let (keys, capacity) = match &self.inner {
+            Inner::Dense(d) => (d.len, d.fixed()),
+            Inner::Unh(u) => (u.len, Some(u.config.memory_size)),
+        };
+        TableStats {
+            keys,
+            capacity,
+            lookups: self.lookups.load(Ordering::Relaxed),
+            probes: self.probes.load(Ordering::Relaxed),
+            refused: self.refused,
+        }
+    }
+
+    /// Sets the lookup, probe and refusal counters to zero (the keys stay).
+    pub fn reset_stats(&mut self) {
+        *self.lookups.get_mut() = 0;
+        *self.probes.get_mut() = 0;
+        self.refused = 0;
+    }
+
+    /// Removes every key and frees the memory; the scheme stays, the key width is forgotten.
+    pub fn clear(&mut self) {
+        match &mut self.inner {
+            Inner::Dense(d) => *d = Dense::new(d.capacity),
+            Inner::Unh(u) => *u = Unh::new(u.config),
+        }
+    }
+
+    /// The index of `key`, or `None` if it was never inserted (nothing is inserted).
+    #[must_use]
+    pub fn get(&self, key: &[i32]) -> Option<u32> {
+        let words = to_words(key)?;
+        let words = &words[..key.len()];
+        let mut probes = 0;
+        let found = match &self.inner {
+            Inner::Dense(d) => {
+                if d.key_width != key.len() {
+                    return None;
+                }
+                d.find(hash_words(words.iter().copied()), words, &mut probes).ok()
+            }
+            Inner::Unh(u) => {
+                if u.key_width != key.len() {
+                    return None;
+                }
+                u.find(words, &mut probes).ok()
+            }
+        };
+        self.count_shared(1, probes);
+        found
+    }
+
+    /// The index of `key`, inserting it if it is new.
+    ///
+    /// # Errors
+    /// [`TileError::TableFull`], [`TileError::HashCollision`] (hashed table with [`OnCollision::Refuse`]),
+    /// [`TileError::KeyWidthMismatch`] (a key of another width than the stored ones, or longer than
+    /// [`MAX_KEY_WORDS`]).
+    pub fn get_or_insert(&mut self, key: &[i32]) -> Result<u32, TileError> {
+        let words = to_words(key)
+            .ok_or(TileError::KeyWidthMismatch { table: MAX_KEY_WORDS, key: key.len() })?;
+        let words = &words[..key.len()];
+        *self.lookups.get_mut() += 1;
+        let mut probes = 0;
+        let result = match &mut self.inner {
+            Inner::Dense(d) => d.get_or_insert(words, &mut probes),
+            Inner::Unh(u) => u.get_or_insert(words, &mut probes, None),
+        };
+        *self.probes.get_mut() += probes;
+        if matches!(result, Err(TileError::TableFull { .. } | TileError::HashCollision { .. })) {
+            self.refused += 1;
+        }
+        result
+    }
+
+    /// Every stored key with its index, in increasing index order.
+    #[must_use]
+    pub fn entries(&self) -> Vec<(u32, Vec<i32>)> {
+        let mut out: Vec<(u32, Vec<i32>)> = match &self.inner {
+            Inner::Dense(d) => d
+                .occupied()
+                .map(|(i, k)| (i, k.iter().map(|&w| w as i32).collect()))
+                .collect(),
+            Inner::Unh(u) => u
+                .occupied()
+                .map(|(i, k)| (i, k.iter().map(|&w| w as i32).collect()))
+                .collect(),
+        };
+        out.sort_unstable_by_key(|e| e.0);
+        out
+    }
+
+    #[inline]
+    fn count_shared(&self, lookups: u64, probes: u64) {
+        self.lookups.fetch_add(lookups, Ordering::Relaxed);
+        if probes > 0 {
+            self.probes.fetch_add(probes, Ordering::Relaxed);
+        }
+    }
+}
+
+fn to_words(key: &[i32]) -> Option<[u32; MAX_KEY_WORDS]> {
+    if key.len() > MAX_KEY_WORDS {
+        return None;
+    }
+    let mut words = [0u32; MAX_KEY_WORDS];
+    for (w, &k) in words.iter_mut().zip(key) {
+        *w = k as u32;
+    }
+    Some(words)
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The coder's batched path.
+
+/// The keys of one group's tilings for one input, described implicitly (see `TileCoder`): key word 0 is the tiling
+/// number, words `first_dim..first_dim + nd` are the group's coordinates, the rest are constant. For tiling `t` and
+/// coordinate `j`, the word is `base[first_dim + j] + dw[j]` if `offsets[t * nd + j] >= thr[j]`, else the base word.
+pub(crate) struct Batch<'a> {
+    pub base: &'a [u32],
+    pub h_base: u64,
+    pub first_dim: usize,
+    pub nd: usize,
+    pub offsets: &'a [u32],
+    pub thr: &'a [u32],
+    pub dw: &'a [u32],
+    pub dh: &'a [u64],
+}
+
+impl Batch<'_> {
+    #[inline(always)]
+    fn hash(&self, t: usize) -> u64 {
+        let mut h = self.h_base.wrapping_add(multiplier(0).wrapping_mul(t as u64));
+        let off = &self.offsets[t * self.nd..(t + 1) * self.nd];
+        for ((&o, &thr), &dh) in off.iter().zip(self.thr).zip(self.dh) {
+            let mask = u64::from(o >= thr).wrapping_neg();
+            h = h.wrapping_add(dh & mask);
+        }
+        h
+    }
+
+    #[inline(always)]
+    pub(crate) fn key(&self, t: usize, buf: &mut [u32; MAX_KEY_WORDS]) {
+        let kw = self.base.len();
+        buf[..kw].copy_from_slice(self.base);
+        buf[0] = t as u32;
+        let off = &self.offsets[t * self.nd..(t + 1) * self.nd];
+        let dims = &mut buf[self.first_dim..self.first_dim + self.nd];
+        for (((w, &o), &thr), &dw) in dims.iter_mut().zip(off).zip(self.thr).zip(self.dw) {
+            let mask = u32::from(o >= thr).wrapping_neg();
+            *w = w.wrapping_add(dw & mask);
+        }
+    }
+}
+
+/// Tilings handled per pass of the batched lookup (bounded so the scratch arrays stay on the stack).
+const CHUNK: usize = 32;
+
+impl IndexTable {
+    /// Looks up every tiling of `batch`; writes its index, or `u32::MAX` for an unseen key, into `out` and returns
+    /// the number of unseen keys. Nothing is inserted.
+    pub(crate) fn lookup_batch(&self, batch: &Batch<'_>, out: &mut [u32]) -> Result<u32, TileError> {
+        let mut probes = 0;
+        let misses = match &self.inner {
+            Inner::Dense(d) => {
+                if d.key_width != batch.base.len() {
+                    if d.key_width == 0 {
+                        out.iter_mut().for_each(|o| *o = EMPTY);
+                        return Ok(out.len() as u32);
+                    }
+                    return Err(TileError::KeyWidthMismatch { table: d.key_width, key: batch.base.len() });
+                }
+                d.lookup_batch(batch, out, &mut probes)
+            }
+            Inner::Unh(u) => {
+                if u.key_width != batch.base.len() {
+                    if u.key_width == 0 {
+                        out.iter_mut().for_each(|o| *o = EMPTY);
+                        return Ok(out.len() as u32);
+                    }
+                    return Err(TileError::KeyWidthMismatch { table: u.key_width, key: batch.base.len() });
+                }
+                let mut key = [0u32; MAX_KEY_WORDS];
+                let kw = batch.base.len();
+                let mut misses = 0;
+                for (t, o) in out.iter_mut().enumerate() {
+                    batch.key(t, &mut key);
+                    *o = u.find(&key[..kw], &mut probes).unwrap_or(EMPTY);
+                    misses += u32::from(*o == EMPTY);
+                }
+                misses
+            }
+        };
+        self.count_shared(out.len() as u64, probes);
+        Ok(misses)
+    }
+
+    /// Mutable twin of [`lookup_batch`](Self::lookup_batch) (counts without atomics).
+    pub(crate) fn lookup_batch_mut(&mut self, batch: &Batch<'_>, out: &mut [u32]) -> Result<u32, TileError> {
+        let mut probes = 0;
+        let misses = match &mut self.inner {
+            Inner::Dense(d) => {
+                if d.key_width != batch.base.len() {
+                    if d.key_width != 0 {
+                        return Err(TileError::KeyWidthMismatch { table: d.key_width, key: batch.base.len() });
+                    }
+                    d.set_width(batch.base.len());
+                }
+                d.lookup_batch(batch, out, &mut probes)
+            }
+            Inner::Unh(u) => {
+                if u.key_width != batch.base.len() {
+                    if u.key_width != 0 {
+                        return Err(TileError::KeyWidthMismatch { table: u.key_width, key: batch.base.len() });
+                    }
+                    u.set_width(batch.base.len());
+                }
+                let mut key = [0u32; MAX_KEY_WORDS];
+                let kw = batch.base.len();
+                let mut misses = 0;
+                for (t, o) in out.iter_mut().enumerate() {
+                    batch.key(t, &mut key);
+                    *o = u.find(&key[..kw], &mut probes).unwrap_or(EMPTY);
+                    misses += u32::from(*o == EMPTY);
+                }
+                misses
+            }
+        };
+        *self.lookups.get_mut() += out.len() as u64;
+        *self.probes.get_mut() += probes;
+        Ok(misses)
+    }
+
+    /// Prepares the insertion of `new_keys` keys by one call: fails (inserting nothing) if a dense table cannot
+    /// take them all, else makes room.
+    pub(crate) fn reserve_new(&mut self, new_keys: u32) -> Result<(), TileError> {
+        if let Inner::Dense(d) = &mut self.inner {
+            let limit = d.limit();
+            if u64::from(d.len) + u64::from(new_keys) > u64::from(limit) {
+                self.refused += 1;
+                return Err(TileError::TableFull { capacity: u64::from(limit) });
+            }
+            d.reserve(new_keys);
+        }
+        Ok(())
+    }
+
+    /// Inserts the keys of `batch` whose entry in `out` is `u32::MAX` (unseen), after [`reserve_new`]. For a hashed
+    /// table, every slot claimed is pushed onto `claimed` so that the caller can undo the call with
+    /// [`rollback`](Self::rollback).
+    pub(crate) fn insert_batch(
+        &mut self,
+        batch: &Batch<'_>,
+        out: &mut [u32],
+        claimed: &mut ClaimLog,
+    ) -> Result<(), TileError> {
+        let mut key = [0u32; MAX_KEY_WORDS];
+        let kw = batch.base.len();
+        let mut probes = 0;
+        let mut result = Ok(());
+        match &mut self.inner {
+            Inner::Dense(d) => {
+                for (t, o) in out.iter_mut().enumerate() {
+                    if *o == EMPTY {
+                        batch.key(t, &mut key);
+                        *o = d.insert_new(batch.hash(t), &key[..kw], &mut probes);
+                    }
+                }
+            }
+            Inner::Unh(u) => {
+                for (t, o) in out.iter_mut().enumerate() {
+                    if *o == EMPTY {
+                        batch.key(t, &mut key);
+                        match u.get_or_insert(&key[..kw], &mut probes, Some(claimed)) {
+                            Ok(i) => *o = i,
+                            Err(e) => {
+                                self.refused += 1;
+                                result = Err(e);
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        *self.probes.get_mut() += probes;
+        result
+    }
+
+    /// Frees the slots a failed call claimed in a hashed table (no effect on a dense one, which never inserts
+    /// part of a call).
+    pub(crate) fn rollback(&mut self, claimed: &mut ClaimLog) {
+        if let Inner::Unh(u) = &mut self.inner {
+            for &slot in claimed.slots.iter().rev() {
+                u.release(slot);
+            }
+        }
+        claimed.slots.clear();
+    }
+}
+
+/// Slots claimed by one call in a hashed table, so that a refused call can be undone.
+#[derive(Default)]
+pub(crate) struct ClaimLog {
+    slots: Vec<u32>,
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Exact dense table: open addressing with linear probing; each slot holds the index then the key words.
+
+#[derive(Clone, Debug)]
+struct Dense {
+    capacity: Capacity,
+    /// Words per key, 0 until the first key.
+    key_width: usize,
+    /// Words per slot: a power of two at least `key_width + 1`.
+    stride: usize,
+    /// The table has `1 << bits` slots.
+    bits: u32,
+    slots: Vec<u32>,
+    len: u32,
+}
+
+impl Dense {
+    fn new(capacity: Capacity) -> Self {
+        Self { capacity, key_width: 0, stride: 0, bits: 0, slots: Vec::new(), len: 0 }
+    }
+
+    fn fixed(&self) -> Option<u32> {
+        match self.capacity {
+            Capacity::Grow => None,
+            Capacity::Fixed(n) => Some(n),
+        }
+    }
+
+    fn limit(&self) -> u32 {
+        self.fixed().unwrap_or(MAX_KEYS).min(MAX_KEYS)
+    }
+
+    fn set_width(&mut self, width: usize) {
+        debug_assert!(self.len == 0 && width <= MAX_KEY_WORDS);
+        self.key_width = width;
+        self.stride = (width + 1).next_power_of_two();
+        self.bits = MIN_BITS;
+        self.slots = vec![EMPTY; self.stride << self.bits];
+    }
+
+    #[inline(always)]
+    fn mask(&self) -> usize {
+        (1usize << self.bits) - 1
+    }
+
+    #[inline(always)]
+    fn home(&self, h: u64) -> usize {
+        (h >> (64 - self.bits)) as usize
+    }
+
+    #[inline(always)]
+    fn slot_key(&self, pos: usize) -> &[u32] {
+        let s = pos * self.stride;
+        &self.slots[s + 1..s + 1 + self.key_width]
+    }
+
+    /// `Ok(index)` if present, else `Err(free slot)`.
+    #[inline]
+    fn find(&self, h: u64, key: &[u32], probes: &mut u64) -> Result<u32, usize> {
+        if self.slots.is_empty() {
+            return Err(0);
+        }
+        let mask = self.mask();
+        let mut pos = self.home(h);
+        loop {
+            let idx = self.slots[pos * self.stride];
+            if idx == EMPTY {
+                return Err(pos);
+            }
+            if self.slot_key(pos) == key {
+                return Ok(idx);
+            }
+            *probes += 1;
+            pos = (pos + 1) & mask;
+        }
+    }
+
+    fn get_or_insert(&mut self, key: &[u32], probes: &mut u64) -> Result<u32, TileError> {
+        if self.key_width != key.len() {
+            if self.key_width != 0 {
+                return Err(TileError::KeyWidthMismatch { table: self.key_width, key: key.len() });
+            }
+            self.set_width(key.len());
+        }
+        let h = hash_words(key.iter().copied());
+        if let Ok(i) = self.find(h, key, probes) {
+            return Ok(i);
+        }
+        if self.len >= self.limit() {
+            return Err(TileError::TableFull { capacity: u64::from(self.limit()) });
+        }
+        self.reserve(1);
+        Ok(self.insert_new(h, key, probes))
+    }
+
+    /// Grows the slot array so that `len + extra` keys keep the load factor at most 3/4.
+    fn reserve(&mut self, extra: u32) {
+        let needed = u64::from(self.len) + u64::from(extra);
+        let mut bits = self.bits;
+        while needed * 4 > (3u64 << bits) {
+            bits += 1;
+        }
+        if bits == self.bits {
+            return;
+        }
+        let old = std::mem::replace(&mut self.slots, vec![EMPTY; self.stride << bits]);
+        self.bits = bits;
+        let mask = self.mask();
+        for slot in old.chunks_exact(self.stride) {
+            if slot[0] == EMPTY {
+                continue;
+            }
+            let key = &slot[1..1 + self.key_width];
+            let mut pos = self.home(hash_words(key.iter().copied()));
+            while self.slots[pos * self.stride] != EMPTY {
+                pos = (pos + 1) & mask;
+            }
+            let s = pos * self.stride;
+            self.slots[s..s + 1 + self.key_width].copy_from_slice(&slot[..1 + self.key_width]);
+        }
+    }
+
+    /// Inserts an absent key (after `reserve`) and returns its new index.
+    fn insert_new(&mut self, h: u64, key: &[u32], probes: &mut u64) -> u32 {
+        let mask = self.mask();
+        let mut pos = self.home(h);
+        while self.slots[pos * self.stride] != EMPTY {
+            *probes += 1;
+            pos = (pos + 1) & mask;
+        }
+        let idx = self.len;
+        let s = pos * self.stride;
+        self.slots[s] = idx;
+        self.slots[s + 1..s + 1 + key.len()].copy_from_slice(key);
+        self.len += 1;
+        idx
+    }
+
+    fn occupied(&self) -> impl Iterator<Item = (u32, &[u32])> {
+        self.slots
+            .chunks_exact(self.stride.max(1))
+            .filter(|s| s[0] != EMPTY)
+            .map(|s| (s[0], &s[1..1 + self.key_width]))
+    }
+
+    /// Two passes per chunk of tilings: first every home slot is computed and its first word loaded, so that the
+    /// cache misses of all tilings overlap; then keys are compared.
+    #[inline]
+    fn lookup_batch(&self, batch: &Batch<'_>, out: &mut [u32], probes: &mut u64) -> u32 {
+        let kw = self.key_width;
+        let stride = self.stride;
+        let mask = self.mask();
+        let slots = &self.slots[..];
+        let mut misses = 0;
+        let mut key = [0u32; MAX_KEY_WORDS];
+        let mut home = [0usize; CHUNK];
+        let mut first = [0u32; CHUNK];
+        for (c, out) in out.chunks_mut(CHUNK).enumerate() {
+            let t0 = c * CHUNK;
+            let m = out.len();
+            for (i, (home, first)) in home[..m].iter_mut().zip(&mut first[..m]).enumerate() {
+                let pos = self.home(batch.hash(t0 + i));
+                *home = pos;
+                *first = slots[pos * stride];
+            }
+            for (i, o) in out.iter_mut().enumerate() {
+                batch.key(t0 + i, &mut key);
+                let key = &key[..kw];
+                let mut pos = home[i];
+                let mut idx = first[i];
+                *o = loop {
+                    if idx == EMPTY {
+                        misses += 1;
+                        break EMPTY;
+                    }
+                    let s = pos * stride;
+                    if &slots[s + 1..s + 1 + kw] == key {
+                        break idx;
+                    }
+                    *probes += 1;
+                    pos = (pos + 1) & mask;
+                    idx = slots[pos * stride];
+                };
+            }
+        }
+        misses
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// UNH hashed table: the slot is the index; each slot holds an occupied flag then the key words.
+
+#[derive(Clone, Debug)]
+struct Unh {
+    config: UnhConfig,
+    random: Vec<u32>,
+    key_width: usize,
+    stride: usize,
+    /// `memory_size * stride` words once the width is known.
+    slots: Vec<u32>,
+    len: u32,
+}
+
+/// Modulus of Sutton's probe step hash: `(2^31 − 1) / 4`.
+const STEP_MODULUS: u64 = ((1u64 << 31) - 1) / 4;
+
+impl Unh {
+    fn new(config: UnhConfig) -> Self {
+        Self {
+            config,
+            random: unh_random_table(config.seed),
+            key_width: 0,
+            stride: 0,
+            slots: Vec::new(),
+            len: 0,
+        }
+    }
+
+    fn set_width(&mut self, width: usize) {
+        debug_assert!(self.len == 0 && width <= MAX_KEY_WORDS);
+        self.key_width = width;
+        self.stride = width + 1;
+        self.slots = vec![0; self.stride * self.config.memory_size as usize];
+    }
+
+    #[inline]
+    fn slot(&self, pos: u32) -> &[u32] {
+        let s = pos as usize * self.stride;
+        &self.slots[s..s + self.stride]
+    }
+
+    fn home(&self, key: &[u32]) -> u32 {
+        unh_hash_words(&self.random, key.iter().copied(), u64::from(self.config.memory_size), UNH_INCREMENT)
+            as u32
+    }
+
+    fn step(&self, key: &[u32]) -> u64 {
+        1 + 2 * unh_hash_words(&self.random, key.iter().copied(), STEP_MODULUS, UNH_INCREMENT)
+    }
+
+    /// `Ok(slot)` if present; `Err(Some(free slot))` if absent with a place to go; `Err(None)` if absent and its
+    /// slot (Refuse) or every probed slot (Probe) is taken.
+    fn search(&self, key: &[u32], probes: &mut u64) -> Result<u32, Option<u32>> {
+        if self.slots.is_empty() {
+            return Err(None);
+        }
+        let m = u64::from(self.config.memory_size);
+        let mut pos = self.home(key);
+        let s = self.slot(pos);
+        if s[0] == 0 {
+            return Err(Some(pos));
+        }
+        if &s[1..] == key {
+            return Ok(pos);
+        }
+        if self.config.on_collision == OnCollision::Refuse {
+            return Err(None);
+        }
+        let step = self.step(key) % m;
+        for _ in 1..m {
+            *probes += 1;
+            pos = ((u64::from(pos) + step) % m) as u32;
+            let s = self.slot(pos);
+            if s[0] == 0 {
+                return Err(Some(pos));
+            }
+            if &s[1..] == key {
+                return Ok(pos);
+            }
+        }
+        Err(None)
+    }
+
+    fn find(&self, key: &[u32], probes: &mut u64) -> Result<u32, ()> {
+        self.search(key, probes).map_err(|_| ())
+    }
+
+    fn get_or_insert(
+        &mut self,
+        key: &[u32],
+        probes: &mut u64,
+        claimed: Option<&mut ClaimLog>,
+    ) -> Result<u32, TileError> {
+        if self.key_width != key.len() {
+            if self.key_width != 0 {
+                return Err(TileError::KeyWidthMismatch { table: self.key_width, key: key.len() });
+            }
+            self.set_width(key.len());
+        }
+        match self.search(key, probes) {
+            Ok(pos) => Ok(pos),
+            Err(Some(pos)) => {
+                let s = pos as usize * self.stride;
+                self.slots[s] = 1;
+                self.slots[s + 1..s + self.stride].copy_from_slice(key);
+                self.len += 1;
+                if let Some(c) = claimed {
+                    c.slots.push(pos);
+                }
+                Ok(pos)
+            }
+            Err(None) => match self.config.on_collision {
+                OnCollision::Refuse if self.len < self.config.memory_size => {
+                    Err(TileError::HashCollision { index: self.home(key) })
+                }
+                _ => Err(TileError::TableFull { capacity: u64::from(self.config.memory_size) }),
+            },
+        }
+    }
+
+    fn release(&mut self, pos: u32) {
+        let s = pos as usize * self.stride;
+        if self.slots[s] != 0 {
+            self.slots[s] = 0;
+            self.len -= 1;
+        }
+    }
+
+    fn occupied(&self) -> impl Iterator<Item = (u32, &[u32])> {
+        self.slots
+            .chunks_exact(self.stride.max(1))
+            .enumerate()
+            .filter(|(_, s)| s[0] != 0)
+            .map(|(i, s)| (i as u32, &s[1..]))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Saved form.
+
+/// The serialised form of an [`IndexTable`]: fixed-width integers only.
+#[derive(Serialize, Deserialize)]
+struct SavedTable {
+    /// Format version, 1.
+    format: u32,
+    scheme: Scheme,
+    /// Words per key (0 for a table that never stored a key).
+    key_width: u32,
+    /// Keys, `key_width` words each: in index order for a dense table, in `slots` order for a hashed one.
+    keys: Vec<i32>,
+    /// Hashed table: the slot of each key. Empty for a dense table.
+    slots: Vec<u32>,
+    lookups: u64,
+    probes: u64,
+    refused: u64,
+}
+
+impl From<IndexTable> for SavedTable {
+    fn from(t: IndexTable) -> Self {
+        let entries = t.entries();
+        let key_width = t.key_width().unwrap_or(0) as u32;
+        let slots = match t.inner {
+            Inner::Dense(_) => Vec::new(),
+            Inner::Unh(_) => entries.iter().map(|e| e.0).collect(),
+        };
+        SavedTable {
+            format: FORMAT,
+            scheme: t.scheme(),
+            key_width,
+            keys: entries.into_iter().flat_map(|e| e.1).collect(),
+            slots,
+            lookups: t.lookups.into_inner(),
+            probes: t.probes.into_inner(),
+            refused: t.refused,
+        }
+    }
+}
+
+impl TryFrom<SavedTable> for IndexTable {
+    type Error = ConfigError;
+
+    fn try_from(s: SavedTable) -> Result<Self, ConfigError> {
+        if s.format != FORMAT {
+            return Err(ConfigError::Corrupt("unknown format version"));
+        }
+        let kw = s.key_width as usize;
+        if kw > MAX_KEY_WORDS || (kw == 0 && !s.keys.is_empty()) {
+            return Err(ConfigError::Corrupt("bad key width"));
+        }
+        if kw > 0 && s.keys.len() % kw != 0 {
+            return Err(ConfigError::Corrupt("key data is not a whole number of keys"));
+        }
+        let n = if kw == 0 { 0 } else { s.keys.len() / kw };
+        let mut table = Self::with_scheme(s.scheme)?;
+        let mut probes = 0;
+        match &mut table.inner {
+            Inner::Dense(d) => {
+                if !s.slots.is_empty() {
+                    return Err(ConfigError::Corrupt("slots given for a dense table"));
+                }
+                if n as u64 > u64::from(d.limit()) {
+                    return Err(ConfigError::Corrupt("more keys than the capacity"));
+                }
+                if kw > 0 {
+                    d.set_width(kw);
+                    d.reserve(n as u32);
+                }
+                for (i, key) in s.keys.chunks_exact(kw.max(1)).enumerate() {
+                    let words: Vec<u32> = key.iter().map(|&w| w as u32).collect();
+                    let h = hash_words(words.iter().copied());
+                    if d.find(h, &words, &mut probes).is_ok() {
+                        return Err(ConfigError::Corrupt("duplicate key"));
+                    }
+                    let idx = d.insert_new(h, &words, &mut probes);
+                    debug_assert_eq!(idx as usize, i);
+                }
+            }
+            Inner::Unh(u) => {
+                if s.slots.len() != n {
+                    return Err(ConfigError::Corrupt("one slot per key expected"));
+                }
+                if kw > 0 {
+                    u.set_width(kw);
+                }
+                for (&pos, key) in s.slots.iter().zip(s.keys.chunks_exact(kw.max(1))) {
+                    if pos >= u.config.memory_size || u.slot(pos)[0] != 0 {
+                        return Err(ConfigError::Corrupt("slot out of range or repeated"));
+                    }
+                    let st = pos as usize * u.stride;
+                    u.slots[st] = 1;
+                    for (w, &k) in u.slots[st + 1..st + u.stride].iter_mut().zip(key) {
+                        *w = k as u32;
+                    }
+                    u.len += 1;
+                }
+                // Every key must be found where it was saved, else the file and the seed disagree.
+                for (&pos, key) in s.slots.iter().zip(s.keys.chunks_exact(kw.max(1))) {
+                    let words: Vec<u32> = key.iter().map(|&w| w as u32).collect();
+                    if u.search(&words, &mut probes) != Ok(pos) {
+                        return Err(ConfigError::Corrupt("key not reachable from its hash"));
+                    }
+                }
+            }
+        }
+        table.lookups = AtomicU64::new(s.lookups);
+        table.probes = AtomicU64::new(s.probes);
+        table.refused = s.refused;
+        Ok(table)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dense_indices_are_first_seen_order_and_survive_growth() {
+        let mut t = IndexTable::growable();
+        for i in 0..1000 {
+            assert_eq!(t.get_or_insert(&[i, -i, 3]).unwrap(), i as u32);
+        }
+        for i in 0..1000 {
+            assert_eq!(t.get(&[i, -i, 3]), Some(i as u32));
+        }
+        assert_eq!(t.get(&[1000, -1000, 3]), None);
+        assert_eq!(t.len(), 1000);
+        assert_eq!(
+            t.get_or_insert(&[1, 2]),
+            Err(TileError::KeyWidthMismatch { table: 3, key: 2 })
+        );
+    }
+
+    #[test]
+    fn fixed_table_refuses() {
+        let mut t = IndexTable::with_capacity(3);
+        for i in 0..3 {
+            t.get_or_insert(&[i]).unwrap();
+        }
+        assert_eq!(t.get_or_insert(&[9]), Err(TileError::TableFull { capacity: 3 }));
+        assert_eq!(t.get_or_insert(&[2]), Ok(2));
+        assert_eq!(t.stats().refused, 1);
+        assert_eq!(t.stats().capacity, Some(3));
+    }
+
+    #[test]
+    fn unh_refuse_detects_every_collision() {
+        let cfg = UnhConfig { memory_size: 8, seed: 3, on_collision: OnCollision::Refuse };
+        let mut t = IndexTable::unh(cfg).unwrap();
+        let mut seen = std::collections::HashMap::new();
+        for i in 0..50 {
+            match t.get_or_insert(&[i, 1]) {
+                Ok(slot) => {
+                    assert!(slot < 8);
+                    assert!(seen.insert(slot, i).is_none(), "two keys share slot {slot}");
+                }
+                Err(TileError::HashCollision { index }) => assert!(seen.contains_key(&index)),
+                Err(TileError::TableFull { .. }) => assert_eq!(t.len(), 8),
+                Err(e) => panic!("{e}"),
+            }
+        }
+        for (&slot, &i) in &seen {
+            assert_eq!(t.get(&[i, 1]), Some(slot));
+        }
+    }
+
+    #[test]
+    fn unh_probe_fills_a_power_of_two_table() {
+        let cfg = UnhConfig { memory_size: 16, seed: 0, on_collision: OnCollision::Probe };
+        let mut t = IndexTable::unh(cfg).unwrap();
+        let mut slots: Vec<u32> = (0..16).map(|i| t.get_or_insert(&[i]).unwrap()).collect();
+        assert_eq!(t.get_or_insert(&[99]), Err(TileError::TableFull { capacity: 16 }));
+        slots.sort_unstable();
+        assert_eq!(slots, (0..16).collect::<Vec<_>>());
+        // the multiple-of-2048 aliasing of the UNH hash is caught by the full key
+        let mut t = IndexTable::unh(UnhConfig { memory_size: 64, ..cfg }).unwrap();
+        let a = t.get_or_insert(&[5, 0]).unwrap();
+        let b = t.get_or_insert(&[5 + 2048, 0]).unwrap();
+        assert_ne!(a, b);
+        assert!(t.stats().probes > 0);
+    }
+
+    #[test]
+    fn saved_form_round_trips() {
+        let mut t = IndexTable::with_capacity(100);
+        for i in 0..40 {
+            t.get_or_insert(&[i % 7, i, -3]).unwrap();
+        }
+        let json = serde_json::to_string(&t).unwrap();
+        let back: IndexTable = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.entries(), t.entries());
+        assert_eq!(back.stats(), t.stats());
+        assert!(serde_json::from_str::<IndexTable>(&json.replace("\"format\":1", "\"format\":2")).is_err());
+    }
+}
