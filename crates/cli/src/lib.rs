@@ -1,0 +1,4 @@
+//! Library part of the `dribble` command: the pieces the binary assembles, public so that
+//! they can be tested and reused (game-log export, plots, reports).
+
+pub mod rcg;
