@@ -1,0 +1,84 @@
+//! Measures the fixed policies on the fixed test configurations (issue 5, Report): the
+//! success rate of always-X for each of the five actions and of a uniformly random policy,
+//! with the breakdown by outcome, the mean cycles per episode and episodes per second on
+//! one core.
+//!
+//! ```text
+//! cargo run --release -p dribble-task --example fixed_policies            # all 10,000
+//! cargo run --release -p dribble-task --example fixed_policies -- 1000    # the first 1,000
+//! ```
+//! The configurations run in file order in one environment per policy, so the stamina
+//! schedule (restore before every 5th episode) applies as in the test protocol (§6.3).
+//! The random policy draws from a stream seeded by each configuration's noise seed.
+
+use std::error::Error;
+use std::time::Instant;
+
+use dribble_task::{test_configs_v1, DribbleAction, DribbleConfig, DribbleEnv, Outcome};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+/// XOR-ed into each configuration's noise seed for the random policy's stream.
+const RANDOM_POLICY_STREAM: u64 = 0x0AC7_0000_0000_00A5;
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let n: usize = match std::env::args().nth(1) {
+        Some(s) => s.parse()?,
+        None => 10_000,
+    };
+    let configs = test_configs_v1();
+    let configs = &configs[..n.min(configs.len())];
+    let mut policies: Vec<(String, Option<DribbleAction>)> = DribbleAction::ALL
+        .iter()
+        .map(|a| (format!("always {}", a.name()), Some(*a)))
+        .collect();
+    policies.push(("uniform random".to_string(), None));
+
+    print!("| policy |");
+    for o in Outcome::ALL {
+        print!(" {} % |", o.code());
+    }
+    println!(" mean cycles | mean decisions | episodes/s |");
+    print!("|---|");
+    for _ in Outcome::ALL {
+        print!("---|");
+    }
+    println!("---|---|---|");
+    for (name, action) in policies {
+        let mut env = DribbleEnv::new(DribbleConfig::default(), 0)?;
+        let mut counts = [0u32; 7];
+        let mut cycles = 0u64;
+        let mut decisions = 0u64;
+        let t0 = Instant::now();
+        for c in configs {
+            let mut rng = Pcg64Mcg::seed_from_u64(c.noise_seed ^ RANDOM_POLICY_STREAM);
+            env.reset_to(c);
+            loop {
+                let a = action.unwrap_or_else(|| {
+                    DribbleAction::ALL[rng.random_range(0..DribbleAction::COUNT)]
+                });
+                let s = env.step(a);
+                if s.terminated || s.truncated {
+                    let sum = s.info.summary.ok_or("no summary at the end")?;
+                    counts[sum.outcome.index()] += 1;
+                    cycles += u64::from(sum.cycles);
+                    decisions += u64::from(sum.decision_points);
+                    break;
+                }
+            }
+        }
+        let secs = t0.elapsed().as_secs_f64();
+        let total = configs.len() as f64;
+        print!("| {name} |");
+        for c in counts {
+            print!(" {:.2} |", 100.0 * f64::from(c) / total);
+        }
+        println!(
+            " {:.1} | {:.1} | {:.0} |",
+            cycles as f64 / total,
+            decisions as f64 / total,
+            total / secs
+        );
+    }
+    Ok(())
+}

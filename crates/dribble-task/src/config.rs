@@ -1,0 +1,373 @@
+//! The task's configuration: every choice of the spec's C-table (section 8) with its
+//! default, and the alternatives that were cheap to offer.
+
+use serde::{Deserialize, Serialize};
+use soccer_sim::{ParamError, ServerParams};
+use thiserror::Error;
+
+/// How the cycle limit ends an episode (C10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum TimeoutMode {
+    /// Terminal, reward -1, outcome [`crate::Outcome::Timeout`] (default).
+    #[default]
+    Loss,
+    /// Truncation: reward 0, `truncated = true`, the learner bootstraps.
+    Truncate,
+}
+
+/// The possession test "has the ball" used by the coach (C6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum PossessionTest {
+    /// Centre distance `<= K` (default).
+    #[default]
+    AtMostK,
+    /// Centre distance `< K`.
+    StrictlyBelowK,
+}
+
+/// When the adversary's hold counter goes back to 0 (C7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum HoldCounterReset {
+    /// In every cycle in which the adversary does not have the ball (default).
+    #[default]
+    WhenAdversaryLacksBall,
+    /// Keepaway style: only in cycles in which the dribbler alone has the ball.
+    WhenDribblerAloneHasBall,
+}
+
+/// What "over the line" means for the left, top and bottom lines (C8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum OutTest {
+    /// The ball centre is beyond the line (default).
+    #[default]
+    Centre,
+    /// The whole ball is beyond the line (centre beyond by `ball_size`).
+    WholeBall,
+}
+
+/// Who wins the right-line race when both players reach the ball in the same cycle (C9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum RaceTie {
+    /// The adversary (default).
+    #[default]
+    Adversary,
+    /// The dribbler.
+    Dribbler,
+}
+
+/// When a Dribble macro-action hands control back (C13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum DribbleEnd {
+    /// At the first regain after a release (or the cap) (default).
+    #[default]
+    RegainAfterRelease,
+    /// As soon as the kick ahead has been made (next cycle with the ball is a decision;
+    /// without the ball the dribbler intercepts until it has it).
+    AfterKick,
+}
+
+/// HoldBall's turn target (C14).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum HoldTurnTarget {
+    /// The attacked goal, (52.5, 0) for the dribbler, (-52.5, 0) for the adversary (default).
+    #[default]
+    AttackedGoal,
+    /// The middle of the right line (10, 0) (for the adversary: of the left line).
+    LineMiddle,
+}
+
+/// HoldBall's "ball already placed" test (C15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum HoldPlacedTest {
+    /// The ball is within 0.3 m of the kick target (default).
+    #[default]
+    KickTarget,
+    /// The reference code's literal test: within 0.3 m of the spot 0.7 m away at angle
+    /// `phi` taken as a global angle.
+    ReferenceSpot,
+}
+
+/// Dribble's kick direction once the body is within 20 deg of the wanted angle (C16).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum DribbleKickDir {
+    /// The current body direction (default).
+    #[default]
+    Body,
+    /// Exactly the macro-action's angle.
+    Exact,
+}
+
+/// The preferred heading `h` of the intercept skill (C17).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum PreferredHeading {
+    /// 0 deg for the dribbler, 180 deg for the adversary (default).
+    #[default]
+    Fixed,
+    /// Both players face the ball.
+    FaceBall,
+}
+
+/// How a skill turns "to an angle" (C26).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum TurnForm {
+    /// UvA form: aim at the point 1 m away in that direction, measured from the coasting
+    /// position (default).
+    #[default]
+    Point,
+    /// Pure angle form.
+    Angle,
+}
+
+/// The move-to-point controller's turn test (C24).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum MoveTurnTest {
+    /// Turn only if the heading error also exceeds 7 deg (default).
+    #[default]
+    WithAngle,
+    /// The reference's literal behaviour: the two distance tests alone.
+    Literal,
+}
+
+/// The order of the two players' commands within a cycle (C25).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum CommandOrder {
+    /// The dribbler's first, then the adversary's (default).
+    #[default]
+    DribblerFirst,
+    /// A random order drawn from the simulator-noise stream each cycle.
+    Random,
+}
+
+/// Which angles the observation's features 2 and 3 measure (C20).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum AngleFrame {
+    /// Global directions (default).
+    #[default]
+    Global,
+    /// Directions relative to the dribbler's body.
+    BodyRelative,
+}
+
+/// Options of the two players' skills (spec §3, §4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SkillConfig {
+    /// C14. Default: the attacked goal.
+    pub hold_turn_target: HoldTurnTarget,
+    /// C15. Default: the kick target.
+    pub hold_placed_test: HoldPlacedTest,
+    /// C16. Default: the body direction.
+    pub dribble_kick_dir: DribbleKickDir,
+    /// C17. Default: fixed headings 0 / 180 deg.
+    pub preferred_heading: PreferredHeading,
+    /// C26. Default: the UvA point form.
+    pub turn_form: TurnForm,
+    /// C24. Default: with the 7 deg test.
+    pub move_turn_test: MoveTurnTest,
+    /// C28, the holder rule: while the dribbler has the ball, the adversary forecasts the
+    /// ball with the dribbler's velocity. Default: on.
+    pub holder_rule: bool,
+    /// Largest interception cycle tried by the iterative scheme (§4.2; keepaway's 40).
+    pub intercept_max_cycles: u32,
+}
+
+impl Default for SkillConfig {
+    fn default() -> Self {
+        SkillConfig {
+            hold_turn_target: HoldTurnTarget::default(),
+            hold_placed_test: HoldPlacedTest::default(),
+            dribble_kick_dir: DribbleKickDir::default(),
+            preferred_heading: PreferredHeading::default(),
+            turn_form: TurnForm::default(),
+            move_turn_test: MoveTurnTest::default(),
+            holder_rule: true,
+            intercept_max_cycles: 40,
+        }
+    }
+}
+
+/// Configuration of a [`crate::DribbleEnv`]. `Default` is the spec's marked choice for every
+/// row of its C-table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct DribbleConfig {
+    /// Simulator parameters. Default: rcssserver 14.0.3 defaults with noise on.
+    pub server: ServerParams,
+    /// Cycle limit per episode (spec §2.3, condition 4). Default 600 (one simulated minute).
+    pub max_cycles: u32,
+    /// C10: what the cycle limit does. Default: a loss.
+    pub timeout_mode: TimeoutMode,
+    /// C5 / C11: both players are restored before every episode whose index (from 0, per
+    /// run) is a multiple of this. Default 5; 1 restores before every episode.
+    pub stamina_restore_period: u32,
+    /// C27: the server's per-cycle stamina regeneration. Default on; off sets
+    /// `stamina_inc_max` to 0 so stamina only comes back at the coach's restores.
+    pub stamina_regeneration: bool,
+    /// C3 alternative: draw the dribbler in x in [-9, -7], y in [-1, 1]. Default off.
+    pub dribbler_jitter: bool,
+    /// C4: the adversary's minimum start distance from the ball and the dribbler, m.
+    /// Default 3.0; the literal alternative is `K + epsilon`.
+    pub adversary_min_distance_m: f64,
+    /// C4 alternative: the adversary starts facing the ball (default: a uniform angle).
+    pub adversary_faces_ball: bool,
+    /// C6. Default: `<= K`.
+    pub possession_test: PossessionTest,
+    /// Cycles of adversary possession that end the episode (spec: 2; keepaway uses 4).
+    pub adversary_hold_cycles: u32,
+    /// C7. Default: reset whenever the adversary lacks the ball.
+    pub hold_counter_reset: HoldCounterReset,
+    /// C8. Default: the ball centre.
+    pub out_test: OutTest,
+    /// C9. Default: the adversary wins ties.
+    pub race_tie: RaceTie,
+    /// C13. Default: regain after release.
+    pub dribble_end: DribbleEnd,
+    /// C13 safety cap: kickable cycles a Dribble may run without releasing the ball.
+    /// Default 20.
+    pub dribble_cap_cycles: u32,
+    /// C25. Default: dribbler first.
+    pub command_order: CommandOrder,
+    /// C20. Default: global directions.
+    pub angle_frame: AngleFrame,
+    /// Skill options.
+    pub skills: SkillConfig,
+    /// Keep a per-cycle record of every episode (for rendering). Default off.
+    pub record: bool,
+}
+
+impl Default for DribbleConfig {
+    fn default() -> Self {
+        DribbleConfig {
+            server: ServerParams::default(),
+            max_cycles: 600,
+            timeout_mode: TimeoutMode::Loss,
+            stamina_restore_period: 5,
+            stamina_regeneration: true,
+            dribbler_jitter: false,
+            adversary_min_distance_m: 3.0,
+            adversary_faces_ball: false,
+            possession_test: PossessionTest::AtMostK,
+            adversary_hold_cycles: 2,
+            hold_counter_reset: HoldCounterReset::WhenAdversaryLacksBall,
+            out_test: OutTest::Centre,
+            race_tie: RaceTie::Adversary,
+            dribble_end: DribbleEnd::RegainAfterRelease,
+            dribble_cap_cycles: 20,
+            command_order: CommandOrder::DribblerFirst,
+            angle_frame: AngleFrame::Global,
+            skills: SkillConfig::default(),
+            record: false,
+        }
+    }
+}
+
+/// Why a [`DribbleConfig`] was refused.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The simulator refused the server parameters.
+    #[error("server parameters: {0}")]
+    Server(#[from] ParamError),
+    /// A count that must be at least 1 was 0.
+    #[error("`{name}` must be at least 1 (got 0)")]
+    Zero {
+        /// Field name.
+        name: &'static str,
+    },
+    /// The adversary's minimum start distance is not finite, negative, or too large to
+    /// place the adversary on the field.
+    #[error("`adversary_min_distance_m` = {0} must be finite and in [0, 8]")]
+    MinDistance(f64),
+}
+
+impl DribbleConfig {
+    /// Checks the configuration (the server parameters included).
+    ///
+    /// # Errors
+    /// The first problem found, as a [`ConfigError`].
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.server.validate()?;
+        for (name, v) in [
+            ("max_cycles", self.max_cycles),
+            ("stamina_restore_period", self.stamina_restore_period),
+            ("adversary_hold_cycles", self.adversary_hold_cycles),
+            ("dribble_cap_cycles", self.dribble_cap_cycles),
+            ("skills.intercept_max_cycles", self.skills.intercept_max_cycles),
+        ] {
+            if v == 0 {
+                return Err(ConfigError::Zero { name });
+            }
+        }
+        let d = self.adversary_min_distance_m;
+        if !d.is_finite() || !(0.0..=8.0).contains(&d) {
+            return Err(ConfigError::MinDistance(d));
+        }
+        Ok(())
+    }
+
+    /// The server parameters the world is built with (C27 applied).
+    pub(crate) fn effective_server(&self) -> ServerParams {
+        let mut sp = self.server.clone();
+        if !self.stamina_regeneration {
+            sp.stamina_inc_max = 0.0;
+        }
+        sp
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_validates_and_bad_values_are_refused() {
+        assert!(DribbleConfig::default().validate().is_ok());
+        let cases: Vec<(DribbleConfig, ConfigError)> = vec![
+            (
+                DribbleConfig {
+                    max_cycles: 0,
+                    ..Default::default()
+                },
+                ConfigError::Zero { name: "max_cycles" },
+            ),
+            (
+                DribbleConfig {
+                    stamina_restore_period: 0,
+                    ..Default::default()
+                },
+                ConfigError::Zero {
+                    name: "stamina_restore_period",
+                },
+            ),
+            (
+                DribbleConfig {
+                    adversary_min_distance_m: f64::NAN,
+                    ..Default::default()
+                },
+                ConfigError::MinDistance(f64::NAN),
+            ),
+        ];
+        for (cfg, want) in cases {
+            let got = cfg.validate().unwrap_err();
+            // NaN != NaN: compare the messages.
+            assert_eq!(got.to_string(), want.to_string());
+        }
+        let mut bad = DribbleConfig::default();
+        bad.server.ball_decay = 2.0;
+        assert!(matches!(bad.validate(), Err(ConfigError::Server(_))));
+    }
+
+    #[test]
+    fn config_round_trips_through_json() {
+        let cfg = DribbleConfig {
+            timeout_mode: TimeoutMode::Truncate,
+            ..Default::default()
+        };
+        let s = serde_json::to_string(&cfg).unwrap();
+        let back: DribbleConfig = serde_json::from_str(&s).unwrap();
+        assert_eq!(back, cfg);
+        let partial: DribbleConfig = serde_json::from_str(r#"{"max_cycles": 100}"#).unwrap();
+        assert_eq!(partial.max_cycles, 100);
+        assert_eq!(partial.stamina_restore_period, 5);
+    }
+}

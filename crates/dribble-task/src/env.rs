@@ -1,0 +1,675 @@
+//! The Gymnasium-style environment: coach, dribbler macro-actions and adversary.
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use soccer_sim::{Command, PlayerId, PlayerState, Side, Vec2, World};
+
+use crate::coach::{Outcome, Referee};
+use crate::config::{
+    CommandOrder, ConfigError, DribbleConfig, DribbleEnd, HoldTurnTarget, TimeoutMode,
+};
+use crate::observation::Observation;
+use crate::physics::{BallKin, Kin, Phys};
+use crate::record::{EpisodeRecord, Frame, PlayerFrame};
+use crate::skills::Ctx;
+use crate::start::{Placement, StartConfig};
+
+/// XOR-ed into the seed for the coach's placement stream.
+pub const STREAM_COACH: u64 = 0xC0AC_4000_0000_0001;
+/// XOR-ed into the seed for the simulator-noise stream.
+pub const STREAM_SIM_NOISE: u64 = 0x5133_0000_0000_0002;
+
+/// HoldBall kick-distance ratio of the dribbler (§3.3) and of the adversary (§4.1).
+const DRIBBLER_HOLD_RATIO: f64 = 0.7;
+const ADVERSARY_HOLD_RATIO: f64 = 0.3;
+
+/// The dribbler's five macro-actions, in the spec's index order (C12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum DribbleAction {
+    /// 0: keep the ball close, away from the adversary (one cycle).
+    HoldBall,
+    /// 1: Dribble(30, 5): toward +30 deg (the bottom line), kicking 5 m ahead.
+    Dribble30Deg5m,
+    /// 2: Dribble(330, 5): toward -30 deg (the top line), 5 m.
+    Dribble330Deg5m,
+    /// 3: Dribble(0, 5): straight toward the right line, 5 m.
+    Dribble0Deg5m,
+    /// 4: Dribble(0, 10): straight toward the right line, 10 m.
+    Dribble0Deg10m,
+}
+
+impl DribbleAction {
+    /// Number of actions.
+    pub const COUNT: usize = 5;
+    /// All actions in index order.
+    pub const ALL: [DribbleAction; 5] = [
+        DribbleAction::HoldBall,
+        DribbleAction::Dribble30Deg5m,
+        DribbleAction::Dribble330Deg5m,
+        DribbleAction::Dribble0Deg5m,
+        DribbleAction::Dribble0Deg10m,
+    ];
+
+    /// The action's index (0 to 4).
+    #[must_use]
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The action with this index, if any.
+    #[must_use]
+    pub fn from_index(i: usize) -> Option<Self> {
+        Self::ALL.get(i).copied()
+    }
+
+    /// For a Dribble, its direction in the paper's [0, 360) degrees and its kick distance
+    /// in metres; `None` for HoldBall.
+    #[must_use]
+    pub fn dribble_params(self) -> Option<(f64, f64)> {
+        match self {
+            DribbleAction::HoldBall => None,
+            DribbleAction::Dribble30Deg5m => Some((30.0, 5.0)),
+            DribbleAction::Dribble330Deg5m => Some((330.0, 5.0)),
+            DribbleAction::Dribble0Deg5m => Some((0.0, 5.0)),
+            DribbleAction::Dribble0Deg10m => Some((0.0, 10.0)),
+        }
+    }
+
+    /// Short name as the paper writes it (`HoldBall`, `Dribble(30,5)`, …).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            DribbleAction::HoldBall => "HoldBall",
+            DribbleAction::Dribble30Deg5m => "Dribble(30,5)",
+            DribbleAction::Dribble330Deg5m => "Dribble(330,5)",
+            DribbleAction::Dribble0Deg5m => "Dribble(0,5)",
+            DribbleAction::Dribble0Deg10m => "Dribble(0,10)",
+        }
+    }
+}
+
+/// Per-episode bookkeeping (spec §2.4), delivered with the step that ends the episode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeSummary {
+    /// Episode index within the run, from 0.
+    pub episode: u64,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Cycles simulated.
+    pub cycles: u32,
+    /// Decision points (macro-actions chosen).
+    pub decision_points: u32,
+    /// How often each action was chosen, in [`DribbleAction`] index order.
+    pub action_counts: [u32; 5],
+    /// The adversary's start position, m.
+    pub adversary_start: Vec2,
+    /// The adversary's start body angle, degrees.
+    pub adversary_start_body_deg: f64,
+    /// The dribbler's stamina at the start.
+    pub dribbler_start_stamina: f64,
+    /// The adversary's stamina at the start.
+    pub adversary_start_stamina: f64,
+}
+
+/// The `info` of a reset or step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepInfo {
+    /// Episode index within the run, from 0.
+    pub episode: u64,
+    /// Cycles simulated so far in this episode.
+    pub episode_cycles: u32,
+    /// Decision points so far in this episode (this step's included).
+    pub decision_points: u32,
+    /// The outcome, once the episode has ended.
+    pub outcome: Option<Outcome>,
+    /// The episode's summary, once it has ended.
+    pub summary: Option<EpisodeSummary>,
+}
+
+/// One [`DribbleEnv::step`]: Gymnasium's five values plus the SMDP duration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    /// The state at the next decision point (or the final state).
+    pub observation: Observation,
+    /// 0 at a decision point, +1 for a win, -1 for every adversary outcome and a timeout
+    /// (0 for a timeout in [`TimeoutMode::Truncate`]).
+    pub reward: f64,
+    /// The episode reached a terminal state: learners must not bootstrap.
+    pub terminated: bool,
+    /// The episode was cut by the cycle limit in [`TimeoutMode::Truncate`]: learners
+    /// bootstrap from `observation`.
+    pub truncated: bool,
+    /// Simulator cycles the macro-action lasted (the tau of gamma^tau).
+    pub duration_cycles: u32,
+    /// Outcome, cycle count and bookkeeping.
+    pub info: StepInfo,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Running {
+    Hold,
+    Dribble {
+        theta: f64,
+        k_m: f64,
+        released: bool,
+        kickable_cycles: u32,
+        kicked: bool,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    NeedsReset,
+    Decision,
+    Done,
+}
+
+/// The dribbling task as an environment (spec §2–§5).
+///
+/// One dribbler with the ball against one adversary with a fixed policy on a 20 m x 20 m
+/// field. Each [`step`](Self::step) runs one macro-action (an SMDP step) until the next
+/// decision point or the end of the episode.
+///
+/// # Actions
+/// [`DribbleAction`]: HoldBall and four Dribbles.
+///
+/// # Observation
+/// [`Observation`], five variables (see its table).
+///
+/// # Rewards
+/// 0 at every decision point; +1 when the dribbler wins; -1 for every adversary outcome;
+/// -1 for the cycle limit unless it is a truncation (C10).
+///
+/// # Starting state
+/// Dribbler at (-8, 0) facing 0 deg, ball 0.5 m ahead, adversary uniform in
+/// [-9.5, 9.5]^2 at least 3 m from both, random body angle. Both players are restored
+/// (stamina, effort, recovery, capacity) before episodes 0, 5, 10, … of a run.
+///
+/// # Episode end
+/// * Termination: the adversary has the ball 2 consecutive cycles (`adv_possession`).
+/// * Termination: the ball over the left, top or bottom line (`out_left`, `out_top`,
+///   `out_bottom`).
+/// * Termination: after the ball crossed the right line, the first player to have it wins
+///   (`win`, `race_lost`; ties to the adversary).
+/// * Termination (default) or Truncation (option): 600 cycles (`timeout`).
+///
+/// # Seeding
+/// [`new`](Self::new) seeds the coach's placement stream and the simulator-noise stream
+/// from `seed`; `reset(Some(s))` reseeds both and starts a new run (episode index 0);
+/// `reset(None)` continues. [`reset_to`](Self::reset_to) places a given start
+/// configuration and reseeds the noise stream with its `noise_seed`.
+#[derive(Debug, Clone)]
+pub struct DribbleEnv {
+    config: DribbleConfig,
+    placement: Placement,
+    world: World<Pcg64Mcg>,
+    phys: Phys,
+    drib: PlayerId,
+    adv: PlayerId,
+    coach_rng: Pcg64Mcg,
+    referee: Referee,
+    next_episode: u64,
+    episode: u64,
+    phase: Phase,
+    running: Option<Running>,
+    cycles: u32,
+    decisions: u32,
+    action_counts: [u32; 5],
+    start: Option<(StartConfig, f64, f64)>,
+    record: Option<EpisodeRecord>,
+}
+
+fn kin(w: &World<Pcg64Mcg>, id: PlayerId) -> Kin {
+    let p = &w.players()[id.0];
+    Kin {
+        pos: p.pos(),
+        vel: p.vel(),
+        body: p.body_deg(),
+        effort: p.effort(),
+    }
+}
+
+fn player_frame(w: &World<Pcg64Mcg>, id: PlayerId) -> PlayerFrame {
+    let p = &w.players()[id.0];
+    PlayerFrame {
+        pos: p.pos(),
+        vel: p.vel(),
+        body_deg: p.body_deg(),
+        stamina: p.stamina(),
+    }
+}
+
+impl DribbleEnv {
+    /// A new environment; call [`reset`](Self::reset) or [`reset_to`](Self::reset_to)
+    /// before stepping.
+    ///
+    /// # Errors
+    /// The configuration does not validate ([`DribbleConfig::validate`]).
+    pub fn new(config: DribbleConfig, seed: u64) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let mut world = World::new(
+            config.effective_server(),
+            Pcg64Mcg::seed_from_u64(seed ^ STREAM_SIM_NOISE),
+        )?;
+        let drib = world
+            .add_player(Side::Left, 1, crate::start::DRIBBLER_START, 0.0)
+            .map_err(|_| ConfigError::Zero { name: "players" })?;
+        let adv = world
+            .add_player(Side::Right, 1, Vec2::new(5.0, 5.0), 180.0)
+            .map_err(|_| ConfigError::Zero { name: "players" })?;
+        let phys = Phys::from_world(&world);
+        let referee = Referee::new(&config, phys.k, phys.ball_size);
+        let placement = Placement {
+            dribbler_jitter: config.dribbler_jitter,
+            min_distance_m: config.adversary_min_distance_m,
+            faces_ball: config.adversary_faces_ball,
+        };
+        Ok(DribbleEnv {
+            config,
+            placement,
+            world,
+            phys,
+            drib,
+            adv,
+            coach_rng: Pcg64Mcg::seed_from_u64(seed ^ STREAM_COACH),
+            referee,
+            next_episode: 0,
+            episode: 0,
+            phase: Phase::NeedsReset,
+            running: None,
+            cycles: 0,
+            decisions: 0,
+            action_counts: [0; 5],
+            start: None,
+            record: None,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &DribbleConfig {
+        &self.config
+    }
+
+    /// The simulated world (read-only), e.g. for rendering.
+    #[must_use]
+    pub fn world(&self) -> &World<Pcg64Mcg> {
+        &self.world
+    }
+
+    /// The dribbler's and the adversary's ids in [`world`](Self::world).
+    #[must_use]
+    pub fn player_ids(&self) -> (PlayerId, PlayerId) {
+        (self.drib, self.adv)
+    }
+
+    /// Index of the current (or last) episode within the run.
+    #[must_use]
+    pub fn episode_index(&self) -> u64 {
+        self.episode
+    }
+
+    /// The start configuration of the current episode.
+    #[must_use]
+    pub fn start_config(&self) -> Option<&StartConfig> {
+        self.start.as_ref().map(|s| &s.0)
+    }
+
+    /// The per-cycle record of the current (or last) episode, when
+    /// [`DribbleConfig::record`] is on.
+    #[must_use]
+    pub fn record(&self) -> Option<&EpisodeRecord> {
+        self.record.as_ref()
+    }
+
+    /// Takes the record of the current (or last) episode out of the environment.
+    pub fn take_record(&mut self) -> Option<EpisodeRecord> {
+        self.record.take()
+    }
+
+    /// Starts a new episode with the coach's random placement (spec §2.1).
+    ///
+    /// `Some(seed)` reseeds the placement and simulator-noise streams and starts a new
+    /// run (the next episode has index 0, so both players are restored); `None` continues
+    /// the current streams and run.
+    pub fn reset(&mut self, seed: Option<u64>) -> (Observation, StepInfo) {
+        if let Some(s) = seed {
+            self.coach_rng = Pcg64Mcg::seed_from_u64(s ^ STREAM_COACH);
+            *self.world.rng_mut() = Pcg64Mcg::seed_from_u64(s ^ STREAM_SIM_NOISE);
+            self.next_episode = 0;
+        }
+        let index = u32::try_from(self.next_episode).unwrap_or(u32::MAX);
+        let cfg = self.placement.draw(index, &mut self.coach_rng);
+        self.begin(cfg)
+    }
+
+    /// Starts a new episode on a given start configuration (e.g. one of the fixed test
+    /// configurations of spec §2.5), reseeding the simulator-noise stream with its
+    /// `noise_seed`. The episode index advances as for [`reset`](Self::reset), so the
+    /// stamina schedule applies.
+    ///
+    /// Positions outside the field are clamped onto it; non-finite values are replaced by
+    /// the default start (use [`crate::read_start_configs`] to check files).
+    pub fn reset_to(&mut self, config: &StartConfig) -> (Observation, StepInfo) {
+        let fix = |v: f64, default: f64| {
+            if v.is_finite() {
+                v.clamp(-10.0, 10.0)
+            } else {
+                default
+            }
+        };
+        let d = crate::start::DRIBBLER_START;
+        let c = StartConfig {
+            adv_x: fix(config.adv_x, 5.0),
+            adv_y: fix(config.adv_y, 5.0),
+            adv_body_deg: if config.adv_body_deg.is_finite() {
+                config.adv_body_deg
+            } else {
+                0.0
+            },
+            drib_x: fix(config.drib_x, d.x),
+            drib_y: fix(config.drib_y, d.y),
+            ..*config
+        };
+        *self.world.rng_mut() = Pcg64Mcg::seed_from_u64(c.noise_seed);
+        self.begin(c)
+    }
+
+    /// Resets onto start configuration `index` of `configs`; `None` if out of range.
+    pub fn reset_to_index(
+        &mut self,
+        configs: &[StartConfig],
+        index: usize,
+    ) -> Option<(Observation, StepInfo)> {
+        configs.get(index).map(|c| self.reset_to(c))
+    }
+
+    fn begin(&mut self, cfg: StartConfig) -> (Observation, StepInfo) {
+        self.episode = self.next_episode;
+        self.next_episode += 1;
+        if self.episode % u64::from(self.config.stamina_restore_period) == 0 {
+            self.world.recover();
+        }
+        self.place(&cfg);
+        let ds = self.world.players()[self.drib.0].stamina();
+        let as_ = self.world.players()[self.adv.0].stamina();
+        self.start = Some((cfg, ds, as_));
+        self.referee.reset();
+        self.phase = Phase::Decision;
+        self.running = None;
+        self.cycles = 0;
+        self.decisions = 0;
+        self.action_counts = [0; 5];
+        self.record = self.config.record.then(|| EpisodeRecord {
+            episode: self.episode,
+            start_ball: self.world.ball().pos(),
+            start_dribbler: Some(player_frame(&self.world, self.drib)),
+            start_adversary: Some(player_frame(&self.world, self.adv)),
+            frames: Vec::new(),
+        });
+        (self.observe(), self.info(None))
+    }
+
+    fn place(&mut self, cfg: &StartConfig) {
+        let set = |w: &mut World<Pcg64Mcg>, id: PlayerId, pos: Vec2, body: f64| {
+            let p = &w.players()[id.0];
+            let st = PlayerState {
+                pos,
+                vel: Vec2::ZERO,
+                body_deg: body,
+                stamina: p.stamina(),
+                effort: p.effort(),
+                recovery: p.recovery(),
+                capacity: p.capacity(),
+            };
+            let r = w.set_player_state(id, &st);
+            debug_assert!(r.is_ok(), "finite start state");
+        };
+        set(&mut self.world, self.drib, cfg.dribbler(), 0.0);
+        set(&mut self.world, self.adv, cfg.adversary(), cfg.adv_body_deg);
+        let r = self.world.move_ball(cfg.ball(), Vec2::ZERO);
+        debug_assert!(r.is_ok());
+    }
+
+    fn observe(&self) -> Observation {
+        let d = &self.world.players()[self.drib.0];
+        let a = &self.world.players()[self.adv.0];
+        Observation::from_state(
+            d.pos(),
+            d.body_deg(),
+            self.world.ball().pos(),
+            a.pos(),
+            self.config.angle_frame,
+        )
+    }
+
+    fn info(&self, summary: Option<EpisodeSummary>) -> StepInfo {
+        StepInfo {
+            episode: self.episode,
+            episode_cycles: self.cycles,
+            decision_points: self.decisions,
+            outcome: summary.map(|s| s.outcome),
+            summary,
+        }
+    }
+
+    fn ctx(&self, me: PlayerId, opp: PlayerId, dribbler: bool) -> Ctx<'_> {
+        let ball = self.world.ball();
+        let ball = BallKin {
+            pos: ball.pos(),
+            vel: ball.vel(),
+        };
+        let mut forecast_vel = ball.vel;
+        if !dribbler && self.config.skills.holder_rule && self.world.is_kickable(self.drib) {
+            forecast_vel = self.world.players()[self.drib.0].vel();
+        }
+        Ctx {
+            phys: &self.phys,
+            opts: &self.config.skills,
+            me: kin(&self.world, me),
+            opp: kin(&self.world, opp),
+            ball,
+            base_heading: if dribbler { 0.0 } else { 180.0 },
+            forward: if dribbler { 1.0 } else { -1.0 },
+            forecast_vel,
+        }
+    }
+
+    fn hold_goal(&self, dribbler: bool) -> Vec2 {
+        let x = match self.config.skills.hold_turn_target {
+            HoldTurnTarget::AttackedGoal => 52.5,
+            HoldTurnTarget::LineMiddle => 10.0,
+        };
+        Vec2::new(if dribbler { x } else { -x }, 0.0)
+    }
+
+    fn dribbler_command(&mut self) -> Command {
+        let has = self.world.is_kickable(self.drib);
+        let goal = self.hold_goal(true);
+        let running = self.running;
+        let ctx = self.ctx(self.drib, self.adv, true);
+        match running {
+            Some(Running::Hold) if has => ctx.hold_ball(DRIBBLER_HOLD_RATIO, goal),
+            Some(Running::Dribble {
+                theta,
+                k_m,
+                released: false,
+                kickable_cycles,
+                kicked,
+            }) if has => {
+                let (cmd, ahead) = ctx.dribble(theta, k_m);
+                self.running = Some(Running::Dribble {
+                    theta,
+                    k_m,
+                    released: false,
+                    kickable_cycles: kickable_cycles + 1,
+                    kicked: kicked || ahead,
+                });
+                cmd
+            }
+            _ => ctx.intercept(),
+        }
+    }
+
+    fn adversary_command(&self) -> Command {
+        let ctx = self.ctx(self.adv, self.drib, false);
+        if self.world.is_kickable(self.adv) {
+            ctx.hold_ball(ADVERSARY_HOLD_RATIO, self.hold_goal(false))
+        } else {
+            ctx.intercept()
+        }
+    }
+
+    /// Start-of-cycle macro-action bookkeeping (§3.1). Returns true at a decision point.
+    fn advance_macro(&mut self) -> bool {
+        let has = self.world.is_kickable(self.drib);
+        let cap = self.config.dribble_cap_cycles;
+        let after_kick = self.config.dribble_end == DribbleEnd::AfterKick;
+        self.running = match self.running {
+            None | Some(Running::Hold) => None,
+            Some(Running::Dribble {
+                theta,
+                k_m,
+                released,
+                kickable_cycles,
+                kicked,
+            }) => {
+                let released = released || !has;
+                let done = (released && has)
+                    || (!released && kickable_cycles >= cap)
+                    || (after_kick && kicked);
+                (!done).then_some(Running::Dribble {
+                    theta,
+                    k_m,
+                    released,
+                    kickable_cycles,
+                    kicked,
+                })
+            }
+        };
+        self.running.is_none() && has
+    }
+
+    /// Runs one macro-action from the current decision point until the next decision
+    /// point or the end of the episode (spec §3.1).
+    ///
+    /// # Panics
+    /// Before the first [`reset`](Self::reset) and after the episode ended
+    /// (`terminated || truncated`), as Gymnasium's `ResetNeeded`: both are caller bugs.
+    pub fn step(&mut self, action: DribbleAction) -> Step {
+        match self.phase {
+            Phase::Decision => {}
+            Phase::NeedsReset => panic!("DribbleEnv::step called before reset"),
+            Phase::Done => panic!("DribbleEnv::step called after the episode ended; call reset"),
+        }
+        self.decisions += 1;
+        self.action_counts[action.index()] += 1;
+        self.running = Some(match action.dribble_params() {
+            None => Running::Hold,
+            Some((theta, k_m)) => Running::Dribble {
+                theta,
+                k_m,
+                released: false,
+                kickable_cycles: 0,
+                kicked: false,
+            },
+        });
+        let mut decision = Some(action);
+        let mut duration = 0u32;
+        loop {
+            let dc = self.dribbler_command();
+            let ac = self.adversary_command();
+            let adversary_first = self.config.command_order == CommandOrder::Random
+                && self.world.rng_mut().random::<bool>();
+            let order = if adversary_first {
+                [(self.adv, ac), (self.drib, dc)]
+            } else {
+                [(self.drib, dc), (self.adv, ac)]
+            };
+            for (id, cmd) in order {
+                let r = self.world.command(id, cmd);
+                debug_assert!(r.is_ok(), "skill produced a refused command {cmd:?}: {r:?}");
+            }
+            self.world.step();
+            self.cycles += 1;
+            duration += 1;
+            let ball = self.world.ball().pos();
+            let dpos = self.world.players()[self.drib.0].pos();
+            let apos = self.world.players()[self.adv.0].pos();
+            if let Some(rec) = self.record.as_mut() {
+                rec.frames.push(Frame {
+                    cycle: self.cycles,
+                    decision: decision.take(),
+                    dribbler_command: Some(dc),
+                    adversary_command: Some(ac),
+                    ball_pos: ball,
+                    ball_vel: self.world.ball().vel(),
+                    dribbler: player_frame(&self.world, self.drib),
+                    adversary: player_frame(&self.world, self.adv),
+                });
+            }
+            let mut outcome = self.referee.judge(ball, dpos, apos);
+            if outcome.is_none() && self.cycles >= self.config.max_cycles {
+                outcome = Some(Outcome::Timeout);
+            }
+            if let Some(o) = outcome {
+                return self.finish(o, duration);
+            }
+            if self.advance_macro() {
+                return Step {
+                    observation: self.observe(),
+                    reward: 0.0,
+                    terminated: false,
+                    truncated: false,
+                    duration_cycles: duration,
+                    info: self.info(None),
+                };
+            }
+        }
+    }
+
+    fn finish(&mut self, outcome: Outcome, duration: u32) -> Step {
+        self.phase = Phase::Done;
+        self.running = None;
+        let truncate =
+            outcome == Outcome::Timeout && self.config.timeout_mode == TimeoutMode::Truncate;
+        let reward = match outcome {
+            Outcome::Win => 1.0,
+            Outcome::Timeout if truncate => 0.0,
+            _ => -1.0,
+        };
+        let (start, ds, as_) = self.start.unwrap_or((
+            StartConfig {
+                index: 0,
+                adv_x: 0.0,
+                adv_y: 0.0,
+                adv_body_deg: 0.0,
+                drib_x: 0.0,
+                drib_y: 0.0,
+                noise_seed: 0,
+            },
+            0.0,
+            0.0,
+        ));
+        let summary = EpisodeSummary {
+            episode: self.episode,
+            outcome,
+            cycles: self.cycles,
+            decision_points: self.decisions,
+            action_counts: self.action_counts,
+            adversary_start: start.adversary(),
+            adversary_start_body_deg: start.adv_body_deg,
+            dribbler_start_stamina: ds,
+            adversary_start_stamina: as_,
+        };
+        Step {
+            observation: self.observe(),
+            reward,
+            terminated: !truncate,
+            truncated: truncate,
+            duration_cycles: duration,
+            info: self.info(Some(summary)),
+        }
+    }
+}

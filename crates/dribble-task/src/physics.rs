@@ -1,0 +1,265 @@
+//! Angle helpers and the noise-free one-cycle prediction model the skills plan with.
+//!
+//! Everything here is in the server's frame and in degrees (spec §1.1): a direction is
+//! measured from +x toward +y (clockwise on screen) and normalised to (-180, 180].
+
+use soccer_sim::{Command, ServerParams, Vec2, World};
+
+/// Wraps an angle in degrees into (-180, 180] with the Euclidean remainder.
+#[must_use]
+pub fn norm_deg(a: f64) -> f64 {
+    let r = (a + 180.0).rem_euclid(360.0) - 180.0;
+    // rem_euclid gives [0, 360), so r is in [-180, 180); move -180 to +180.
+    if r <= -180.0 {
+        r + 360.0
+    } else {
+        r
+    }
+}
+
+/// The paper's [0, 360) form of an angle in degrees (Euclidean remainder).
+#[must_use]
+pub fn deg_0_360(a: f64) -> f64 {
+    let r = a.rem_euclid(360.0);
+    // A tiny negative input rounds to exactly 360.0; keep the half-open range.
+    if r >= 360.0 {
+        0.0
+    } else {
+        r + 0.0 // turns -0.0 into +0.0
+    }
+}
+
+/// `dir(v)`: direction of `v` in degrees, 0 for a vector shorter than 1e-9.
+#[must_use]
+pub fn dir_deg(v: Vec2) -> f64 {
+    if v.r() < 1e-9 {
+        0.0
+    } else {
+        v.y.atan2(v.x).to_degrees()
+    }
+}
+
+/// `polar(r, a)` with `a` in degrees.
+#[must_use]
+pub fn polar_deg(r: f64, a_deg: f64) -> Vec2 {
+    Vec2::polar(r, a_deg.to_radians())
+}
+
+/// Clips `v` to `[lo, hi]`.
+#[must_use]
+pub(crate) fn clip(v: f64, lo: f64, hi: f64) -> f64 {
+    v.max(lo).min(hi)
+}
+
+/// Signed cross product `a × b`.
+pub(crate) fn cross(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Dot product.
+pub(crate) fn dot(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.x + a.y * b.y
+}
+
+/// A player's kinematic state as the skills see it (exact observation, §1.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Kin {
+    /// Position, m.
+    pub pos: Vec2,
+    /// Velocity, m/cycle (decayed, as reported).
+    pub vel: Vec2,
+    /// Body direction, degrees.
+    pub body: f64,
+    /// Effort (dash efficiency).
+    pub effort: f64,
+}
+
+/// The ball's kinematic state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BallKin {
+    /// Position, m.
+    pub pos: Vec2,
+    /// Velocity, m/cycle.
+    pub vel: Vec2,
+}
+
+/// The physical constants the skills need (default player type).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Phys {
+    pub player_size: f64,
+    pub ball_size: f64,
+    pub kickable_margin: f64,
+    /// Kickable distance K between centres.
+    pub k: f64,
+    pub ball_decay: f64,
+    pub ball_speed_max: f64,
+    pub ball_accel_max: f64,
+    pub ball_rand: f64,
+    pub player_decay: f64,
+    pub player_speed_max: f64,
+    pub player_accel_max: f64,
+    pub inertia_moment: f64,
+    pub dash_power_rate: f64,
+    pub kick_power_rate: f64,
+    pub max_power: f64,
+    pub max_moment: f64,
+}
+
+impl Phys {
+    pub fn from_world<R: rand::Rng>(w: &World<R>) -> Self {
+        let sp: &ServerParams = w.params();
+        let pt = w.player_type();
+        Phys {
+            player_size: pt.player_size,
+            ball_size: sp.ball_size,
+            kickable_margin: pt.kickable_margin,
+            k: w.kickable_area(),
+            ball_decay: sp.ball_decay,
+            ball_speed_max: sp.ball_speed_max,
+            ball_accel_max: sp.ball_accel_max,
+            ball_rand: sp.ball_rand,
+            player_decay: pt.player_decay,
+            player_speed_max: pt.player_speed_max,
+            player_accel_max: sp.player_accel_max,
+            inertia_moment: pt.inertia_moment,
+            dash_power_rate: pt.dash_power_rate,
+            kick_power_rate: pt.kick_power_rate,
+            max_power: sp.maxpower,
+            max_moment: sp.maxmoment,
+        }
+    }
+
+    /// `player_size + ball_size`: touching distance of a player and the ball.
+    pub fn touch(&self) -> f64 {
+        self.player_size + self.ball_size
+    }
+
+    /// Position after `n` cycles of coasting (no dash).
+    pub fn coast_pos(&self, k: &Kin, n: u32) -> Vec2 {
+        let mut pos = k.pos;
+        let mut vel = k.vel;
+        for _ in 0..n {
+            pos += vel;
+            vel *= self.player_decay;
+        }
+        pos
+    }
+
+    /// One cycle of coasting.
+    pub fn coast(&self, k: &Kin) -> Kin {
+        Kin {
+            pos: k.pos + k.vel,
+            vel: k.vel * self.player_decay,
+            ..*k
+        }
+    }
+
+    /// The turn actually made by a moment (noise-free), degrees.
+    pub fn turn_amount(&self, k: &Kin, moment: f64) -> f64 {
+        clip(moment, -self.max_moment, self.max_moment) / (1.0 + self.inertia_moment * k.vel.r())
+    }
+
+    /// The player's state after one cycle with `cmd` (noise-free, dashes at angle 0,
+    /// stamina not limiting).
+    pub fn after(&self, k: &Kin, cmd: Option<Command>) -> Kin {
+        match cmd {
+            Some(Command::Turn { moment }) => {
+                let mut n = self.coast(k);
+                n.body = norm_deg(k.body + self.turn_amount(k, moment));
+                n
+            }
+            Some(Command::Dash { power, .. }) => {
+                let power = clip(power, -self.max_power, self.max_power);
+                let mut acc = polar_deg(k.effort * power * self.dash_power_rate, k.body);
+                let a = acc.r();
+                if a > self.player_accel_max {
+                    acc = acc * (self.player_accel_max / a);
+                }
+                let mut vel = k.vel + acc;
+                let s = vel.r();
+                if s > self.player_speed_max {
+                    vel = vel * (self.player_speed_max / s);
+                }
+                Kin {
+                    pos: k.pos + vel,
+                    vel: vel * self.player_decay,
+                    ..*k
+                }
+            }
+            Some(Command::Kick { .. }) | None => self.coast(k),
+        }
+    }
+
+    /// Effective kick rate for the ball at its current position (spec §1.2); 0 when the
+    /// ball is not kickable.
+    pub fn kick_rate(&self, k: &Kin, b: &BallKin) -> f64 {
+        let rel = b.pos - k.pos;
+        let dist = rel.r();
+        if dist > self.k {
+            return 0.0;
+        }
+        let dba = norm_deg(dir_deg(rel) - k.body).abs();
+        self.kick_power_rate
+            * (1.0 - 0.25 * dba / 180.0 - 0.25 * (dist - self.touch()) / self.kickable_margin)
+    }
+
+    /// The ball after one cycle in which `kicker` issued `cmd` (noise-free).
+    pub fn ball_after(&self, kicker: &Kin, b: &BallKin, cmd: Option<Command>) -> BallKin {
+        let mut vel = b.vel;
+        if let Some(Command::Kick { power, dir }) = cmd {
+            let rate = self.kick_rate(kicker, b);
+            if rate > 0.0 {
+                let power = clip(power, -self.max_power, self.max_power);
+                let mut acc = polar_deg(power * rate, kicker.body + dir);
+                let a = acc.r();
+                if a > self.ball_accel_max {
+                    acc = acc * (self.ball_accel_max / a);
+                }
+                vel += acc;
+                let s = vel.r();
+                if s > self.ball_speed_max {
+                    vel = vel * (self.ball_speed_max / s);
+                }
+            }
+        }
+        BallKin {
+            pos: b.pos + vel,
+            vel: vel * self.ball_decay,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn norm_is_half_open() {
+        for (a, want) in [
+            (0.0, 0.0),
+            (180.0, 180.0),
+            (-180.0, 180.0),
+            (190.0, -170.0),
+            (-190.0, 170.0),
+            (540.0, 180.0),
+            (359.0, -1.0),
+            (-721.0, -1.0),
+        ] {
+            assert!((norm_deg(a) - want).abs() < 1e-9, "norm({a}) = {}", norm_deg(a));
+        }
+    }
+
+    #[test]
+    fn deg_0_360_stays_below_360() {
+        assert_eq!(deg_0_360(-1e-15), 0.0);
+        assert_eq!(deg_0_360(-30.0), 330.0);
+        assert_eq!(deg_0_360(360.0), 0.0);
+        assert_eq!(deg_0_360(-0.0).to_bits(), 0.0f64.to_bits());
+    }
+
+    #[test]
+    fn dir_of_tiny_vector_is_zero() {
+        assert_eq!(dir_deg(Vec2::new(1e-12, 1e-12)), 0.0);
+        assert!((dir_deg(Vec2::new(0.0, 1.0)) - 90.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,532 @@
+//! The UvA Trilearn skills of spec §3 and §4 as pure functions of the exact state: each
+//! maps the start-of-cycle state to one primary command (turn, dash or kick).
+//!
+//! Both players use the same code; a [`Ctx`] says who "me" is, who the opponent is, the
+//! preferred heading and which way "forward" points.
+
+use soccer_sim::{Command, Vec2};
+
+use crate::config::{
+    DribbleKickDir, HoldPlacedTest, MoveTurnTest, PreferredHeading, SkillConfig, TurnForm,
+};
+use crate::physics::{clip, cross, dir_deg, dot, norm_deg, polar_deg, BallKin, Kin, Phys};
+
+/// Half the pitch length and width: the interception loop stops at the pitch edge (§4.2).
+const PITCH_HALF_LENGTH: f64 = 52.5;
+const PITCH_HALF_WIDTH: f64 = 34.0;
+
+/// Keepaway's `dribble_ang_thr`, degrees.
+pub(crate) const DRIBBLE_ANGLE_THRESHOLD: f64 = 20.0;
+
+pub(crate) fn turn(moment: f64) -> Command {
+    Command::Turn { moment }
+}
+pub(crate) fn dash(power: f64) -> Command {
+    Command::Dash { power, dir: 0.0 }
+}
+pub(crate) fn kick(power: f64, dir: f64) -> Command {
+    Command::Kick { power, dir }
+}
+
+/// Who is acting, in which state.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Ctx<'a> {
+    pub phys: &'a Phys,
+    pub opts: &'a SkillConfig,
+    pub me: Kin,
+    pub opp: Kin,
+    pub ball: BallKin,
+    /// The fixed preferred heading (0 for the dribbler, 180 for the adversary).
+    pub base_heading: f64,
+    /// +1 if "forward" is +x (dribbler), -1 if it is -x (adversary).
+    pub forward: f64,
+    /// The velocity used by the interception forecast (§4.2 step 1; C28 may replace the
+    /// ball's velocity by the holder's).
+    pub forecast_vel: Vec2,
+}
+
+impl Ctx<'_> {
+    fn k(&self) -> f64 {
+        self.phys.k
+    }
+
+    /// The preferred heading `h` (C17).
+    pub fn heading(&self) -> f64 {
+        match self.opts.preferred_heading {
+            PreferredHeading::Fixed => self.base_heading,
+            PreferredHeading::FaceBall => dir_deg(self.ball.pos - self.me.pos),
+        }
+    }
+
+    fn p1(&self) -> Vec2 {
+        self.me.pos + self.me.vel
+    }
+
+    fn b1(&self) -> Vec2 {
+        self.ball.pos + self.ball.vel
+    }
+
+    fn b2(&self) -> Vec2 {
+        self.b1() + self.ball.vel * self.phys.ball_decay
+    }
+
+    fn rate(&self) -> f64 {
+        self.phys.kick_rate(&self.me, &self.ball).max(1e-9)
+    }
+
+    // ----- turning -------------------------------------------------------------------
+
+    /// `turn_to_angle(a)` from an arbitrary state.
+    fn turn_to_angle_from(&self, k: &Kin, a: f64) -> Command {
+        let m = norm_deg(a - k.body) * (1.0 + self.phys.inertia_moment * k.vel.r());
+        turn(clip(m, -self.phys.max_moment, self.phys.max_moment))
+    }
+
+    /// `turn_to_point(g)`: aim the body at `g` as seen from the coasting position.
+    pub fn turn_to_point(&self, g: Vec2) -> Command {
+        self.turn_to_angle_from(&self.me, dir_deg(g - self.p1()))
+    }
+
+    /// "Turn to angle `a`" as the skills mean it (C26).
+    fn turn_toward_from(&self, k: &Kin, a: f64) -> Command {
+        match self.opts.turn_form {
+            TurnForm::Angle => self.turn_to_angle_from(k, a),
+            TurnForm::Point => {
+                let g = k.pos + polar_deg(1.0, a);
+                self.turn_to_angle_from(k, dir_deg(g - (k.pos + k.vel)))
+            }
+        }
+    }
+
+    pub fn turn_toward(&self, a: f64) -> Command {
+        self.turn_toward_from(&self.me, a)
+    }
+
+    // ----- dashing -------------------------------------------------------------------
+
+    /// `dash_power_to(target, n)` from state `k` (§3.2).
+    fn dash_power_to_from(&self, k: &Kin, target: Vec2, n: u32) -> f64 {
+        let ph = self.phys;
+        let u = polar_deg(1.0, k.body);
+        let d = dot(target - k.pos, u);
+        let n = n.max(1);
+        let denom = 1.0 - ph.player_decay.powi(n as i32);
+        let mut s = if denom > 1e-12 {
+            d * (1.0 - ph.player_decay) / denom
+        } else {
+            d
+        };
+        s = clip(s, -ph.player_speed_max, ph.player_speed_max);
+        s -= dot(k.vel, u);
+        let power = s / (ph.dash_power_rate * k.effort.max(1e-9));
+        clip(power, -ph.max_power, ph.max_power)
+    }
+
+    pub fn dash_power_to(&self, target: Vec2, n: u32) -> f64 {
+        self.dash_power_to_from(&self.me, target, n)
+    }
+
+    // ----- kicking -------------------------------------------------------------------
+
+    /// `kick_close(phi, ratio)`: place the ball next to the body at relative angle `phi`.
+    pub fn kick_close(&self, phi: f64, ratio: f64) -> Command {
+        let ph = self.phys;
+        let q = self.p1() + polar_deg(ph.touch() + ratio * ph.kickable_margin, self.me.body + phi);
+        let a = (q - self.ball.pos) - self.ball.vel;
+        let p = a.r() / self.rate();
+        let dir = norm_deg(dir_deg(a) - self.me.body);
+        if p > ph.max_power {
+            if self.ball.vel.r() > 0.1 {
+                return self.freeze_ball();
+            }
+            return kick(ph.max_power, dir);
+        }
+        kick(p, dir)
+    }
+
+    /// `freeze_ball`: cancel the ball's velocity, or pull it into the kickable area.
+    pub fn freeze_ball(&self) -> Command {
+        let ph = self.phys;
+        let u = self.ball.vel;
+        let p = (u.r() / self.rate()).min(ph.max_power);
+        let cmd = kick(p, norm_deg(dir_deg(u) + 180.0 - self.me.body));
+        let nb = ph.ball_after(&self.me, &self.ball, Some(cmd));
+        let p1 = self.p1();
+        if (nb.pos - p1).r() <= 0.8 * self.k() {
+            return cmd;
+        }
+        let rel = self.ball.pos - p1;
+        let t = p1 + polar_deg((0.7 * self.k()).min(rel.r() - 0.1), dir_deg(rel));
+        self.accelerate_ball(t - self.ball.pos)
+    }
+
+    /// `accelerate_ball(w)`: make the ball's velocity `w` after the kick, or as close to it
+    /// as a full-power kick allows while keeping the direction.
+    pub fn accelerate_ball(&self, w: Vec2) -> Command {
+        let ph = self.phys;
+        let u = self.ball.vel;
+        let rate = self.rate();
+        let a = w - u;
+        if a.r() < ph.ball_accel_max && a.r() / rate <= ph.max_power {
+            return kick(a.r() / rate, norm_deg(dir_deg(a) - self.me.body));
+        }
+        let s = ph.max_power * rate;
+        let wd = dir_deg(w);
+        let wu = polar_deg(1.0, wd);
+        let c = cross(wu, u); // component of u toward +90 deg from dir(w)
+        let beta = clip(c / s, -1.0, 1.0).asin().to_degrees();
+        kick(ph.max_power, norm_deg(wd - beta - self.me.body))
+    }
+
+    /// `kick_to(g, v_end)`: send the ball toward `g`, arriving with about `v_end`.
+    pub fn kick_to(&self, g: Vec2, v_end: f64) -> Command {
+        let ph = self.phys;
+        let b = self.ball.pos;
+        let u = self.ball.vel;
+        let mut w = polar_deg(
+            speed_for_distance((g - b).r(), v_end, ph.ball_decay),
+            dir_deg(g - b),
+        );
+        let p1 = self.p1();
+        if (p1 - (b + w)).r() < ph.touch() {
+            let wu = w.with_length(1.0);
+            let l = dot(self.me.pos - b, wu);
+            let len = if w.r() < l {
+                (l - ph.touch()).max(0.0)
+            } else {
+                l + ph.touch()
+            };
+            w = wu * len;
+        }
+        if w.r() > ph.ball_speed_max {
+            let rate = self.rate();
+            let full = polar_deg((ph.max_power * rate).min(ph.ball_accel_max), dir_deg(w));
+            if (u + full).r() >= 0.9 * ph.ball_accel_max {
+                return self.accelerate_ball(w);
+            } else if rate > 0.9 * ph.kick_power_rate {
+                return self.freeze_ball();
+            }
+            return self.kick_close(0.0, 0.16);
+        }
+        let p = (w - u).r() / self.rate();
+        let opp_near = (self.opp.pos - b).r() < 2.0;
+        if p <= 105.0 || (opp_near && p <= 130.0) {
+            self.accelerate_ball(w)
+        } else {
+            self.kick_close(0.0, 0.16)
+        }
+    }
+
+    // ----- collisions ----------------------------------------------------------------
+
+    /// `collide_with_ball`: stop player and ball by a deliberate collision. The turn tried
+    /// first is `turn_moment` (any turn gives the same coasting position).
+    pub fn collide_with_ball(&self, turn_moment: f64) -> Option<Command> {
+        let ph = self.phys;
+        if (self.ball.pos - self.me.pos).r() > self.ball.vel.r() + ph.player_speed_max {
+            return None;
+        }
+        let b1 = self.b1();
+        if (self.p1() - b1).r() < ph.touch() {
+            return Some(turn(turn_moment));
+        }
+        let d = dash(self.dash_power_to(b1, 1));
+        let after = ph.after(&self.me, Some(d));
+        if (after.pos - b1).r() < ph.touch() {
+            return Some(d);
+        }
+        None
+    }
+
+    /// `predicts_collision(cmd)`: the predicted surface gap after `cmd` is below the
+    /// ball's noise scale.
+    pub fn predicts_collision(&self, cmd: Option<Command>) -> bool {
+        let ph = self.phys;
+        let me = ph.after(&self.me, cmd);
+        let b = ph.ball_after(&self.me, &self.ball, cmd);
+        (me.pos - b.pos).r() - ph.touch() < self.ball.vel.r() * ph.ball_rand
+    }
+
+    // ----- HoldBall (§3.3, §4.1) -----------------------------------------------------
+
+    /// HoldBall with kick-distance ratio `ratio` and turn target `goal`.
+    pub fn hold_ball(&self, ratio: f64, goal: Vec2) -> Command {
+        let ph = self.phys;
+        let p = self.me.pos;
+        let th = self.me.body;
+        let phi = if (self.opp.pos - self.ball.pos).r() < 5.0 {
+            let a_me = dir_deg(p - self.opp.pos);
+            let delta = norm_deg(self.opp.body - a_me);
+            let sigma = if delta <= 0.0 { 1.0 } else { -1.0 };
+            norm_deg(a_me + 45.0 * sigma - th)
+        } else {
+            0.0
+        };
+        let spot = match self.opts.hold_placed_test {
+            HoldPlacedTest::KickTarget => {
+                p + polar_deg(ph.touch() + ratio * ph.kickable_margin, th + phi)
+            }
+            HoldPlacedTest::ReferenceSpot => p + polar_deg(0.7, phi),
+        };
+        if (self.ball.pos - spot).r() < 0.3 {
+            let t = self.turn_to_point(goal);
+            let after = ph.after(&self.me, Some(t));
+            if (after.pos - self.b1()).r() <= 0.85 * self.k() {
+                return t;
+            }
+        }
+        self.kick_close(phi, ratio)
+    }
+
+    // ----- Dribble (§3.4, §3.5) ------------------------------------------------------
+
+    /// One cycle of `Dribble(theta*, k)` while the ball is held and not yet released.
+    /// Returns the command and whether it is the kick ahead (phase 2).
+    pub fn dribble(&self, theta_star: f64, k_m: f64) -> (Command, bool) {
+        let th = self.me.body;
+        if norm_deg(theta_star - th).abs() > DRIBBLE_ANGLE_THRESHOLD {
+            return (self.turn_with_ball(theta_star), false);
+        }
+        let aim = match self.opts.dribble_kick_dir {
+            DribbleKickDir::Body => th,
+            DribbleKickDir::Exact => theta_star,
+        };
+        let g = self.me.pos + polar_deg(k_m, aim);
+        let cmd = self.kick_to(g, 0.5);
+        if let Command::Kick { power, .. } = cmd {
+            if power < 7.0 {
+                let ic = self.intercept();
+                if !self.predicts_collision(Some(ic)) {
+                    return (ic, false);
+                }
+            }
+        }
+        (cmd, true)
+    }
+
+    /// `turn_with_ball(theta*)`.
+    pub fn turn_with_ball(&self, theta_star: f64) -> Command {
+        let ph = self.phys;
+        let p = self.me.pos;
+        let th = self.me.body;
+        let to_opp = self.opp.pos - p;
+        if to_opp.r() < 2.5
+            && norm_deg(dir_deg(self.ball.pos - p) - dir_deg(to_opp)).abs() < 90.0
+        {
+            return self.kick_close(norm_deg(dir_deg(to_opp) + 180.0 - th), 0.16);
+        }
+        let t = self.turn_toward(theta_star);
+        let after = ph.after(&self.me, Some(t));
+        let b1 = self.b1();
+        let slow = self.ball.vel.r() < 0.1;
+        let lim = if slow { 0.9 } else { 0.8 } * self.k();
+        if (after.pos - b1).r() <= lim {
+            return t;
+        }
+        let moment = match t {
+            Command::Turn { moment } => moment,
+            _ => 0.0,
+        };
+        if let Some(c) = self.collide_with_ball(moment) {
+            return c;
+        }
+        if (self.ball.pos - self.p1()).r() <= 0.8 * self.k() && !slow {
+            return self.freeze_ball();
+        }
+        self.kick_close(norm_deg(theta_star - th), 0.16)
+    }
+
+    // ----- intercept (§3.6, §4.2, §4.3) ----------------------------------------------
+
+    /// The ball forecast of §4.2 step 1.
+    fn forecast(&self, i: u32) -> Vec2 {
+        let r = self.phys.ball_decay;
+        self.ball.pos + self.forecast_vel * ((1.0 - r.powi(i as i32)) / (1.0 - r))
+    }
+
+    /// The interception cycle and point of §4.2 (first reachable cycle, C18), or
+    /// `(100, resting point)` when none is reachable.
+    pub fn intercept_point(&self) -> (u32, Vec2) {
+        let ph = self.phys;
+        let k = self.k();
+        for i in 0..=self.opts.intercept_max_cycles {
+            if i > 0 {
+                let prev = self.forecast(i - 1);
+                if prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH {
+                    break;
+                }
+            }
+            let bi = self.forecast(i);
+            let ci = ph.coast_pos(&self.me, i.min(4));
+            if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k {
+                continue;
+            }
+            let mut s = self.me;
+            for step in 0..i {
+                let c = self.move_to_point(&s, bi, i - step);
+                s = ph.after(&s, Some(c));
+            }
+            if (s.pos - bi).r() <= k {
+                return (i, bi);
+            }
+        }
+        (100, self.forecast(100))
+    }
+
+    /// `intercept` (§3.6 with §4.2 step 7).
+    pub fn intercept(&self) -> Command {
+        let (i, target) = self.intercept_point();
+        if i < 3 {
+            if let Some(c) = self.close_intercept() {
+                return c;
+            }
+        }
+        let ci = self.phys.coast_pos(&self.me, i.min(4));
+        if (ci - target).r() < 0.5 {
+            return self.turn_toward(self.heading());
+        }
+        self.move_to_point(&self.me, target, i)
+    }
+
+    /// The move-to-point controller (§4.3) from state `k`, target `t`, `n` cycles left.
+    pub fn move_to_point(&self, k: &Kin, t: Vec2, n: u32) -> Command {
+        let ph = self.phys;
+        let kk = self.k();
+        let f = ph.coast_pos(k, n.min(4));
+        let th = k.body;
+        let alpha = norm_deg(dir_deg(t - f) - th);
+        let e = cross(polar_deg(1.0, th), t - f).abs();
+        let dist = (t - k.pos).r();
+        let ratio = if dist <= 10.0 {
+            0.9
+        } else if dist <= 20.0 {
+            2.0
+        } else {
+            3.0
+        };
+        let angle_ok = match self.opts.move_turn_test {
+            MoveTurnTest::WithAngle => alpha.abs() > 7.0,
+            MoveTurnTest::Literal => true,
+        };
+        let need_turn =
+            angle_ok && (e > ratio * kk || ((f - t).r() > 2.5 && alpha.abs() > 90.0));
+        if need_turn {
+            let factor = 1.0 + ph.inertia_moment * k.vel.r();
+            let max_turn = ph.max_moment / factor;
+            if alpha.abs() > max_turn && n < 4 && dist < 2.5 {
+                let back = norm_deg(alpha + 180.0);
+                let m = clip(back * factor, -ph.max_moment, ph.max_moment);
+                let nb = th + m / factor;
+                if cross(polar_deg(1.0, nb), t - f).abs() < 0.9 * kk {
+                    return turn(m);
+                }
+            }
+            return turn(clip(alpha * factor, -ph.max_moment, ph.max_moment));
+        }
+        dash(self.dash_power_to_from(k, t, n))
+    }
+
+    /// The full `close_intercept` (§3.6): can I have the ball within one or two cycles?
+    pub fn close_intercept(&self) -> Option<Command> {
+        let ph = self.phys;
+        let k = self.k();
+        let me = self.me;
+        let b = self.ball.pos;
+        let reach = 3.0 * ph.player_speed_max + (1.0 + ph.ball_decay) * ph.ball_speed_max + k;
+        if (b - me.pos).r() > reach {
+            return None;
+        }
+        let p1 = self.p1();
+        let b1 = self.b1();
+        let b2 = self.b2();
+        let h = self.heading();
+
+        // One-dash candidates on the body line through p1.
+        let test = |target: Vec2| -> Option<Command> {
+            let c = dash(self.dash_power_to(target, 1));
+            let after = ph.after(&me, Some(c));
+            ((after.pos - b1).r() < 0.95 * k).then_some(c)
+        };
+        let rad = ph.touch() + ph.kickable_margin / 6.0;
+        let d = polar_deg(1.0, me.body);
+        let rel = p1 - b1;
+        let bq = dot(d, rel);
+        let cq = rel.r2() - rad * rad;
+        let disc = bq * bq - cq;
+        let mut d1 = None;
+        if disc >= 0.0 {
+            let sq = disc.sqrt();
+            let mut pts = [p1 + d * (-bq + sq), p1 + d * (-bq - sq)];
+            if pts[1].x * self.forward > pts[0].x * self.forward {
+                pts.swap(0, 1);
+            }
+            d1 = pts.iter().find_map(|&pt| test(pt));
+        }
+        if d1.is_none() {
+            d1 = test(b1);
+        }
+        if (self.opp.pos - me.pos).r() < 3.0 && d1.is_some() {
+            return d1;
+        }
+
+        // Prefer ending up facing h.
+        let t1 = self.turn_toward_from(&me, h);
+        let after1 = ph.after(&me, Some(t1));
+        let mut keep_t1 = false;
+        if (after1.pos - b1).r() < 0.8 * k {
+            keep_t1 = true;
+            if norm_deg(h - after1.body).abs() < 25.0 {
+                return Some(t1);
+            }
+        }
+        let t2 = self.turn_toward_from(&after1, h);
+        let after2 = ph.after(&after1, Some(t2));
+        if (after2.pos - b2).r() < 0.8 * k && norm_deg(h - after2.body).abs() < 25.0 {
+            return Some(t1);
+        }
+        if norm_deg(h - me.body).abs() > 25.0 {
+            let moment = match t1 {
+                Command::Turn { moment } => moment,
+                _ => 0.0,
+            };
+            if let Some(c) = self.collide_with_ball(moment) {
+                return Some(c);
+            }
+            let brake = dash(self.dash_power_to(me.pos, 1));
+            let after = ph.coast(&ph.after(&me, Some(brake)));
+            if (after.pos - b2).r() < 0.8 * k {
+                return Some(brake);
+            }
+        }
+        if keep_t1 {
+            Some(t1)
+        } else {
+            d1
+        }
+    }
+}
+
+/// `speed_for_distance(D, v_end)`: initial ball speed so that the ball has travelled
+/// about `D` when its speed has decayed to `v_end` (decay `r`).
+#[must_use]
+pub fn speed_for_distance(d: f64, v_end: f64, r: f64) -> f64 {
+    if v_end < 1e-4 {
+        return d * (1.0 - r);
+    }
+    let n = ((1.0 + d * (1.0 - r) / (r * v_end)).ln() / (1.0 / r).ln()).round();
+    v_end / r.powi(n as i32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn speed_for_distance_matches_the_spec_table() {
+        for (d, want) in [(5.0, 0.820), (10.0, 1.118), (4.5, 0.771), (9.5, 1.118)] {
+            let v = speed_for_distance(d, 0.5, 0.94);
+            assert!((v - want).abs() < 1e-3, "D = {d}: {v} vs {want}");
+        }
+        assert!((speed_for_distance(2.0, 0.0, 0.94) - 0.12).abs() < 1e-12);
+    }
+}

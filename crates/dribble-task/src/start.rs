@@ -1,0 +1,296 @@
+//! Start configurations (spec §2.1) and the fixed test configurations (spec §2.5).
+
+use std::io::{Read, Write};
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use soccer_sim::Vec2;
+use thiserror::Error;
+
+use crate::physics::dir_deg;
+
+/// The dribbler's start position without jitter (C3).
+pub const DRIBBLER_START: Vec2 = Vec2::new(-8.0, 0.0);
+/// How far ahead of the dribbler the ball starts, m (C3).
+pub const BALL_AHEAD_M: f64 = 0.5;
+/// Half the side of the square the adversary is drawn in, m (C4).
+pub const ADVERSARY_HALF_SIDE_M: f64 = 9.5;
+
+/// The seed the committed test set `data/test_configs_v1.csv` was generated from (spec
+/// §2.5: a dedicated seed that no training run uses).
+pub const TEST_CONFIGS_V1_SEED: u64 = 0x7E57_C0F1_65_2011;
+/// Number of configurations in the test set.
+pub const TEST_CONFIGS_V1_LEN: usize = 10_000;
+
+const TEST_CONFIGS_V1_CSV: &str = include_str!("../data/test_configs_v1.csv");
+
+/// Where one episode starts: the adversary's pose, the dribbler's position (the ball 0.5 m
+/// ahead of it, the dribbler facing 0 deg) and the simulator-noise seed of the episode.
+///
+/// This is one row of the test-set CSV (`index,adv_x,adv_y,adv_body_deg,drib_x,drib_y,noise_seed`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StartConfig {
+    /// Row index in its set.
+    pub index: u32,
+    /// Adversary x, m.
+    pub adv_x: f64,
+    /// Adversary y, m.
+    pub adv_y: f64,
+    /// Adversary body angle, degrees in (-180, 180].
+    pub adv_body_deg: f64,
+    /// Dribbler x, m.
+    pub drib_x: f64,
+    /// Dribbler y, m.
+    pub drib_y: f64,
+    /// Seed of the simulator-noise stream for this episode.
+    pub noise_seed: u64,
+}
+
+impl StartConfig {
+    /// The dribbler's position.
+    #[must_use]
+    pub fn dribbler(&self) -> Vec2 {
+        Vec2::new(self.drib_x, self.drib_y)
+    }
+    /// The ball's position (0.5 m ahead of the dribbler).
+    #[must_use]
+    pub fn ball(&self) -> Vec2 {
+        self.dribbler() + Vec2::new(BALL_AHEAD_M, 0.0)
+    }
+    /// The adversary's position.
+    #[must_use]
+    pub fn adversary(&self) -> Vec2 {
+        Vec2::new(self.adv_x, self.adv_y)
+    }
+
+    fn check(&self) -> Result<(), StartError> {
+        let vals = [
+            self.adv_x,
+            self.adv_y,
+            self.adv_body_deg,
+            self.drib_x,
+            self.drib_y,
+        ];
+        if vals.iter().any(|v| !v.is_finite()) {
+            return Err(StartError::NonFinite { index: self.index });
+        }
+        if self.adv_x.abs() > 10.0
+            || self.adv_y.abs() > 10.0
+            || self.drib_x.abs() > 10.0
+            || self.drib_y.abs() > 10.0
+        {
+            return Err(StartError::OffField { index: self.index });
+        }
+        Ok(())
+    }
+}
+
+/// How start positions are drawn (spec §2.1, C3, C4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Placement {
+    /// Draw the dribbler in x in [-9, -7], y in [-1, 1] (C3 option).
+    pub dribbler_jitter: bool,
+    /// The adversary's minimum distance to ball and dribbler, m (C4).
+    pub min_distance_m: f64,
+    /// The adversary faces the ball instead of a uniform angle (C4 option).
+    pub faces_ball: bool,
+}
+
+impl Default for Placement {
+    fn default() -> Self {
+        Placement {
+            dribbler_jitter: false,
+            min_distance_m: 3.0,
+            faces_ball: false,
+        }
+    }
+}
+
+impl Placement {
+    /// Draws one start configuration: the dribbler (if jittered), then the adversary by
+    /// rejection, then its body angle, then the noise seed. `min_distance_m` must be at
+    /// most 8 (checked by [`crate::DribbleConfig::validate`]) so that the loop ends.
+    pub fn draw<R: Rng + ?Sized>(&self, index: u32, rng: &mut R) -> StartConfig {
+        let drib = if self.dribbler_jitter {
+            Vec2::new(rng.random_range(-9.0..=-7.0), rng.random_range(-1.0..=1.0))
+        } else {
+            DRIBBLER_START
+        };
+        let ball = drib + Vec2::new(BALL_AHEAD_M, 0.0);
+        let h = ADVERSARY_HALF_SIDE_M;
+        let adv = loop {
+            let a = Vec2::new(rng.random_range(-h..=h), rng.random_range(-h..=h));
+            if (a - ball).r() >= self.min_distance_m && (a - drib).r() >= self.min_distance_m {
+                break a;
+            }
+        };
+        // Uniform in (-180, 180].
+        let u: f64 = rng.random();
+        let body = if self.faces_ball {
+            dir_deg(ball - adv)
+        } else {
+            180.0 - 360.0 * u
+        };
+        StartConfig {
+            index,
+            adv_x: adv.x,
+            adv_y: adv.y,
+            adv_body_deg: body,
+            drib_x: drib.x,
+            drib_y: drib.y,
+            noise_seed: rng.random(),
+        }
+    }
+}
+
+/// A problem with a start-configuration file.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum StartError {
+    /// The CSV could not be read or written, or a row did not parse.
+    #[error("test-configuration CSV: {0}")]
+    Csv(#[from] csv::Error),
+    /// Row `index` holds a NaN or infinite value.
+    #[error("test configuration {index}: a value is not finite")]
+    NonFinite {
+        /// Row index.
+        index: u32,
+    },
+    /// Row `index` places a player outside the 20 m x 20 m field.
+    #[error("test configuration {index}: a player is outside the field")]
+    OffField {
+        /// Row index.
+        index: u32,
+    },
+    /// The rows are not numbered 0, 1, 2, … in order.
+    #[error("test configuration at row {row} has index {index}")]
+    BadIndex {
+        /// Row position in the file, from 0.
+        row: usize,
+        /// The index it carries.
+        index: u32,
+    },
+}
+
+/// Generates `n` start configurations from `seed` (Pcg64Mcg seeded with `seed`), drawn
+/// exactly as an episode's start (spec §2.5). With `seed = TEST_CONFIGS_V1_SEED`,
+/// `n = 10_000` and the default [`Placement`] this is the committed test set.
+#[must_use]
+pub fn generate_start_configs(seed: u64, n: usize, placement: &Placement) -> Vec<StartConfig> {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    (0..n)
+        .map(|i| placement.draw(u32::try_from(i).unwrap_or(u32::MAX), &mut rng))
+        .collect()
+}
+
+/// Writes configurations as CSV with the header
+/// `index,adv_x,adv_y,adv_body_deg,drib_x,drib_y,noise_seed` (floats in Rust's shortest
+/// round-trip form, so reading them back is exact).
+///
+/// # Errors
+/// Any I/O or CSV error.
+pub fn write_start_configs<W: Write>(w: W, configs: &[StartConfig]) -> Result<(), StartError> {
+    let mut wr = csv::Writer::from_writer(w);
+    for c in configs {
+        wr.serialize(c)?;
+    }
+    wr.flush().map_err(csv::Error::from)?;
+    Ok(())
+}
+
+/// Reads configurations from CSV (the format of [`write_start_configs`]) and checks them.
+///
+/// # Errors
+/// A CSV error, a non-finite value, a player off the field, or indices not 0, 1, 2, ….
+pub fn read_start_configs<R: Read>(r: R) -> Result<Vec<StartConfig>, StartError> {
+    let mut rd = csv::Reader::from_reader(r);
+    let mut out = Vec::new();
+    for (row, rec) in rd.deserialize().enumerate() {
+        let c: StartConfig = rec?;
+        c.check()?;
+        if c.index as usize != row {
+            return Err(StartError::BadIndex {
+                row,
+                index: c.index,
+            });
+        }
+        out.push(c);
+    }
+    Ok(out)
+}
+
+/// The committed, versioned set of 10,000 test configurations (`data/test_configs_v1.csv`,
+/// generated by [`generate_start_configs`] from [`TEST_CONFIGS_V1_SEED`]).
+#[must_use]
+pub fn test_configs_v1() -> Vec<StartConfig> {
+    // The file is part of the crate and checked by the crate's tests.
+    read_start_configs(TEST_CONFIGS_V1_CSV.as_bytes()).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_respect_the_rules() {
+        for p in [
+            Placement::default(),
+            Placement {
+                dribbler_jitter: true,
+                ..Default::default()
+            },
+        ] {
+            for c in generate_start_configs(1, 2000, &p) {
+                let (a, b, d) = (c.adversary(), c.ball(), c.dribbler());
+                assert!(a.x.abs() <= 9.5 && a.y.abs() <= 9.5);
+                assert!((a - b).r() >= 3.0 && (a - d).r() >= 3.0);
+                assert!(c.adv_body_deg > -180.0 && c.adv_body_deg <= 180.0);
+                if p.dribbler_jitter {
+                    assert!((-9.0..=-7.0).contains(&d.x) && (-1.0..=1.0).contains(&d.y));
+                } else {
+                    assert_eq!(d, DRIBBLER_START);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn csv_round_trip_is_exact() {
+        let cs = generate_start_configs(42, 50, &Placement::default());
+        let mut buf = Vec::new();
+        write_start_configs(&mut buf, &cs).unwrap();
+        let text = String::from_utf8(buf.clone()).unwrap();
+        assert!(text.starts_with("index,adv_x,adv_y,adv_body_deg,drib_x,drib_y,noise_seed\n"));
+        assert_eq!(read_start_configs(&buf[..]).unwrap(), cs);
+    }
+
+    #[test]
+    fn committed_test_set_matches_its_generator() {
+        let committed = test_configs_v1();
+        assert_eq!(committed.len(), TEST_CONFIGS_V1_LEN);
+        let regenerated = generate_start_configs(
+            TEST_CONFIGS_V1_SEED,
+            TEST_CONFIGS_V1_LEN,
+            &Placement::default(),
+        );
+        assert_eq!(committed, regenerated);
+        let mut buf = Vec::new();
+        write_start_configs(&mut buf, &regenerated).unwrap();
+        assert_eq!(String::from_utf8(buf).unwrap(), TEST_CONFIGS_V1_CSV);
+    }
+
+    #[test]
+    fn bad_files_are_refused() {
+        let header = "index,adv_x,adv_y,adv_body_deg,drib_x,drib_y,noise_seed\n";
+        for (body, want) in [
+            ("0,NaN,1,0,-8,0,5\n", "not finite"),
+            ("0,30,1,0,-8,0,5\n", "outside the field"),
+            ("1,3,1,0,-8,0,5\n", "has index 1"),
+            ("0,abc,1,0,-8,0,5\n", "CSV"),
+        ] {
+            let err = read_start_configs(format!("{header}{body}").as_bytes()).unwrap_err();
+            assert!(err.to_string().contains(want), "{body}: {err}");
+        }
+    }
+}
