@@ -6,7 +6,7 @@
 //!   dribbler's macro-actions ([`DribbleAction`]: HoldBall and four Dribbles built from the
 //!   UvA Trilearn skills) and the adversary (HoldBall with the ball, otherwise the
 //!   iterative interception scheme). `reset` / `reset_to` / `step` follow Gymnasium.
-//! * [`Observation`]: the five state variables; the `features` module turns them into active tiles
+//! * [`Observation`]: the five state variables; [`features`] turns them into active tiles
 //!   for the paper's two CMAC layouts.
 //! * [`StartConfig`]: start configurations; [`test_configs_v1`] is the committed set of
 //!   10,000 fixed test configurations, [`generate_start_configs`] makes others.
@@ -41,6 +41,7 @@ pub mod env;
 pub mod observation;
 pub mod physics;
 pub mod record;
+pub mod features;
 mod skills;
 pub mod start;
 

@@ -1,0 +1,365 @@
+//! The paper's two tile-coding layouts over the five state variables (spec §5.3, §5.4),
+//! built on the `tilecoding` crate.
+//!
+//! * [`FeatureLayout::Joint5D`]: one 4-D CMAC of 32 tilings over the three angles (20 deg
+//!   tiles, wrapping every 360 deg) and the ball–adversary distance (3 m tiles), with
+//!   `pos_y` as an extra integer in every key (C23): **32** active tiles.
+//! * [`FeatureLayout::OneD`]: Stone's keepaway layout, one group of 32 tilings per state
+//!   variable (`pos_y` alone as an integer, each angle and the distance alone): **160**
+//!   active tiles.
+//!
+//! Each active tile is one weight index per state; the learner keeps the five actions'
+//! weights side by side per tile (e.g. `tilecoding::ActionWeights`), which is the same
+//! partition as a key that includes the action.
+//!
+//! Offsets: uniform (`j/32` of a width in every dimension of tiling `j`, the paper's
+//! wording, C21) by default; the odd-integer pattern (1, 3, 5, 7) as an option. In a 1-D
+//! group the two coincide. The `tilecoding` crate shifts tilings in the negative direction
+//! (tiles3's convention); for uniform or odd offsets this is the same set of tilings as
+//! the spec's positive shift, relabelled, so the partition of the state space is the same.
+//!
+//! ```
+//! use dribble_task::features::{FeatureConfig, FeatureLayout, Features};
+//! use dribble_task::Observation;
+//! use tilecoding::IndexTable;
+//!
+//! let joint = Features::new(&FeatureConfig::default())?;
+//! let one_d = Features::new(&FeatureConfig { layout: FeatureLayout::OneD, ..Default::default() })?;
+//! let obs = Observation { pos_y: 0, ang_dribbler: 0.0, ang_dribbler_adversary: 45.0,
+//!                         ang_ball_adversary: 50.0, dist_ball_adversary: 6.0 };
+//! let mut table = IndexTable::growable();
+//! let mut active = vec![0u32; joint.num_active()];
+//! joint.encode(&obs, &mut table, &mut active)?;
+//! assert_eq!(active.len(), 32);
+//! assert_eq!(one_d.num_active(), 160);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use serde::{Deserialize, Serialize};
+use tilecoding::{Displacement, Group, IndexTable, Layout, TileCoder, TileError};
+
+use crate::observation::Observation;
+
+/// Which of the paper's two layouts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum FeatureLayout {
+    /// The 5-D CMAC (§5.3), 32 active tiles (the paper's main variant).
+    #[default]
+    Joint5D,
+    /// The 1-D CMACs (§5.4), 5 x 32 = 160 active tiles.
+    OneD,
+}
+
+/// Tiling offsets across the dimensions of a group (C21).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Offsets {
+    /// `j/32` of a width in every dimension (default, the paper's wording).
+    #[default]
+    Uniform,
+    /// The asymmetric `2i + 1` pattern of Sutton's tiles software.
+    OddIntegers,
+}
+
+/// Configuration of a [`Features`] encoder. Defaults: the spec's values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FeatureConfig {
+    /// The layout. Default: [`FeatureLayout::Joint5D`].
+    pub layout: FeatureLayout,
+    /// Tilings per group. Default 32.
+    pub tilings: u32,
+    /// Tile width of the three angles, degrees. Default 20 (must divide 360 when wrapping).
+    pub angle_width_deg: f64,
+    /// Tile width of the distance, m. Default 3.
+    pub distance_width_m: f64,
+    /// C21. Default: uniform.
+    pub offsets: Offsets,
+    /// C22: wrap the angles with period 360 deg. Default on.
+    pub wrap_angles: bool,
+}
+
+impl Default for FeatureConfig {
+    fn default() -> Self {
+        FeatureConfig {
+            layout: FeatureLayout::Joint5D,
+            tilings: 32,
+            angle_width_deg: 20.0,
+            distance_width_m: 3.0,
+            offsets: Offsets::Uniform,
+            wrap_angles: true,
+        }
+    }
+}
+
+/// Why a [`Features`] encoder could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FeatureError {
+    /// The angle width does not divide 360 deg, so the angles cannot wrap.
+    #[error("angle tile width {0} deg does not divide 360 (needed to wrap)")]
+    AngleWidth(f64),
+    /// The tile coder refused the configuration.
+    #[error("tile coder: {0}")]
+    Coder(#[from] tilecoding::ConfigError),
+}
+
+/// Maps an [`Observation`] to its active tiles.
+#[derive(Debug, Clone)]
+pub struct Features {
+    config: FeatureConfig,
+    coder: TileCoder,
+}
+
+impl Features {
+    /// Builds the encoder.
+    ///
+    /// # Errors
+    /// A width that is not positive and finite, a bad tiling count (see `tilecoding`),
+    /// or an angle width that does not divide 360 while wrapping.
+    pub fn new(config: &FeatureConfig) -> Result<Self, FeatureError> {
+        let aw = config.angle_width_deg;
+        let widths = [aw, aw, aw, config.distance_width_m];
+        let mut b = TileCoder::builder(&widths, config.tilings)
+            .ints(1)
+            .displacement(match config.offsets {
+                Offsets::Uniform => Displacement::Uniform,
+                Offsets::OddIntegers => Displacement::OddIntegers,
+            });
+        if config.wrap_angles {
+            let per = 360.0 / aw;
+            if !(aw.is_finite() && aw > 0.0) || (per - per.round()).abs() > 1e-9 || per < 1.0 {
+                return Err(FeatureError::AngleWidth(aw));
+            }
+            let period = per.round() as u32;
+            b = b.wrap(0, period).wrap(1, period).wrap(2, period);
+        }
+        b = match config.layout {
+            FeatureLayout::Joint5D => b.layout(Layout::Joint),
+            FeatureLayout::OneD => b.layout(Layout::Groups(vec![
+                Group::new(&[], &[0]),
+                Group::new(&[0], &[]),
+                Group::new(&[1], &[]),
+                Group::new(&[2], &[]),
+                Group::new(&[3], &[]),
+            ])),
+        };
+        Ok(Features {
+            config: *config,
+            coder: b.build()?,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &FeatureConfig {
+        &self.config
+    }
+
+    /// The underlying tile coder (for saving with the weights).
+    #[must_use]
+    pub fn coder(&self) -> &TileCoder {
+        &self.coder
+    }
+
+    /// Active tiles per state: 32 (5-D) or 160 (1-D) with the defaults.
+    #[must_use]
+    pub fn num_active(&self) -> usize {
+        self.coder.num_active()
+    }
+
+    fn inputs(obs: &Observation) -> ([f64; 4], [i32; 1]) {
+        (
+            [
+                obs.ang_dribbler,
+                obs.ang_dribbler_adversary,
+                obs.ang_ball_adversary,
+                obs.dist_ball_adversary,
+            ],
+            [i32::from(obs.pos_y)],
+        )
+    }
+
+    /// Writes the indices of the active tiles of `obs` into `out` (length
+    /// [`num_active`](Self::num_active)), inserting new tiles in `table`.
+    ///
+    /// # Errors
+    /// The table refuses a new tile (full), `out` has the wrong length, or a value is not
+    /// finite (an [`Observation`] built by the environment always is).
+    pub fn encode(
+        &self,
+        obs: &Observation,
+        table: &mut IndexTable,
+        out: &mut [u32],
+    ) -> Result<(), TileError> {
+        let (x, n) = Self::inputs(obs);
+        self.coder.encode_into(&x, &n, table, out)
+    }
+
+    /// Read-only lookup: like [`encode`](Self::encode) but writes `tilecoding::UNSEEN` for
+    /// a tile the table does not hold, and returns how many were unseen.
+    ///
+    /// # Errors
+    /// As [`encode`](Self::encode), except the refusals.
+    pub fn lookup(
+        &self,
+        obs: &Observation,
+        table: &IndexTable,
+        out: &mut [u32],
+    ) -> Result<usize, TileError> {
+        let (x, n) = Self::inputs(obs);
+        self.coder.lookup_into(&x, &n, table, out)
+    }
+
+    /// The raw integer keys of the active tiles (no table), `num_active` keys of
+    /// `coder().key_width()` words each.
+    ///
+    /// # Errors
+    /// A non-finite value.
+    pub fn keys(&self, obs: &Observation, out: &mut Vec<i32>) -> Result<(), TileError> {
+        let (x, n) = Self::inputs(obs);
+        self.coder.keys(&x, &n, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::collections::HashSet;
+
+    fn obs(a: f64, b: f64, c: f64, d: f64, y: i8) -> Observation {
+        Observation {
+            pos_y: y,
+            ang_dribbler: a,
+            ang_dribbler_adversary: b,
+            ang_ball_adversary: c,
+            dist_ball_adversary: d,
+        }
+    }
+
+    fn layouts() -> Vec<Features> {
+        let mut v = Vec::new();
+        for layout in [FeatureLayout::Joint5D, FeatureLayout::OneD] {
+            for offsets in [Offsets::Uniform, Offsets::OddIntegers] {
+                v.push(
+                    Features::new(&FeatureConfig {
+                        layout,
+                        offsets,
+                        ..Default::default()
+                    })
+                    .unwrap(),
+                );
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn counts_are_32_and_160() {
+        for f in layouts() {
+            let want = match f.config().layout {
+                FeatureLayout::Joint5D => 32,
+                FeatureLayout::OneD => 160,
+            };
+            assert_eq!(f.num_active(), want);
+            let mut t = IndexTable::growable();
+            let mut out = vec![0; want];
+            f.encode(&obs(10.0, 200.0, 359.9, 7.0, -1), &mut t, &mut out).unwrap();
+            let distinct: HashSet<u32> = out.iter().copied().collect();
+            assert_eq!(distinct.len(), want);
+        }
+    }
+
+    #[test]
+    fn pos_y_does_not_generalise_in_the_joint_layout() {
+        let f = Features::new(&FeatureConfig::default()).unwrap();
+        let mut t = IndexTable::growable();
+        let mut a = vec![0; 32];
+        let mut b = vec![0; 32];
+        f.encode(&obs(0.0, 90.0, 90.0, 5.0, 0), &mut t, &mut a).unwrap();
+        f.encode(&obs(0.0, 90.0, 90.0, 5.0, 1), &mut t, &mut b).unwrap();
+        assert!(a.iter().all(|i| !b.contains(i)));
+        // In the 1-D layout only the pos_y group's 32 tiles differ.
+        let g = Features::new(&FeatureConfig {
+            layout: FeatureLayout::OneD,
+            ..Default::default()
+        })
+        .unwrap();
+        let mut a = vec![0; 160];
+        let mut b = vec![0; 160];
+        let mut t2 = IndexTable::growable();
+        g.encode(&obs(0.0, 90.0, 90.0, 5.0, 0), &mut t2, &mut a).unwrap();
+        g.encode(&obs(0.0, 90.0, 90.0, 5.0, 1), &mut t2, &mut b).unwrap();
+        assert_eq!(a.iter().filter(|i| b.contains(i)).count(), 128);
+    }
+
+    #[test]
+    fn angles_wrap_across_zero() {
+        for f in layouts() {
+            let n = f.num_active();
+            let mut t = IndexTable::growable();
+            let mut a = vec![0; n];
+            let mut b = vec![0; n];
+            f.encode(&obs(359.99, 10.0, 10.0, 4.0, 0), &mut t, &mut a).unwrap();
+            f.encode(&obs(0.01, 10.0, 10.0, 4.0, 0), &mut t, &mut b).unwrap();
+            let shared = a.iter().filter(|i| b.contains(i)).count();
+            // 0.02 deg apart: at most one tiling per angle group sees a boundary.
+            assert!(shared >= n - n / 32 * 2, "{:?}: {shared} of {n}", f.config());
+        }
+        let nowrap = Features::new(&FeatureConfig {
+            wrap_angles: false,
+            ..Default::default()
+        })
+        .unwrap();
+        let mut t = IndexTable::growable();
+        let mut a = vec![0; 32];
+        let mut b = vec![0; 32];
+        nowrap.encode(&obs(359.99, 10.0, 10.0, 4.0, 0), &mut t, &mut a).unwrap();
+        nowrap.encode(&obs(0.01, 10.0, 10.0, 4.0, 0), &mut t, &mut b).unwrap();
+        assert_eq!(a.iter().filter(|i| b.contains(i)).count(), 0);
+    }
+
+    #[test]
+    fn bad_configs_are_refused() {
+        for cfg in [
+            FeatureConfig {
+                angle_width_deg: 7.0,
+                ..Default::default()
+            },
+            FeatureConfig {
+                angle_width_deg: f64::NAN,
+                ..Default::default()
+            },
+            FeatureConfig {
+                distance_width_m: -1.0,
+                ..Default::default()
+            },
+            FeatureConfig {
+                tilings: 0,
+                ..Default::default()
+            },
+        ] {
+            assert!(Features::new(&cfg).is_err(), "{cfg:?}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn exactly_num_active_distinct_tiles_and_deterministic(
+            a in 0.0..360.0f64, b in 0.0..360.0f64, c in 0.0..360.0f64,
+            d in 0.0..60.0f64, y in -1i8..=1,
+        ) {
+            for f in layouts() {
+                let n = f.num_active();
+                let mut t = IndexTable::growable();
+                let mut out = vec![0; n];
+                f.encode(&obs(a, b, c, d, y), &mut t, &mut out).unwrap();
+                let distinct: HashSet<u32> = out.iter().copied().collect();
+                prop_assert_eq!(distinct.len(), n);
+                let mut again = vec![0; n];
+                prop_assert_eq!(f.lookup(&obs(a, b, c, d, y), &t, &mut again).unwrap(), 0);
+                prop_assert_eq!(&again, &out);
+            }
+        }
+    }
+}
