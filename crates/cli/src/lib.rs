@@ -1,4 +1,5 @@
 //! Library part of the `dribble` command: the pieces the binary assembles, public so that
 //! they can be tested and reused (game-log export, plots, reports).
 
+pub mod plot;
 pub mod rcg;
