@@ -216,7 +216,10 @@ mod tests {
             vec![
                 (
                     "two consecutive adversary cycles",
-                    vec![(ball, away, near, None), (ball, away, near, Some(Outcome::AdvPossession))],
+                    vec![
+                        (ball, away, near, None),
+                        (ball, away, near, Some(Outcome::AdvPossession)),
+                    ],
                 ),
                 (
                     "one cycle then losing it resets the counter",
@@ -229,17 +232,38 @@ mod tests {
                 ),
                 (
                     "contested ball counts for the adversary",
-                    vec![(ball, drib, near, None), (ball, drib, near, Some(Outcome::AdvPossession))],
+                    vec![
+                        (ball, drib, near, None),
+                        (ball, drib, near, Some(Outcome::AdvPossession)),
+                    ],
                 ),
                 (
                     "exactly K is possession",
-                    vec![(ball, away, v(K, 0.0), None), (ball, away, v(K, 0.0), Some(Outcome::AdvPossession))],
+                    vec![
+                        (ball, away, v(K, 0.0), None),
+                        (ball, away, v(K, 0.0), Some(Outcome::AdvPossession)),
+                    ],
                 ),
-                ("out left", vec![(v(-10.01, 0.0), away, far, Some(Outcome::OutLeft))]),
-                ("on the left line is in", vec![(v(-10.0, 0.0), away, far, None)]),
-                ("out top", vec![(v(0.0, -10.01), away, far, Some(Outcome::OutTop))]),
-                ("out bottom", vec![(v(0.0, 10.01), away, far, Some(Outcome::OutBottom))]),
-                ("left before top in a corner", vec![(v(-10.5, -10.5), away, far, Some(Outcome::OutLeft))]),
+                (
+                    "out left",
+                    vec![(v(-10.01, 0.0), away, far, Some(Outcome::OutLeft))],
+                ),
+                (
+                    "on the left line is in",
+                    vec![(v(-10.0, 0.0), away, far, None)],
+                ),
+                (
+                    "out top",
+                    vec![(v(0.0, -10.01), away, far, Some(Outcome::OutTop))],
+                ),
+                (
+                    "out bottom",
+                    vec![(v(0.0, 10.01), away, far, Some(Outcome::OutBottom))],
+                ),
+                (
+                    "left before top in a corner",
+                    vec![(v(-10.5, -10.5), away, far, Some(Outcome::OutLeft))],
+                ),
                 (
                     "dribbler carries the ball over the right line",
                     vec![(v(10.2, 0.0), v(9.8, 0.0), far, Some(Outcome::Win))],
@@ -254,15 +278,31 @@ mod tests {
                 ),
                 (
                     "race: the adversary wins at once, no two-cycle rule",
-                    vec![(v(10.5, 0.0), v(8.0, 0.0), far, None), (v(11.0, 0.0), v(8.0, 0.0), v(11.5, 0.0), Some(Outcome::RaceLost))],
+                    vec![
+                        (v(10.5, 0.0), v(8.0, 0.0), far, None),
+                        (
+                            v(11.0, 0.0),
+                            v(8.0, 0.0),
+                            v(11.5, 0.0),
+                            Some(Outcome::RaceLost),
+                        ),
+                    ],
                 ),
                 (
                     "race: a tie goes to the adversary",
-                    vec![(v(10.5, 0.0), v(10.0, 0.0), v(11.0, 0.0), Some(Outcome::RaceLost))],
+                    vec![(
+                        v(10.5, 0.0),
+                        v(10.0, 0.0),
+                        v(11.0, 0.0),
+                        Some(Outcome::RaceLost),
+                    )],
                 ),
                 (
                     "race: top and bottom lines no longer apply",
-                    vec![(v(10.5, 0.0), v(8.0, 0.0), far, None), (v(11.0, -10.5), v(8.0, 0.0), far, None)],
+                    vec![
+                        (v(10.5, 0.0), v(8.0, 0.0), far, None),
+                        (v(11.0, -10.5), v(8.0, 0.0), far, None),
+                    ],
                 ),
             ],
         );
@@ -278,7 +318,10 @@ mod tests {
         };
         run(
             &strict,
-            vec![("strict: exactly K is not possession", vec![(ball, far, v(K, 0.0), None), (ball, far, v(K, 0.0), None)])],
+            vec![(
+                "strict: exactly K is not possession",
+                vec![(ball, far, v(K, 0.0), None), (ball, far, v(K, 0.0), None)],
+            )],
         );
         let whole = DribbleConfig {
             out_test: OutTest::WholeBall,
@@ -287,8 +330,14 @@ mod tests {
         run(
             &whole,
             vec![
-                ("whole ball: centre just over is still in", vec![(v(0.0, 10.05), far, far, None)]),
-                ("whole ball: over by more than the radius", vec![(v(0.0, 10.09), far, far, Some(Outcome::OutBottom))]),
+                (
+                    "whole ball: centre just over is still in",
+                    vec![(v(0.0, 10.05), far, far, None)],
+                ),
+                (
+                    "whole ball: over by more than the radius",
+                    vec![(v(0.0, 10.09), far, far, Some(Outcome::OutBottom))],
+                ),
             ],
         );
         let tie = DribbleConfig {
@@ -297,7 +346,10 @@ mod tests {
         };
         run(
             &tie,
-            vec![("dribbler wins ties", vec![(v(10.5, 0.0), v(10.0, 0.0), v(11.0, 0.0), Some(Outcome::Win))])],
+            vec![(
+                "dribbler wins ties",
+                vec![(v(10.5, 0.0), v(10.0, 0.0), v(11.0, 0.0), Some(Outcome::Win))],
+            )],
         );
         let keepaway = DribbleConfig {
             hold_counter_reset: HoldCounterReset::WhenDribblerAloneHasBall,
@@ -308,7 +360,11 @@ mod tests {
             &keepaway,
             vec![(
                 "keepaway counter survives a loose ball",
-                vec![(ball, far, v(0.5, 0.0), None), (ball, far, far, None), (ball, far, v(0.5, 0.0), Some(Outcome::AdvPossession))],
+                vec![
+                    (ball, far, v(0.5, 0.0), None),
+                    (ball, far, far, None),
+                    (ball, far, v(0.5, 0.0), Some(Outcome::AdvPossession)),
+                ],
             )],
         );
     }
@@ -318,9 +374,20 @@ mod tests {
         let codes: Vec<&str> = Outcome::ALL.iter().map(|o| o.code()).collect();
         assert_eq!(
             codes,
-            ["win", "adv_possession", "out_left", "out_top", "out_bottom", "race_lost", "timeout"]
+            [
+                "win",
+                "adv_possession",
+                "out_left",
+                "out_top",
+                "out_bottom",
+                "race_lost",
+                "timeout"
+            ]
         );
-        assert_eq!(serde_json::to_string(&Outcome::RaceLost).unwrap(), "\"race_lost\"");
+        assert_eq!(
+            serde_json::to_string(&Outcome::RaceLost).unwrap(),
+            "\"race_lost\""
+        );
         for (i, o) in Outcome::ALL.iter().enumerate() {
             assert_eq!(o.index(), i);
         }

@@ -292,7 +292,10 @@ impl DribbleConfig {
             ("stamina_restore_period", self.stamina_restore_period),
             ("adversary_hold_cycles", self.adversary_hold_cycles),
             ("dribble_cap_cycles", self.dribble_cap_cycles),
-            ("skills.intercept_max_cycles", self.skills.intercept_max_cycles),
+            (
+                "skills.intercept_max_cycles",
+                self.skills.intercept_max_cycles,
+            ),
         ] {
             if v == 0 {
                 return Err(ConfigError::Zero { name });

@@ -264,7 +264,8 @@ mod tests {
             assert_eq!(f.num_active(), want);
             let mut t = IndexTable::growable();
             let mut out = vec![0; want];
-            f.encode(&obs(10.0, 200.0, 359.9, 7.0, -1), &mut t, &mut out).unwrap();
+            f.encode(&obs(10.0, 200.0, 359.9, 7.0, -1), &mut t, &mut out)
+                .unwrap();
             let distinct: HashSet<u32> = out.iter().copied().collect();
             assert_eq!(distinct.len(), want);
         }
@@ -276,8 +277,10 @@ mod tests {
         let mut t = IndexTable::growable();
         let mut a = vec![0; 32];
         let mut b = vec![0; 32];
-        f.encode(&obs(0.0, 90.0, 90.0, 5.0, 0), &mut t, &mut a).unwrap();
-        f.encode(&obs(0.0, 90.0, 90.0, 5.0, 1), &mut t, &mut b).unwrap();
+        f.encode(&obs(0.0, 90.0, 90.0, 5.0, 0), &mut t, &mut a)
+            .unwrap();
+        f.encode(&obs(0.0, 90.0, 90.0, 5.0, 1), &mut t, &mut b)
+            .unwrap();
         assert!(a.iter().all(|i| !b.contains(i)));
         // In the 1-D layout only the pos_y group's 32 tiles differ.
         let g = Features::new(&FeatureConfig {
@@ -288,8 +291,10 @@ mod tests {
         let mut a = vec![0; 160];
         let mut b = vec![0; 160];
         let mut t2 = IndexTable::growable();
-        g.encode(&obs(0.0, 90.0, 90.0, 5.0, 0), &mut t2, &mut a).unwrap();
-        g.encode(&obs(0.0, 90.0, 90.0, 5.0, 1), &mut t2, &mut b).unwrap();
+        g.encode(&obs(0.0, 90.0, 90.0, 5.0, 0), &mut t2, &mut a)
+            .unwrap();
+        g.encode(&obs(0.0, 90.0, 90.0, 5.0, 1), &mut t2, &mut b)
+            .unwrap();
         assert_eq!(a.iter().filter(|i| b.contains(i)).count(), 128);
     }
 
@@ -300,11 +305,17 @@ mod tests {
             let mut t = IndexTable::growable();
             let mut a = vec![0; n];
             let mut b = vec![0; n];
-            f.encode(&obs(359.99, 10.0, 10.0, 4.0, 0), &mut t, &mut a).unwrap();
-            f.encode(&obs(0.01, 10.0, 10.0, 4.0, 0), &mut t, &mut b).unwrap();
+            f.encode(&obs(359.99, 10.0, 10.0, 4.0, 0), &mut t, &mut a)
+                .unwrap();
+            f.encode(&obs(0.01, 10.0, 10.0, 4.0, 0), &mut t, &mut b)
+                .unwrap();
             let shared = a.iter().filter(|i| b.contains(i)).count();
             // 0.02 deg apart: at most one tiling per angle group sees a boundary.
-            assert!(shared >= n - n / 32 * 2, "{:?}: {shared} of {n}", f.config());
+            assert!(
+                shared >= n - n / 32 * 2,
+                "{:?}: {shared} of {n}",
+                f.config()
+            );
         }
         let nowrap = Features::new(&FeatureConfig {
             wrap_angles: false,
@@ -314,8 +325,12 @@ mod tests {
         let mut t = IndexTable::growable();
         let mut a = vec![0; 32];
         let mut b = vec![0; 32];
-        nowrap.encode(&obs(359.99, 10.0, 10.0, 4.0, 0), &mut t, &mut a).unwrap();
-        nowrap.encode(&obs(0.01, 10.0, 10.0, 4.0, 0), &mut t, &mut b).unwrap();
+        nowrap
+            .encode(&obs(359.99, 10.0, 10.0, 4.0, 0), &mut t, &mut a)
+            .unwrap();
+        nowrap
+            .encode(&obs(0.01, 10.0, 10.0, 4.0, 0), &mut t, &mut b)
+            .unwrap();
         assert_eq!(a.iter().filter(|i| b.contains(i)).count(), 0);
     }
 

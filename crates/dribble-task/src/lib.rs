@@ -38,10 +38,10 @@
 pub mod coach;
 pub mod config;
 pub mod env;
+pub mod features;
 pub mod observation;
 pub mod physics;
 pub mod record;
-pub mod features;
 mod skills;
 pub mod start;
 

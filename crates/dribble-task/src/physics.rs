@@ -173,12 +173,12 @@ impl Phys {
                 let mut acc = polar_deg(k.effort * power * self.dash_power_rate, k.body);
                 let a = acc.r();
                 if a > self.player_accel_max {
-                    acc = acc * (self.player_accel_max / a);
+                    acc *= self.player_accel_max / a;
                 }
                 let mut vel = k.vel + acc;
                 let s = vel.r();
                 if s > self.player_speed_max {
-                    vel = vel * (self.player_speed_max / s);
+                    vel *= self.player_speed_max / s;
                 }
                 Kin {
                     pos: k.pos + vel,
@@ -213,12 +213,12 @@ impl Phys {
                 let mut acc = polar_deg(power * rate, kicker.body + dir);
                 let a = acc.r();
                 if a > self.ball_accel_max {
-                    acc = acc * (self.ball_accel_max / a);
+                    acc *= self.ball_accel_max / a;
                 }
                 vel += acc;
                 let s = vel.r();
                 if s > self.ball_speed_max {
-                    vel = vel * (self.ball_speed_max / s);
+                    vel *= self.ball_speed_max / s;
                 }
             }
         }
@@ -245,7 +245,11 @@ mod tests {
             (359.0, -1.0),
             (-721.0, -1.0),
         ] {
-            assert!((norm_deg(a) - want).abs() < 1e-9, "norm({a}) = {}", norm_deg(a));
+            assert!(
+                (norm_deg(a) - want).abs() < 1e-9,
+                "norm({a}) = {}",
+                norm_deg(a)
+            );
         }
     }
 

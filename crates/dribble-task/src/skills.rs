@@ -310,9 +310,7 @@ impl Ctx<'_> {
         let p = self.me.pos;
         let th = self.me.body;
         let to_opp = self.opp.pos - p;
-        if to_opp.r() < 2.5
-            && norm_deg(dir_deg(self.ball.pos - p) - dir_deg(to_opp)).abs() < 90.0
-        {
+        if to_opp.r() < 2.5 && norm_deg(dir_deg(self.ball.pos - p) - dir_deg(to_opp)).abs() < 90.0 {
             return self.kick_close(norm_deg(dir_deg(to_opp) + 180.0 - th), 0.16);
         }
         let t = self.turn_toward(theta_star);
@@ -408,8 +406,7 @@ impl Ctx<'_> {
             MoveTurnTest::WithAngle => alpha.abs() > 7.0,
             MoveTurnTest::Literal => true,
         };
-        let need_turn =
-            angle_ok && (e > ratio * kk || ((f - t).r() > 2.5 && alpha.abs() > 90.0));
+        let need_turn = angle_ok && (e > ratio * kk || ((f - t).r() > 2.5 && alpha.abs() > 90.0));
         if need_turn {
             let factor = 1.0 + ph.inertia_moment * k.vel.r();
             let max_turn = ph.max_moment / factor;
@@ -520,6 +517,333 @@ pub fn speed_for_distance(d: f64, v_end: f64, r: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg;
+    use soccer_sim::{PlayerId, ServerParams, Side, World};
+
+    /// A world with the dribbler (id 0) and the adversary (id 1).
+    fn world(params: ServerParams, drib: Vec2, adv: Vec2, adv_body: f64) -> World<Pcg64Mcg> {
+        let mut w = World::new(params, Pcg64Mcg::seed_from_u64(3)).unwrap();
+        w.add_player(Side::Left, 1, drib, 0.0).unwrap();
+        w.add_player(Side::Right, 1, adv, adv_body).unwrap();
+        w.move_ball(drib + Vec2::new(0.5, 0.0), Vec2::ZERO).unwrap();
+        w
+    }
+
+    fn kin_of(w: &World<Pcg64Mcg>, i: usize) -> Kin {
+        let p = &w.players()[i];
+        Kin {
+            pos: p.pos(),
+            vel: p.vel(),
+            body: p.body_deg(),
+            effort: p.effort(),
+        }
+    }
+
+    /// The context of player `me` (0 = dribbler, 1 = adversary) in `w`.
+    fn ctx<'a>(w: &World<Pcg64Mcg>, phys: &'a Phys, opts: &'a SkillConfig, me: usize) -> Ctx<'a> {
+        let ball = BallKin {
+            pos: w.ball().pos(),
+            vel: w.ball().vel(),
+        };
+        Ctx {
+            phys,
+            opts,
+            me: kin_of(w, me),
+            opp: kin_of(w, 1 - me),
+            ball,
+            base_heading: if me == 0 { 0.0 } else { 180.0 },
+            forward: if me == 0 { 1.0 } else { -1.0 },
+            forecast_vel: ball.vel,
+        }
+    }
+
+    fn has(w: &World<Pcg64Mcg>, i: usize) -> bool {
+        w.is_kickable(PlayerId(i))
+    }
+
+    /// What one Dribble did.
+    struct DribbleRun {
+        /// The ball at the start and at the regain.
+        start: Vec2,
+        end: Vec2,
+        /// Where the kicked ball, left alone, would have slowed to 0.5 m/cycle, relative
+        /// to the dribbler's position when it kicked.
+        untouched: Vec2,
+        cycles: u32,
+        regained: bool,
+    }
+
+    /// Runs one Dribble(theta, k) for the dribbler with the adversary standing still far
+    /// away, until the regain (at most 60 cycles).
+    fn run_dribble(params: ServerParams, theta: f64, k_m: f64) -> DribbleRun {
+        let mut w = world(params, Vec2::new(-8.0, 0.0), Vec2::new(9.0, -9.0), 0.0);
+        let phys = Phys::from_world(&w);
+        let opts = SkillConfig::default();
+        let start = w.ball().pos();
+        let mut released = false;
+        let mut untouched = Vec2::ZERO;
+        for cycle in 1..=60 {
+            let c = ctx(&w, &phys, &opts, 0);
+            let kicker = w.players()[0].pos();
+            let (cmd, ahead) = if released {
+                (c.intercept(), false)
+            } else {
+                c.dribble(theta, k_m)
+            };
+            w.command(PlayerId(0), cmd).unwrap();
+            w.step();
+            if ahead {
+                let (mut b, mut u) = (w.ball().pos(), w.ball().vel());
+                while u.r() > 0.5 {
+                    b += u;
+                    u *= 0.94;
+                }
+                untouched = b - kicker;
+            }
+            if !has(&w, 0) {
+                released = true;
+            } else if released {
+                return DribbleRun {
+                    start,
+                    end: w.ball().pos(),
+                    untouched,
+                    cycles: cycle,
+                    regained: true,
+                };
+            }
+        }
+        DribbleRun {
+            start,
+            end: w.ball().pos(),
+            untouched,
+            cycles: 60,
+            regained: false,
+        }
+    }
+
+    #[test]
+    fn hold_ball_keeps_the_ball_for_50_cycles_with_the_adversary_far_away() {
+        for params in [ServerParams::noiseless(), ServerParams::default()] {
+            let mut w = world(params, Vec2::new(-8.0, 0.0), Vec2::new(9.0, 9.0), 180.0);
+            let phys = Phys::from_world(&w);
+            let opts = SkillConfig::default();
+            for cycle in 0..50 {
+                let c = ctx(&w, &phys, &opts, 0);
+                let cmd = c.hold_ball(0.7, Vec2::new(52.5, 0.0));
+                w.command(PlayerId(0), cmd).unwrap();
+                // The adversary is frozen far away (only the dribbler acts).
+                w.step();
+                assert!(has(&w, 0), "ball lost in cycle {cycle}");
+            }
+            // The dribbler stays roughly where it was.
+            assert!((w.players()[0].pos() - Vec2::new(-8.0, 0.0)).r() < 2.0);
+        }
+    }
+
+    #[test]
+    fn dribble_0_10_kicks_about_10_m_ahead_and_regains_the_ball() {
+        for params in [ServerParams::noiseless(), ServerParams::default()] {
+            let r = run_dribble(params, 0.0, 10.0);
+            assert!(r.regained, "not regained in {} cycles", r.cycles);
+            // The kick would carry the ball 10 m ahead of the kicker (at 0.5 m/cycle).
+            assert!((r.untouched.x - 10.0).abs() < 1.0, "{:?}", r.untouched);
+            assert!(r.untouched.y.abs() < 1.0, "{:?}", r.untouched);
+            // The dribbler runs at ~1 m/cycle and catches the ball before that point.
+            let d = r.end - r.start;
+            assert!(
+                (6.0..=11.0).contains(&d.x) && d.y.abs() < 1.5,
+                "regained at {d:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn dribble_0_5_kicks_about_5_m_ahead() {
+        let r = run_dribble(ServerParams::noiseless(), 0.0, 5.0);
+        assert!(r.regained);
+        assert!(
+            (r.untouched.x - 5.0).abs() < 0.6 && r.untouched.y.abs() < 0.5,
+            "{:?}",
+            r.untouched
+        );
+        assert!((r.end - r.start).x > 2.0);
+    }
+
+    #[test]
+    fn dribble_30_5_heads_toward_plus_30_degrees() {
+        for (theta, params) in [
+            (30.0, ServerParams::noiseless()),
+            (30.0, ServerParams::default()),
+            (-30.0, ServerParams::noiseless()),
+        ] {
+            let r = run_dribble(params, theta, 5.0);
+            assert!(r.regained, "theta {theta}: not regained");
+            // The kick goes along the body, within 20 deg of theta (C16).
+            let kick_dir = dir_deg(r.untouched);
+            assert!(
+                (kick_dir - theta).abs() <= 20.5,
+                "theta {theta}: kicked toward {kick_dir}"
+            );
+            assert!(
+                (r.untouched.r() - 5.0).abs() < 0.8,
+                "theta {theta}: {:?}",
+                r.untouched
+            );
+            let heading = dir_deg(r.end - r.start);
+            assert!(
+                (heading - theta).abs() < 20.0,
+                "theta {theta}: ball went {heading} deg"
+            );
+        }
+    }
+
+    #[test]
+    fn dribble_turns_before_kicking_when_off_by_more_than_20_degrees() {
+        let w = world(
+            ServerParams::noiseless(),
+            Vec2::new(-8.0, 0.0),
+            Vec2::new(9.0, 9.0),
+            0.0,
+        );
+        let phys = Phys::from_world(&w);
+        let opts = SkillConfig::default();
+        let c = ctx(&w, &phys, &opts, 0);
+        let (cmd, ahead) = c.dribble(30.0, 5.0);
+        assert!(!ahead);
+        assert!(matches!(cmd, Command::Turn { .. } | Command::Kick { .. }));
+        let (cmd, ahead) = c.dribble(15.0, 5.0);
+        assert!(ahead, "within 20 deg the kick ahead is immediate: {cmd:?}");
+        assert!(matches!(cmd, Command::Kick { power, .. } if (25.0..40.0).contains(&power)));
+    }
+
+    #[test]
+    fn adversary_reaches_a_rolling_ball_no_later_than_forecast() {
+        // (ball, ball velocity, adversary, adversary body)
+        let cases = [
+            (
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(6.0, 4.0),
+                180.0,
+            ),
+            (
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.5, 0.5),
+                Vec2::new(3.0, -5.0),
+                90.0,
+            ),
+            (
+                Vec2::new(-5.0, 5.0),
+                Vec2::new(0.0, -1.0),
+                Vec2::new(5.0, 0.0),
+                0.0,
+            ),
+            (
+                Vec2::new(0.0, 0.0),
+                Vec2::new(0.3, 0.0),
+                Vec2::new(-3.0, 0.0),
+                0.0,
+            ),
+            (
+                Vec2::new(2.0, 2.0),
+                Vec2::new(-2.0, 0.0),
+                Vec2::new(-8.0, 6.0),
+                -90.0,
+            ),
+            (
+                Vec2::new(0.0, 0.0),
+                Vec2::new(0.0, 0.0),
+                Vec2::new(7.0, 7.0),
+                45.0,
+            ),
+        ];
+        for (b, u, a, body) in cases {
+            let mut w = world(ServerParams::noiseless(), Vec2::new(-9.5, -9.5), a, body);
+            w.move_ball(b, u).unwrap();
+            let phys = Phys::from_world(&w);
+            let opts = SkillConfig::default();
+            let (forecast, _) = ctx(&w, &phys, &opts, 1).intercept_point();
+            assert!(forecast <= 40, "{b:?} {u:?} {a:?}: no reachable cycle");
+            let mut reached = None;
+            for cycle in 1..=forecast {
+                let cmd = ctx(&w, &phys, &opts, 1).intercept();
+                w.command(PlayerId(1), cmd).unwrap();
+                w.step();
+                if has(&w, 1) {
+                    reached = Some(cycle);
+                    break;
+                }
+            }
+            assert!(
+                reached.is_some(),
+                "{b:?} {u:?} {a:?}: not reached within {forecast} cycles"
+            );
+        }
+    }
+
+    #[test]
+    fn close_intercept_takes_a_ball_rolling_into_reach() {
+        let mut w = world(
+            ServerParams::noiseless(),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(9.0, 9.0),
+            0.0,
+        );
+        w.move_ball(Vec2::new(2.0, 0.3), Vec2::new(-0.6, 0.0))
+            .unwrap();
+        let phys = Phys::from_world(&w);
+        let opts = SkillConfig::default();
+        let c = ctx(&w, &phys, &opts, 0);
+        assert!(c.close_intercept().is_some());
+        let cmd = c.intercept();
+        w.command(PlayerId(0), cmd).unwrap();
+        w.step();
+        assert!(has(&w, 0));
+        // Far away: none.
+        w.move_ball(Vec2::new(15.0, 0.0), Vec2::ZERO).unwrap();
+        assert!(ctx(&w, &phys, &opts, 0).close_intercept().is_none());
+    }
+
+    #[test]
+    fn freeze_ball_stops_a_ball_in_reach() {
+        let mut w = world(
+            ServerParams::noiseless(),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(9.0, 9.0),
+            0.0,
+        );
+        w.move_ball(Vec2::new(0.6, 0.0), Vec2::new(0.3, 0.1))
+            .unwrap();
+        let phys = Phys::from_world(&w);
+        let opts = SkillConfig::default();
+        let cmd = ctx(&w, &phys, &opts, 0).freeze_ball();
+        w.command(PlayerId(0), cmd).unwrap();
+        w.step();
+        assert!(w.ball().vel().r() < 1e-6, "{:?}", w.ball().vel());
+    }
+
+    #[test]
+    fn kick_to_and_accelerate_ball_give_the_wanted_velocity() {
+        let mut w = world(
+            ServerParams::noiseless(),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(9.0, 9.0),
+            0.0,
+        );
+        let phys = Phys::from_world(&w);
+        let opts = SkillConfig::default();
+        let c = ctx(&w, &phys, &opts, 0);
+        let cmd = c.kick_to(Vec2::new(10.0, 0.0), 0.5);
+        w.command(PlayerId(0), cmd).unwrap();
+        w.step();
+        // D = 9.5 gives 1.118 m/cycle, reported after one decay.
+        let v = w.ball().vel();
+        assert!(
+            (v.r() - 1.118 * 0.94).abs() < 0.01 && v.y.abs() < 1e-9,
+            "{v:?}"
+        );
+    }
 
     #[test]
     fn speed_for_distance_matches_the_spec_table() {

@@ -19,7 +19,7 @@ pub const ADVERSARY_HALF_SIDE_M: f64 = 9.5;
 
 /// The seed the committed test set `data/test_configs_v1.csv` was generated from (spec
 /// §2.5: a dedicated seed that no training run uses).
-pub const TEST_CONFIGS_V1_SEED: u64 = 0x7E57_C0F1_65_2011;
+pub const TEST_CONFIGS_V1_SEED: u64 = 0x007E_57C0_F165_2011;
 /// Number of configurations in the test set.
 pub const TEST_CONFIGS_V1_LEN: usize = 10_000;
 
