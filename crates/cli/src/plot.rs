@@ -45,7 +45,8 @@ impl Curves {
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+/// Registers the embedded font for the PNG backend (once per process).
+pub fn register_font() {
     FONT.call_once(|| {
         // The PNG backend needs glyphs: an embedded font keeps the binary self-contained.
         let _ =
