@@ -380,3 +380,83 @@ fn alternatives_run() {
         assert!(last.info.outcome.is_some());
     }
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+
+        /// Gymnasium's determinism checks: the same seed gives the same reset and the same
+        /// step sequence under the same actions.
+        #[test]
+        fn same_seed_same_episodes(seed in any::<u64>(), policy_seed in any::<u64>()) {
+            let run = || {
+                let mut env = DribbleEnv::new(DribbleConfig::default(), seed).unwrap();
+                let mut rng = Pcg64Mcg::seed_from_u64(policy_seed);
+                let mut out = Vec::new();
+                for _ in 0..3 {
+                    let r = env.reset(None);
+                    out.push(format!("{r:?}"));
+                    out.extend(play(&mut env, &mut rng).iter().map(|s| format!("{s:?}")));
+                }
+                out
+            };
+            prop_assert_eq!(run(), run());
+        }
+
+        /// Every observation an agent sees is finite and in range, whatever the seed.
+        #[test]
+        fn observations_stay_in_range(seed in any::<u64>()) {
+            let mut env = DribbleEnv::new(DribbleConfig::default(), seed).unwrap();
+            let mut rng = Pcg64Mcg::seed_from_u64(seed);
+            for _ in 0..3 {
+                let (o, _) = env.reset(None);
+                let mut obs = vec![o];
+                obs.extend(play(&mut env, &mut rng).iter().map(|s| s.observation));
+                for o in obs {
+                    let a = o.to_array();
+                    prop_assert!(a.iter().all(|v| v.is_finite()));
+                    prop_assert!([-1.0, 0.0, 1.0].contains(&a[0]));
+                    for v in &a[1..4] {
+                        prop_assert!((0.0..360.0).contains(v));
+                    }
+                    prop_assert!(a[4] >= 0.0);
+                }
+            }
+        }
+    }
+}
+
+/// Pins the behaviour of the default task on the first 200 test configurations (a
+/// value-stability check in the spirit of rand's: if a deliberate change to the skills or
+/// the physics moves these numbers, update them and say so in the commit).
+#[test]
+fn pinned_outcomes_on_the_first_test_configurations() {
+    let configs = test_configs_v1();
+    let mut counts = Vec::new();
+    for action in [DribbleAction::HoldBall, DribbleAction::Dribble0Deg10m] {
+        let mut env = DribbleEnv::new(DribbleConfig::default(), 0).unwrap();
+        let mut c = [0u32; 7];
+        let mut cycles = 0u32;
+        for cfg in &configs[..200] {
+            env.reset_to(cfg);
+            loop {
+                let s = env.step(action);
+                if s.terminated || s.truncated {
+                    c[s.info.outcome.unwrap().index()] += 1;
+                    cycles += s.info.episode_cycles;
+                    break;
+                }
+            }
+        }
+        counts.push((c, cycles));
+    }
+    assert_eq!(counts, PINNED);
+}
+
+const PINNED: [([u32; 7], u32); 2] = [
+    ([0, 150, 39, 7, 4, 0, 0], 8640),
+    ([42, 151, 0, 0, 0, 7, 0], 2677),
+];
