@@ -137,6 +137,12 @@ impl TrainConfig {
         if self.episodes == 0 {
             return Err("episodes must be at least 1".into());
         }
+        if i64::try_from(self.seed).is_err() {
+            return Err(format!(
+                "seed {} is above 2^63 - 1, the largest a TOML file holds",
+                self.seed
+            ));
+        }
         self.sarsa_config().validate().map_err(|e| e.to_string())?;
         self.task.validate().map_err(|e| format!("task: {e}"))?;
         Features::new(&self.feature_config()).map_err(|e| format!("features: {e}"))?;
@@ -210,6 +216,8 @@ pub fn derive_seed(seed: u64, stream: u64, index: u64) -> u64 {
 pub struct Model {
     /// The tile coding's configuration.
     pub feature_config: FeatureConfig,
+    /// The task the model is trained on.
+    pub task: DribbleConfig,
     features: Features,
     /// Tile keys → weight indices.
     pub table: IndexTable,
@@ -221,6 +229,8 @@ pub struct Model {
 #[derive(Serialize, Deserialize)]
 struct SavedModel {
     feature_config: FeatureConfig,
+    /// The task the weights were trained on, as TOML (evaluations default to it).
+    task_toml: String,
     table: IndexTable,
     agent: Vec<u8>,
 }
@@ -234,6 +244,7 @@ impl Model {
         Ok(Model {
             active: vec![0; features.num_active()],
             feature_config,
+            task: cfg.task.clone(),
             features,
             table: IndexTable::growable(),
             agent,
@@ -254,6 +265,7 @@ impl Model {
     fn to_saved(&self) -> SavedModel {
         SavedModel {
             feature_config: self.feature_config,
+            task_toml: toml::to_string(&self.task).expect("task configurations serialise to TOML"),
             table: self.table.clone(),
             agent: self.agent.to_bytes(),
         }
@@ -268,9 +280,14 @@ impl Model {
                 agent.num_actions()
             ));
         }
+        let task: DribbleConfig =
+            toml::from_str(&s.task_toml).map_err(|e| format!("bad task configuration: {e}"))?;
+        task.validate()
+            .map_err(|e| format!("bad task configuration: {e}"))?;
         Ok(Model {
             active: vec![0; features.num_active()],
             feature_config: s.feature_config,
+            task,
             features,
             table: s.table,
             agent,

@@ -1,6 +1,13 @@
-//! The `dribble` command-line program. Work in progress: see issue 6.
+//! The `dribble` command-line program: see `dribble --help`.
+
+use clap::Parser;
 
 fn main() {
-    eprintln!("dribble: not built yet (issue 6)");
-    std::process::exit(2);
+    let cli = dribble_cli::app::Cli::parse();
+    let result = dribble_cli::app::run(cli);
+    dribble_cli::app::flush();
+    if let Err(e) = result {
+        eprintln!("dribble: error: {e:#}");
+        std::process::exit(1);
+    }
 }
