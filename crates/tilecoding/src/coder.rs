@@ -128,7 +128,10 @@ struct GroupPlan {
     dims: Vec<u32>,
     ints: Vec<u32>,
     group_word: Option<u32>,
-    /// `tilings × dims.len()` offsets in quanta, each in `0..tilings`.
+    /// Key word of the first coordinate (1, or 2 after a group word).
+    first_dim: usize,
+    /// `key_width × tilings` offsets in quanta (one column per key word), each in `0..tilings`, at the key words
+    /// of the coordinates (0 at the other words).
     offsets: Vec<u32>,
 }
 
@@ -293,24 +296,28 @@ impl TryFrom<CoderConfig> for TileCoder {
                 return Err(ConfigError::KeyTooWide { group: gi, width, max: MAX_KEY_WORDS });
             }
             key_width = key_width.max(width);
-            let nd = g.continuous.len();
-            let mut offsets = Vec::with_capacity(n as usize * nd);
-            for t in 0..i64::from(n) {
-                for (j, &i) in g.continuous.iter().enumerate() {
-                    let d = match &config.displacement {
-                        Displacement::Uniform => 1,
-                        Displacement::OddIntegers => 2 * j as i64 + 1,
-                        Displacement::Explicit(d) => i64::from(d[i as usize]),
-                    };
-                    offsets.push((t * d).rem_euclid(i64::from(n)) as u32);
-                }
-            }
             plans.push(GroupPlan {
                 dims: g.continuous.clone(),
                 ints: g.ints.clone(),
                 group_word: multi.then_some(gi as u32),
-                offsets,
+                first_dim: 1 + usize::from(multi),
+                offsets: Vec::new(),
             });
+        }
+        for plan in &mut plans {
+            let mut offsets = vec![0u32; n as usize * key_width];
+            for (j, &i) in plan.dims.iter().enumerate() {
+                let d = match &config.displacement {
+                    Displacement::Uniform => 1,
+                    Displacement::OddIntegers => 2 * j as i64 + 1,
+                    Displacement::Explicit(d) => i64::from(d[i as usize]),
+                };
+                let col = &mut offsets[(plan.first_dim + j) * n as usize..][..n as usize];
+                for (t, o) in col.iter_mut().enumerate() {
+                    *o = (t as i64 * d).rem_euclid(i64::from(n)) as u32;
+                }
+            }
+            plan.offsets = offsets;
         }
         Ok(Self {
             limit: f64::from(n) * f64::from(1u32 << 30),
@@ -559,17 +566,16 @@ impl TileCoder {
         }
         let n = i64::from(self.config.tilings);
         let kw = self.key_width;
-        let mut base = [0u32; MAX_KEY_WORDS];
-        let mut thr = [0u32; MAX_KEY_WORDS];
-        let mut dw = [0u32; MAX_KEY_WORDS];
-        let mut dh = [0u64; MAX_KEY_WORDS];
         for (g, plan) in self.plans.iter().enumerate() {
-            base[..kw].fill(0);
-            let mut first_dim = 1;
+            // Fixed-size arrays: cheaper than variable-length fills (which become memset calls).
+            let mut base = [0u32; MAX_KEY_WORDS];
+            let mut thr = [u32::MAX; MAX_KEY_WORDS];
+            let mut dw = [0u32; MAX_KEY_WORDS];
+            let mut dh = [0u64; MAX_KEY_WORDS];
             if let Some(gw) = plan.group_word {
                 base[1] = gw;
-                first_dim = 2;
             }
+            let first_dim = plan.first_dim;
             let nd = plan.dims.len();
             for (j, &d) in plan.dims.iter().enumerate() {
                 let d = d as usize;
@@ -586,10 +592,11 @@ impl TileCoder {
                     }
                     None => (a, 1),
                 };
-                base[first_dim + j] = c as i32 as u32;
-                thr[j] = (n - r) as u32;
-                dw[j] = delta as i32 as u32;
-                dh[j] = multiplier(first_dim + j).wrapping_mul(delta as u64);
+                let w = first_dim + j;
+                base[w] = c as i32 as u32;
+                thr[w] = (n - r) as u32;
+                dw[w] = delta as i32 as u32;
+                dh[w] = multiplier(w).wrapping_mul(delta as u64);
             }
             for (k, &i) in plan.ints.iter().enumerate() {
                 base[first_dim + nd + k] = ints[i as usize] as u32;
@@ -597,12 +604,10 @@ impl TileCoder {
             let batch = Batch {
                 base: &base[..kw],
                 h_base: hash_words(base[..kw].iter().copied()),
-                first_dim,
-                nd,
                 offsets: &plan.offsets,
-                thr: &thr[..nd],
-                dw: &dw[..nd],
-                dh: &dh[..nd],
+                thr: &thr[..kw],
+                dw: &dw[..kw],
+                dh: &dh[..kw],
             };
             visit(g, &batch)?;
         }

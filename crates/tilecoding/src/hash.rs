@@ -11,7 +11,7 @@ use rand::RngCore;
 use rand_pcg::Pcg32;
 
 /// The largest number of 32-bit words in one key (tiling number, group number, coordinates, integers).
-pub const MAX_KEY_WORDS: usize = 32;
+pub const MAX_KEY_WORDS: usize = 16;
 
 /// One step of SplitMix64 (Steele, Lea & Flood 2014): returns the new state and the output.
 const fn splitmix64(state: u64) -> (u64, u64) {
@@ -22,7 +22,7 @@ const fn splitmix64(state: u64) -> (u64, u64) {
     (state, z ^ (z >> 31))
 }
 
-/// `[seed, m_0, m_1, …, m_31]`: the successive SplitMix64 outputs from state 0, each multiplier forced odd.
+/// `[seed, m_0, m_1, …, m_15]`: the successive SplitMix64 outputs from state 0, each multiplier forced odd.
 const fn constants() -> [u64; MAX_KEY_WORDS + 1] {
     let mut out = [0u64; MAX_KEY_WORDS + 1];
     let mut state = 0u64;

@@ -229,7 +229,7 @@ impl IndexTable {
     #[must_use]
     pub fn key_width(&self) -> Option<usize> {
         let w = match &self.inner {
-            Inner::Dense(d) => d.key_width,
+            Inner::Dense(d) => d.width(),
             Inner::Unh(u) => u.key_width,
         };
         (w > 0).then_some(w)
@@ -273,12 +273,7 @@ impl IndexTable {
         let words = &words[..key.len()];
         let mut probes = 0;
         let found = match &self.inner {
-            Inner::Dense(d) => {
-                if d.key_width != key.len() {
-                    return None;
-                }
-                d.find(hash_words(words.iter().copied()), words, &mut probes).ok()
-            }
+            Inner::Dense(d) => d.get_raw(words, &mut probes),
             Inner::Unh(u) => {
                 if u.key_width != key.len() {
                     return None;
@@ -317,10 +312,7 @@ impl IndexTable {
     #[must_use]
     pub fn entries(&self) -> Vec<(u32, Vec<i32>)> {
         let mut out: Vec<(u32, Vec<i32>)> = match &self.inner {
-            Inner::Dense(d) => d
-                .occupied()
-                .map(|(i, k)| (i, k.iter().map(|&w| w as i32).collect()))
-                .collect(),
+            Inner::Dense(d) => d.entries(),
             Inner::Unh(u) => u
                 .occupied()
                 .map(|(i, k)| (i, k.iter().map(|&w| w as i32).collect()))
@@ -353,42 +345,126 @@ fn to_words(key: &[i32]) -> Option<[u32; MAX_KEY_WORDS]> {
 // ---------------------------------------------------------------------------------------------------------------
 // The coder's batched path.
 
-/// The keys of one group's tilings for one input, described implicitly (see `TileCoder`): key word 0 is the tiling
-/// number, words `first_dim..first_dim + nd` are the group's coordinates, the rest are constant. For tiling `t` and
-/// coordinate `j`, the word is `base[first_dim + j] + dw[j]` if `offsets[t * nd + j] >= thr[j]`, else the base word.
+/// The keys of one group's tilings for one input, described implicitly (see `TileCoder`). Every slice has one
+/// entry per key word (`offsets` one column of `tilings` entries per word). Word `w` of the key of tiling `t` is
+/// `base[w] + dw[w]` if `offsets[w * tilings + t] >= thr[w]`, else `base[w]`, except word 0, which is `t`. Words that
+/// are not coordinates have `thr = u32::MAX` (never reached) and `dw = 0`. The hash is
+/// `h_base + m_0 · t + Σ_w dh[w]` over the words whose condition holds (`dh[w] = m_w · dw[w]`).
 pub(crate) struct Batch<'a> {
     pub base: &'a [u32],
     pub h_base: u64,
-    pub first_dim: usize,
-    pub nd: usize,
     pub offsets: &'a [u32],
     pub thr: &'a [u32],
     pub dw: &'a [u32],
     pub dh: &'a [u64],
 }
 
-impl Batch<'_> {
+/// A [`Batch`] whose slices have been converted to arrays of the key width `K`, so that the per-tiling work is
+/// straight-line code on registers.
+struct FixedBatch<'a, const K: usize> {
+    base: &'a [u32; K],
+    h_base: u64,
+    offsets: &'a [u32],
+    thr: &'a [u32; K],
+    dw: &'a [u32; K],
+    dh: &'a [u64; K],
+}
+
+impl<'a, const K: usize> FixedBatch<'a, K> {
     #[inline(always)]
-    fn hash(&self, t: usize) -> u64 {
-        let mut h = self.h_base.wrapping_add(multiplier(0).wrapping_mul(t as u64));
-        let off = &self.offsets[t * self.nd..(t + 1) * self.nd];
-        for ((&o, &thr), &dh) in off.iter().zip(self.thr).zip(self.dh) {
-            let mask = u64::from(o >= thr).wrapping_neg();
-            h = h.wrapping_add(dh & mask);
+    fn new(b: &Batch<'a>) -> Self {
+        Self {
+            base: b.base.try_into().expect("key width"),
+            h_base: b.h_base,
+            offsets: b.offsets,
+            thr: b.thr.try_into().expect("key width"),
+            dw: b.dw.try_into().expect("key width"),
+            dh: b.dh.try_into().expect("key width"),
+        }
+    }
+
+    /// For the tilings `t0..t0 + masks.len()`: bit `w - 1` of a mask is set if key word `w` of that tiling is
+    /// its base word plus `dw[w]`. Column-wise, so that it runs on vector instructions.
+    #[inline(always)]
+    fn masks(&self, t0: usize, masks: &mut [u8]) {
+        let n = self.offsets.len() / K;
+        for w in 1..K {
+            let thr = self.thr[w];
+            if thr == u32::MAX {
+                continue;
+            }
+            let col = &self.offsets[w * n + t0..w * n + t0 + masks.len()];
+            for (m, &o) in masks.iter_mut().zip(col) {
+                *m |= u8::from(o >= thr) << (w - 1);
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn cell_hash(&self, bits: u8) -> u64 {
+        let mut h = self.h_base;
+        for w in 1..K {
+            let m = u64::from((bits >> (w - 1)) & 1).wrapping_neg();
+            h = h.wrapping_add(self.dh[w] & m);
         }
         h
     }
 
+    /// The cell (key words 1..K) in the first `K - 1` entries; the last entry is 0.
     #[inline(always)]
+    fn cell(&self, bits: u8) -> [u32; K] {
+        let mut cell = [0u32; K];
+        for w in 1..K {
+            let m = u32::from((bits >> (w - 1)) & 1).wrapping_neg();
+            cell[w - 1] = self.base[w].wrapping_add(self.dw[w] & m);
+        }
+        cell
+    }
+}
+
+impl Batch<'_> {
+    /// The dense-table shape of a coder's keys with `tilings` tilings.
+    fn shape(&self, tilings: usize) -> Shape {
+        Shape::Tiled { tilings, cell: self.base.len() - 1 }
+    }
+
+    /// Offset of key word `w` in tiling `t`.
+    #[inline]
+    fn offset(&self, w: usize, t: usize) -> u32 {
+        let n = self.offsets.len() / self.base.len();
+        self.offsets[w * n + t]
+    }
+
+    /// As [`FixedBatch::masks`], for one tiling.
+    #[inline]
+    pub(crate) fn mask(&self, t: usize) -> u32 {
+        (1..self.base.len()).fold(0, |bits, w| bits | (u32::from(self.offset(w, t) >= self.thr[w]) << (w - 1)))
+    }
+
+    #[inline]
+    pub(crate) fn cell_hash(&self, bits: u32) -> u64 {
+        (1..self.base.len()).fold(self.h_base, |h, w| {
+            h.wrapping_add(self.dh[w] & u64::from((bits >> (w - 1)) & 1).wrapping_neg())
+        })
+    }
+
+    /// Writes the cell (key words 1..) into the first `key width - 1` words of `buf`.
+    #[inline]
+    pub(crate) fn cell(&self, bits: u32, buf: &mut [u32; MAX_KEY_WORDS]) {
+        for w in 1..self.base.len() {
+            let m = u32::from((bits >> (w - 1)) & 1).wrapping_neg();
+            buf[w - 1] = self.base[w].wrapping_add(self.dw[w] & m);
+        }
+    }
+
+    /// The full key of tiling `t`.
+    #[inline]
     pub(crate) fn key(&self, t: usize, buf: &mut [u32; MAX_KEY_WORDS]) {
-        let kw = self.base.len();
-        buf[..kw].copy_from_slice(self.base);
+        let bits = self.mask(t);
         buf[0] = t as u32;
-        let off = &self.offsets[t * self.nd..(t + 1) * self.nd];
-        let dims = &mut buf[self.first_dim..self.first_dim + self.nd];
-        for (((w, &o), &thr), &dw) in dims.iter_mut().zip(off).zip(self.thr).zip(self.dw) {
-            let mask = u32::from(o >= thr).wrapping_neg();
-            *w = w.wrapping_add(dw & mask);
+        for w in 1..self.base.len() {
+            let m = u32::from((bits >> (w - 1)) & 1).wrapping_neg();
+            buf[w] = self.base[w].wrapping_add(self.dw[w] & m);
         }
     }
 }
@@ -403,12 +479,13 @@ impl IndexTable {
         let mut probes = 0;
         let misses = match &self.inner {
             Inner::Dense(d) => {
-                if d.key_width != batch.base.len() {
-                    if d.key_width == 0 {
+                let shape = batch.shape(out.len());
+                if d.shape != shape {
+                    if d.shape == Shape::Unset {
                         out.iter_mut().for_each(|o| *o = EMPTY);
                         return Ok(out.len() as u32);
                     }
-                    return Err(TileError::KeyWidthMismatch { table: d.key_width, key: batch.base.len() });
+                    return Err(TileError::KeyWidthMismatch { table: d.width(), key: shape.width() });
                 }
                 d.lookup_batch(batch, out, &mut probes)
             }
@@ -440,12 +517,7 @@ impl IndexTable {
         let mut probes = 0;
         let misses = match &mut self.inner {
             Inner::Dense(d) => {
-                if d.key_width != batch.base.len() {
-                    if d.key_width != 0 {
-                        return Err(TileError::KeyWidthMismatch { table: d.key_width, key: batch.base.len() });
-                    }
-                    d.set_width(batch.base.len());
-                }
+                d.use_shape(batch.shape(out.len()))?;
                 d.lookup_batch(batch, out, &mut probes)
             }
             Inner::Unh(u) => {
@@ -480,7 +552,6 @@ impl IndexTable {
                 self.refused += 1;
                 return Err(TileError::TableFull { capacity: u64::from(limit) });
             }
-            d.reserve(new_keys);
         }
         Ok(())
     }
@@ -499,14 +570,7 @@ impl IndexTable {
         let mut probes = 0;
         let mut result = Ok(());
         match &mut self.inner {
-            Inner::Dense(d) => {
-                for (t, o) in out.iter_mut().enumerate() {
-                    if *o == EMPTY {
-                        batch.key(t, &mut key);
-                        *o = d.insert_new(batch.hash(t), &key[..kw], &mut probes);
-                    }
-                }
-            }
+            Inner::Dense(d) => d.insert_batch(batch, out, &mut probes),
             Inner::Unh(u) => {
                 for (t, o) in out.iter_mut().enumerate() {
                     if *o == EMPTY {
@@ -546,24 +610,110 @@ pub(crate) struct ClaimLog {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-// Exact dense table: open addressing with linear probing; each slot holds the index then the key words.
+// Exact dense table.
+//
+// Keys are split into a tiling number `t` (word 0) and a cell (the other words). A hash map with open addressing
+// and linear probing maps each cell to a record of `tilings` indices, one per tiling (u32::MAX = unseen). All
+// tilings of a cell share one map slot and one record, so the tiles of one input touch only as many records as it
+// has distinct cells (at most `dims + 1` with uniform offsets, at most 2^dims in general, 2 per 1-D group)
+// instead of one random slot per tiling. Keys used through the raw-key methods are cells of a one-tiling record.
 
-#[derive(Clone, Debug)]
+/// How keys split into tiling number and cell, fixed by the first use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Shape {
+    Unset,
+    /// Raw keys (`get` / `get_or_insert`): the whole key is the cell, one index per record.
+    Raw { width: usize },
+    /// Coder keys: word 0 is the tiling number in `0..tilings`, the rest is the cell.
+    Tiled { tilings: usize, cell: usize },
+}
+
+impl Shape {
+    /// Words of a full key.
+    fn width(self) -> usize {
+        match self {
+            Shape::Unset => 0,
+            Shape::Raw { width } => width,
+            Shape::Tiled { cell, .. } => cell + 1,
+        }
+    }
+}
+
+#[derive(Debug)]
 struct Dense {
     capacity: Capacity,
-    /// Words per key, 0 until the first key.
-    key_width: usize,
-    /// Words per slot: a power of two at least `key_width + 1`.
+    shape: Shape,
+    /// Record length (tilings, or 1 for raw keys).
+    rec_len: usize,
+    /// Words per cell.
+    cell: usize,
+    /// Words per map slot: a power of two at least `cell + 1` (record id, then the cell).
     stride: usize,
-    /// The table has `1 << bits` slots.
+    /// The map has `1 << bits` slots.
     bits: u32,
+    /// Map storage; slot 0 starts at word `off`, chosen so that slots are aligned to 64 bytes.
     slots: Vec<u32>,
+    off: usize,
+    records: u32,
+    /// `records × rec_len` indices.
+    indices: Vec<u32>,
+    /// `rec_len` times `EMPTY`: the row of an unknown cell.
+    empty_row: Vec<u32>,
     len: u32,
 }
 
+/// A vector of `words + 16` words set to `fill`, plus the offset at which a 64-byte-aligned region of at least
+/// `words + 1` words starts (the extra word lets the fixed-width key compare read one word past the last slot).
+fn aligned_words(words: usize, fill: u32) -> (Vec<u32>, usize) {
+    let v = vec![fill; words + 16];
+    let misalign = (v.as_ptr() as usize / 4) % 16;
+    (v, (16 - misalign) % 16)
+}
+
+impl Clone for Dense {
+    fn clone(&self) -> Self {
+        if self.slots.is_empty() {
+            return Self { slots: Vec::new(), off: 0, indices: Vec::new(), empty_row: Vec::new(), ..*self };
+        }
+        let words = self.stride << self.bits;
+        let (mut slots, off) = aligned_words(words, EMPTY);
+        slots[off..off + words].copy_from_slice(&self.slots[self.off..self.off + words]);
+        Self { slots, off, indices: self.indices.clone(), empty_row: self.empty_row.clone(), ..*self }
+    }
+}
+
+/// Hash of a cell: [`key_hash`](crate::hash::key_hash) of the key with tiling number 0, i.e. cell word `i` is
+/// multiplied by `m_{i+1}`.
+#[inline]
+fn cell_hash(cell: &[u32]) -> u64 {
+    cell.iter()
+        .enumerate()
+        .fold(hash_words([]), |h, (i, &w)| h.wrapping_add(multiplier(i + 1).wrapping_mul(crate::hash::widen(w))))
+}
+
+/// Marks "no record" in the per-call record lists.
+const NO_RECORD: u32 = u32::MAX;
+
 impl Dense {
     fn new(capacity: Capacity) -> Self {
-        Self { capacity, key_width: 0, stride: 0, bits: 0, slots: Vec::new(), len: 0 }
+        Self {
+            capacity,
+            shape: Shape::Unset,
+            rec_len: 0,
+            cell: 0,
+            stride: 0,
+            bits: 0,
+            slots: Vec::new(),
+            off: 0,
+            records: 0,
+            indices: Vec::new(),
+            empty_row: Vec::new(),
+            len: 0,
+        }
+    }
+
+    fn width(&self) -> usize {
+        self.shape.width()
     }
 
     fn fixed(&self) -> Option<u32> {
@@ -577,12 +727,34 @@ impl Dense {
         self.fixed().unwrap_or(MAX_KEYS).min(MAX_KEYS)
     }
 
-    fn set_width(&mut self, width: usize) {
-        debug_assert!(self.len == 0 && width <= MAX_KEY_WORDS);
-        self.key_width = width;
-        self.stride = (width + 1).next_power_of_two();
+    /// Adopts `shape` if unset; errors if another one is set.
+    fn use_shape(&mut self, shape: Shape) -> Result<(), TileError> {
+        if self.shape == shape {
+            return Ok(());
+        }
+        if self.shape != Shape::Unset {
+            return Err(TileError::KeyWidthMismatch { table: self.width(), key: shape.width() });
+        }
+        debug_assert!(self.len == 0 && shape.width() <= MAX_KEY_WORDS);
+        let (rec_len, cell) = match shape {
+            Shape::Unset => return Ok(()),
+            Shape::Raw { width } => (1, width),
+            Shape::Tiled { tilings, cell } => (tilings, cell),
+        };
+        self.shape = shape;
+        self.rec_len = rec_len;
+        self.empty_row = vec![EMPTY; rec_len];
+        self.cell = cell;
+        self.stride = (cell + 1).next_power_of_two();
         self.bits = MIN_BITS;
-        self.slots = vec![EMPTY; self.stride << self.bits];
+        (self.slots, self.off) = aligned_words(self.stride << self.bits, EMPTY);
+        Ok(())
+    }
+
+    /// The map's slot words.
+    #[inline(always)]
+    fn region(&self) -> &[u32] {
+        &self.slots[self.off..]
     }
 
     #[inline(always)]
@@ -595,142 +767,273 @@ impl Dense {
         (h >> (64 - self.bits)) as usize
     }
 
-    #[inline(always)]
-    fn slot_key(&self, pos: usize) -> &[u32] {
-        let s = pos * self.stride;
-        &self.slots[s + 1..s + 1 + self.key_width]
-    }
-
-    /// `Ok(index)` if present, else `Err(free slot)`.
+    /// `Ok(record)` if the cell is known, else `Err(free slot)`.
     #[inline]
-    fn find(&self, h: u64, key: &[u32], probes: &mut u64) -> Result<u32, usize> {
+    fn find_record(&self, h: u64, cell: &[u32], probes: &mut u64) -> Result<u32, usize> {
         if self.slots.is_empty() {
             return Err(0);
         }
+        let slots = self.region();
         let mask = self.mask();
         let mut pos = self.home(h);
         loop {
-            let idx = self.slots[pos * self.stride];
-            if idx == EMPTY {
+            let s = pos * self.stride;
+            let rec = slots[s];
+            if rec == EMPTY {
                 return Err(pos);
             }
-            if self.slot_key(pos) == key {
-                return Ok(idx);
+            if &slots[s + 1..s + 1 + self.cell] == cell {
+                return Ok(rec);
             }
             *probes += 1;
             pos = (pos + 1) & mask;
         }
     }
 
-    fn get_or_insert(&mut self, key: &[u32], probes: &mut u64) -> Result<u32, TileError> {
-        if self.key_width != key.len() {
-            if self.key_width != 0 {
-                return Err(TileError::KeyWidthMismatch { table: self.key_width, key: key.len() });
-            }
-            self.set_width(key.len());
+    /// Adds a record for an unknown cell, growing the map to keep its load at most 3/4.
+    fn insert_record(&mut self, h: u64, cell: &[u32], probes: &mut u64) -> u32 {
+        let needed = u64::from(self.records) + 1;
+        if needed * 4 > (3u64 << self.bits) {
+            self.grow();
         }
-        let h = hash_words(key.iter().copied());
-        if let Ok(i) = self.find(h, key, probes) {
-            return Ok(i);
+        let mask = self.mask();
+        let mut pos = self.home(h);
+        while self.slots[self.off + pos * self.stride] != EMPTY {
+            *probes += 1;
+            pos = (pos + 1) & mask;
         }
-        if self.len >= self.limit() {
-            return Err(TileError::TableFull { capacity: u64::from(self.limit()) });
-        }
-        self.reserve(1);
-        Ok(self.insert_new(h, key, probes))
+        let rec = self.records;
+        let s = self.off + pos * self.stride;
+        self.slots[s] = rec;
+        self.slots[s + 1..s + 1 + cell.len()].copy_from_slice(cell);
+        self.records += 1;
+        self.indices.resize(self.indices.len() + self.rec_len, EMPTY);
+        rec
     }
 
-    /// Grows the slot array so that `len + extra` keys keep the load factor at most 3/4.
-    fn reserve(&mut self, extra: u32) {
-        let needed = u64::from(self.len) + u64::from(extra);
-        let mut bits = self.bits;
-        while needed * 4 > (3u64 << bits) {
-            bits += 1;
-        }
-        if bits == self.bits {
-            return;
-        }
-        let old = std::mem::replace(&mut self.slots, vec![EMPTY; self.stride << bits]);
+    fn grow(&mut self) {
+        let bits = self.bits + 1;
+        let (new, off) = aligned_words(self.stride << bits, EMPTY);
+        let old = std::mem::replace(&mut self.slots, new);
+        let old_off = std::mem::replace(&mut self.off, off);
+        let old_words = self.stride << self.bits;
         self.bits = bits;
         let mask = self.mask();
-        for slot in old.chunks_exact(self.stride) {
+        for slot in old[old_off..old_off + old_words].chunks_exact(self.stride) {
             if slot[0] == EMPTY {
                 continue;
             }
-            let key = &slot[1..1 + self.key_width];
-            let mut pos = self.home(hash_words(key.iter().copied()));
-            while self.slots[pos * self.stride] != EMPTY {
+            let mut pos = self.home(cell_hash(&slot[1..1 + self.cell]));
+            while self.slots[self.off + pos * self.stride] != EMPTY {
                 pos = (pos + 1) & mask;
             }
-            let s = pos * self.stride;
-            self.slots[s..s + 1 + self.key_width].copy_from_slice(&slot[..1 + self.key_width]);
+            let s = self.off + pos * self.stride;
+            self.slots[s..s + 1 + self.cell].copy_from_slice(&slot[..1 + self.cell]);
         }
     }
 
-    /// Inserts an absent key (after `reserve`) and returns its new index.
-    fn insert_new(&mut self, h: u64, key: &[u32], probes: &mut u64) -> u32 {
-        let mask = self.mask();
-        let mut pos = self.home(h);
-        while self.slots[pos * self.stride] != EMPTY {
-            *probes += 1;
-            pos = (pos + 1) & mask;
-        }
+    /// Gives tiling `t` of record `rec` the next index (it must be unseen, and capacity checked).
+    #[inline]
+    fn assign(&mut self, rec: u32, t: usize) -> u32 {
         let idx = self.len;
-        let s = pos * self.stride;
-        self.slots[s] = idx;
-        self.slots[s + 1..s + 1 + key.len()].copy_from_slice(key);
+        let e = &mut self.indices[rec as usize * self.rec_len + t];
+        debug_assert_eq!(*e, EMPTY);
+        *e = idx;
         self.len += 1;
         idx
     }
 
-    fn occupied(&self) -> impl Iterator<Item = (u32, &[u32])> {
-        self.slots
-            .chunks_exact(self.stride.max(1))
-            .filter(|s| s[0] != EMPTY)
-            .map(|s| (s[0], &s[1..1 + self.key_width]))
+    fn get_raw(&self, key: &[u32], probes: &mut u64) -> Option<u32> {
+        if self.shape != (Shape::Raw { width: key.len() }) {
+            return None;
+        }
+        let rec = self.find_record(cell_hash(key), key, probes).ok()?;
+        Some(self.indices[rec as usize]).filter(|&i| i != EMPTY)
     }
 
-    /// Two passes per chunk of tilings: first every home slot is computed and its first word loaded, so that the
-    /// cache misses of all tilings overlap; then keys are compared.
+    fn get_or_insert(&mut self, key: &[u32], probes: &mut u64) -> Result<u32, TileError> {
+        self.use_shape(Shape::Raw { width: key.len() })?;
+        let h = cell_hash(key);
+        if let Ok(rec) = self.find_record(h, key, probes) {
+            return Ok(self.indices[rec as usize]);
+        }
+        if self.len >= self.limit() {
+            return Err(TileError::TableFull { capacity: u64::from(self.limit()) });
+        }
+        let rec = self.insert_record(h, key, probes);
+        Ok(self.assign(rec, 0))
+    }
+
+    /// Every key with its index (unordered).
+    fn entries(&self) -> Vec<(u32, Vec<i32>)> {
+        let mut out = Vec::with_capacity(self.len as usize);
+        if self.slots.is_empty() {
+            return out;
+        }
+        let words = self.stride << self.bits;
+        for slot in self.region()[..words].chunks_exact(self.stride) {
+            if slot[0] == EMPTY {
+                continue;
+            }
+            let cell = slot[1..1 + self.cell].iter().map(|&w| w as i32);
+            let rec = slot[0] as usize * self.rec_len;
+            for (t, &idx) in self.indices[rec..rec + self.rec_len].iter().enumerate() {
+                if idx == EMPTY {
+                    continue;
+                }
+                let key: Vec<i32> = match self.shape {
+                    Shape::Tiled { .. } => std::iter::once(t as i32).chain(cell.clone()).collect(),
+                    _ => cell.clone().collect(),
+                };
+                out.push((idx, key));
+            }
+        }
+        out
+    }
+
+    /// Looks up the tiles of one group of a coder; `out` gets an index or `EMPTY` per tiling. Returns the number of
+    /// `EMPTY` entries.
     #[inline]
     fn lookup_batch(&self, batch: &Batch<'_>, out: &mut [u32], probes: &mut u64) -> u32 {
-        let kw = self.key_width;
+        match self.cell + 1 {
+            1 => self.lookup_batch_k(&FixedBatch::<1>::new(batch), out, probes),
+            2 => self.lookup_batch_k(&FixedBatch::<2>::new(batch), out, probes),
+            3 => self.lookup_batch_k(&FixedBatch::<3>::new(batch), out, probes),
+            4 => self.lookup_batch_k(&FixedBatch::<4>::new(batch), out, probes),
+            5 => self.lookup_batch_k(&FixedBatch::<5>::new(batch), out, probes),
+            6 => self.lookup_batch_k(&FixedBatch::<6>::new(batch), out, probes),
+            7 => self.lookup_batch_k(&FixedBatch::<7>::new(batch), out, probes),
+            8 => self.lookup_batch_k(&FixedBatch::<8>::new(batch), out, probes),
+            _ => self.lookup_batch_any(batch, out, probes),
+        }
+    }
+
+    /// For key width `K <= 8`, per chunk of tilings: the cell of each tiling is named by a bit mask of which
+    /// coordinates moved up by one; the distinct masks are resolved to records (their home slots computed and
+    /// loaded first, so that cache misses overlap), then every tiling's index is read from its record.
+    #[inline(always)]
+    fn lookup_batch_k<const K: usize>(&self, batch: &FixedBatch<'_, K>, out: &mut [u32], probes: &mut u64) -> u32 {
         let stride = self.stride;
         let mask = self.mask();
-        let slots = &self.slots[..];
+        let shift = 64 - self.bits;
+        let slots = self.region();
+        let rec_len = self.rec_len;
         let mut misses = 0;
-        let mut key = [0u32; MAX_KEY_WORDS];
-        let mut home = [0usize; CHUNK];
+        let mut distinct = [0u8; CHUNK];
+        let mut record = [NO_RECORD; CHUNK];
+        let mut home = [0u32; CHUNK];
         let mut first = [0u32; CHUNK];
         for (c, out) in out.chunks_mut(CHUNK).enumerate() {
             let t0 = c * CHUNK;
-            let m = out.len();
-            for (i, (home, first)) in home[..m].iter_mut().zip(&mut first[..m]).enumerate() {
-                let pos = self.home(batch.hash(t0 + i));
-                *home = pos;
-                *first = slots[pos * stride];
+            // 1. masks (bit w - 1 for key word w; word 0 never moves, so masks are below 2^7) and the set of
+            // distinct ones.
+            let mut masks = [0u8; CHUNK];
+            batch.masks(t0, &mut masks[..out.len()]);
+            let mut nd = 0;
+            if K <= 7 {
+                let mut present = masks[..out.len()].iter().fold(0u64, |p, &m| p | (1u64 << (m & 63)));
+                while present != 0 {
+                    distinct[nd] = present.trailing_zeros() as u8;
+                    present &= present - 1;
+                    nd += 1;
+                }
+            } else {
+                let mut present = masks[..out.len()].iter().fold(0u128, |p, &m| p | (1u128 << (m & 127)));
+                while present != 0 {
+                    distinct[nd] = present.trailing_zeros() as u8;
+                    present &= present - 1;
+                    nd += 1;
+                }
             }
-            for (i, o) in out.iter_mut().enumerate() {
-                batch.key(t0 + i, &mut key);
-                let key = &key[..kw];
-                let mut pos = home[i];
-                let mut idx = first[i];
-                *o = loop {
-                    if idx == EMPTY {
-                        misses += 1;
-                        break EMPTY;
+            // 2. home slots of the distinct cells, first word loaded.
+            for j in 0..nd {
+                let pos = (batch.cell_hash(distinct[j]) >> shift) as usize;
+                home[j] = pos as u32;
+                first[j] = slots[pos * stride];
+            }
+            // 3. resolve the cells to records.
+            for j in 0..nd {
+                let cell = batch.cell(distinct[j]);
+                let mut pos = home[j] as usize;
+                let mut rec = first[j];
+                record[j] = loop {
+                    if rec == EMPTY {
+                        break NO_RECORD;
                     }
-                    let s = pos * stride;
-                    if &slots[s + 1..s + 1 + kw] == key {
-                        break idx;
+                    let s = pos * stride + 1;
+                    let stored: &[u32; K] = slots[s..s + K].try_into().expect("key width");
+                    // K - 1 cell words; the K-th stored word is padding (or the next slot's record id) and ignored.
+                    if stored.iter().zip(&cell).take(K - 1).fold(0, |acc, (a, b)| acc | (a ^ b)) == 0 {
+                        break rec;
                     }
                     *probes += 1;
                     pos = (pos + 1) & mask;
-                    idx = slots[pos * stride];
+                    rec = slots[pos * stride];
                 };
             }
+            // 4. read the indices from the records' rows (an all-unseen row for an unknown cell).
+            let len = out.len();
+            let row = |rec: u32| -> &[u32] {
+                if rec == NO_RECORD {
+                    &self.empty_row[t0..t0 + len]
+                } else {
+                    &self.indices[rec as usize * rec_len + t0..][..len]
+                }
+            };
+            if nd <= 2 {
+                // A blend of two rows (always so for a group of one continuous input).
+                let (m0, r0, r1) = (distinct[0], row(record[0]), row(record[nd - 1]));
+                for (((o, &mk), &a), &b) in out.iter_mut().zip(&masks).zip(r0).zip(r1) {
+                    *o = if mk == m0 { a } else { b };
+                }
+            } else {
+                let mut slot_of = [0u8; 128];
+                for j in 0..nd {
+                    slot_of[distinct[j] as usize] = j as u8;
+                }
+                for (i, (o, &mk)) in out.iter_mut().zip(&masks).enumerate() {
+                    *o = row(record[slot_of[mk as usize] as usize])[i];
+                }
+            }
+            misses += out.iter().map(|&o| u32::from(o == EMPTY)).sum::<u32>();
         }
         misses
+    }
+
+    /// Any key width: one tiling at a time.
+    fn lookup_batch_any(&self, batch: &Batch<'_>, out: &mut [u32], probes: &mut u64) -> u32 {
+        let mut cell = [0u32; MAX_KEY_WORDS];
+        let mut misses = 0;
+        for (t, o) in out.iter_mut().enumerate() {
+            let bits = batch.mask(t);
+            batch.cell(bits, &mut cell);
+            let rec = self.find_record(batch.cell_hash(bits), &cell[..self.cell], probes);
+            *o = match rec {
+                Ok(r) => self.indices[r as usize * self.rec_len + t],
+                Err(_) => EMPTY,
+            };
+            misses += u32::from(*o == EMPTY);
+        }
+        misses
+    }
+
+    /// Inserts the tiles of `batch` whose `out` entry is `EMPTY`, in tiling order (capacity already checked).
+    fn insert_batch(&mut self, batch: &Batch<'_>, out: &mut [u32], probes: &mut u64) {
+        let mut cell = [0u32; MAX_KEY_WORDS];
+        for (t, o) in out.iter_mut().enumerate() {
+            if *o != EMPTY {
+                continue;
+            }
+            let bits = batch.mask(t);
+            batch.cell(bits, &mut cell);
+            let cell = &cell[..self.cell];
+            let h = batch.cell_hash(bits);
+            let rec = match self.find_record(h, cell, probes) {
+                Ok(r) => r,
+                Err(_) => self.insert_record(h, cell, probes),
+            };
+            *o = self.assign(rec, t);
+        }
     }
 }
 
@@ -883,6 +1186,9 @@ struct SavedTable {
     scheme: Scheme,
     /// Words per key (0 for a table that never stored a key).
     key_width: u32,
+    /// Dense table used by a coder: its number of tilings (key word 0 is the tiling number). 0 for a table of raw
+    /// keys, a hashed table, or an unused one.
+    tilings: u32,
     /// Keys, `key_width` words each: in index order for a dense table, in `slots` order for a hashed one.
     keys: Vec<i32>,
     /// Hashed table: the slot of each key. Empty for a dense table.
@@ -896,14 +1202,18 @@ impl From<IndexTable> for SavedTable {
     fn from(t: IndexTable) -> Self {
         let entries = t.entries();
         let key_width = t.key_width().unwrap_or(0) as u32;
-        let slots = match t.inner {
-            Inner::Dense(_) => Vec::new(),
-            Inner::Unh(_) => entries.iter().map(|e| e.0).collect(),
+        let (slots, tilings) = match &t.inner {
+            Inner::Dense(d) => match d.shape {
+                Shape::Tiled { tilings, .. } => (Vec::new(), tilings as u32),
+                _ => (Vec::new(), 0),
+            },
+            Inner::Unh(_) => (entries.iter().map(|e| e.0).collect(), 0),
         };
         SavedTable {
             format: FORMAT,
             scheme: t.scheme(),
             key_width,
+            tilings,
             keys: entries.into_iter().flat_map(|e| e.1).collect(),
             slots,
             lookups: t.lookups.into_inner(),
@@ -938,18 +1248,32 @@ impl TryFrom<SavedTable> for IndexTable {
                 if n as u64 > u64::from(d.limit()) {
                     return Err(ConfigError::Corrupt("more keys than the capacity"));
                 }
+                let tilings = s.tilings as usize;
                 if kw > 0 {
-                    d.set_width(kw);
-                    d.reserve(n as u32);
+                    let shape = if tilings == 0 {
+                        Shape::Raw { width: kw }
+                    } else {
+                        Shape::Tiled { tilings, cell: kw - 1 }
+                    };
+                    d.use_shape(shape).map_err(|_| ConfigError::Corrupt("bad key shape"))?;
+                } else if tilings > 0 {
+                    return Err(ConfigError::Corrupt("tilings without keys"));
                 }
-                for (i, key) in s.keys.chunks_exact(kw.max(1)).enumerate() {
+                for key in s.keys.chunks_exact(kw.max(1)) {
                     let words: Vec<u32> = key.iter().map(|&w| w as u32).collect();
-                    let h = hash_words(words.iter().copied());
-                    if d.find(h, &words, &mut probes).is_ok() {
+                    let (t, cell) = if tilings == 0 { (0, &words[..]) } else { (words[0] as usize, &words[1..]) };
+                    if t >= d.rec_len {
+                        return Err(ConfigError::Corrupt("tiling number out of range"));
+                    }
+                    let h = cell_hash(cell);
+                    let rec = match d.find_record(h, cell, &mut probes) {
+                        Ok(r) => r,
+                        Err(_) => d.insert_record(h, cell, &mut probes),
+                    };
+                    if d.indices[rec as usize * d.rec_len + t] != EMPTY {
                         return Err(ConfigError::Corrupt("duplicate key"));
                     }
-                    let idx = d.insert_new(h, &words, &mut probes);
-                    debug_assert_eq!(idx as usize, i);
+                    d.assign(rec, t);
                 }
             }
             Inner::Unh(u) => {

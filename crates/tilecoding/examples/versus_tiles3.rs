@@ -1,0 +1,188 @@
+//! Times this crate against the crates.io `tilecoding` 0.3.0 (`tiles3_ref`) on the same seeded inputs and prints
+//! a table of medians. Run with `cargo run --release -p tilecoding --example versus_tiles3`.
+//!
+//! The input is a 5-D point: one integer in {-1, 0, 1}, three angles in [0, 360) with 20° tiles that wrap (18
+//! tiles per turn), one distance in [0, 28.3] with 3 tiles; 32 tilings; 100,000 uniform random states. Both
+//! libraries get the same coding (tiles3's odd displacements, wrapped angles, the integer shifted to {0, 1, 2}),
+//! and the example checks that they return the same indices before timing anything.
+
+use std::error::Error;
+use std::hint::black_box;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use tilecoding::{ActionWeights, Displacement, IndexTable, Layout, TileCoder};
+use tiles3_ref::IHT;
+
+const TILINGS: u32 = 32;
+const STATES: usize = 100_000;
+const ACTIONS: usize = 5;
+const WRAP: [Option<isize>; 4] = [Some(18), Some(18), Some(18), None];
+
+struct State {
+    floats: [f64; 4],
+    int: isize,
+}
+
+fn states(seed: u64, n: usize) -> Vec<State> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n)
+        .map(|_| State {
+            floats: [
+                rng.random_range(0.0..360.0) / 20.0,
+                rng.random_range(0.0..360.0) / 20.0,
+                rng.random_range(0.0..360.0) / 20.0,
+                rng.random_range(0.0..28.3) / 3.0,
+            ],
+            int: rng.random_range(-1i32..=1) as isize + 1,
+        })
+        .collect()
+}
+
+/// Median over `reps` passes of the nanoseconds per call of `f` over `0..calls`.
+fn median_ns(reps: usize, calls: usize, mut f: impl FnMut(usize)) -> f64 {
+    let mut v: Vec<f64> = (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            for i in 0..calls {
+                f(i);
+            }
+            t.elapsed().as_nanos() as f64 / calls as f64
+        })
+        .collect();
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let data = states(7, STATES);
+    let coder = TileCoder::builder(&[1.0; 4], TILINGS)
+        .displacement(Displacement::OddIntegers)
+        .wrap(0, 18)
+        .wrap(1, 18)
+        .wrap(2, 18)
+        .ints(1)
+        .build()?;
+    let mut ours = IndexTable::growable();
+    let mut theirs = IHT::new(1 << 22);
+    let mut active = [0u32; TILINGS as usize];
+    let mut rows: Vec<(&str, f64, f64)> = Vec::new();
+
+    // Fresh tables: every state inserts (first pass), checking the indices agree.
+    let t = Instant::now();
+    for s in &data {
+        coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)?;
+    }
+    let ours_fresh = t.elapsed().as_nanos() as f64 / STATES as f64;
+    let t = Instant::now();
+    let mut reference = Vec::with_capacity(STATES);
+    for s in &data {
+        reference.push(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
+    }
+    let theirs_fresh = t.elapsed().as_nanos() as f64 / STATES as f64;
+    for (s, r) in data.iter().zip(&reference) {
+        coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)?;
+        if !active.iter().zip(r).all(|(&a, &b)| a as usize == b) {
+            return Err("the two libraries disagree".into());
+        }
+    }
+    drop(reference);
+    rows.push(("5-D joint, fresh table (inserting)", theirs_fresh, ours_fresh));
+
+    let theirs_rand = median_ns(3, STATES, |i| {
+        let s = &data[i];
+        black_box(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
+    });
+    let ours_rand = median_ns(7, STATES, |i| {
+        let s = &data[i];
+        coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active).unwrap();
+        black_box(&active);
+    });
+    rows.push(("5-D joint, 100k random states, warm", theirs_rand, ours_rand));
+
+    let hot = 64;
+    let calls = 200_000;
+    let theirs_hot = median_ns(3, calls, |i| {
+        let s = &data[i % hot];
+        black_box(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
+    });
+    let ours_hot = median_ns(7, calls, |i| {
+        let s = &data[i % hot];
+        coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active).unwrap();
+        black_box(&active);
+    });
+    rows.push(("5-D joint, 64 states cycled (cache-hot)", theirs_hot, ours_hot));
+
+    // The 1-D set: the same five variables, one 32-tiling group each (the integer as a unit-width float).
+    let one_d = TileCoder::builder(&[1.0; 5], TILINGS)
+        .wrap(1, 18)
+        .wrap(2, 18)
+        .wrap(3, 18)
+        .layout(Layout::PerVariable)
+        .build()?;
+    let wrap_1d = [None, Some(18), Some(18), Some(18), None];
+    let mut ours_1d = IndexTable::growable();
+    let mut theirs_1d = IHT::new(1 << 14);
+    let mut active_1d = vec![0u32; one_d.num_active()];
+    let one_d_input = |s: &State| [s.int as f64, s.floats[0], s.floats[1], s.floats[2], s.floats[3]];
+    for s in &data {
+        one_d.encode_into(&one_d_input(s), &[], &mut ours_1d, &mut active_1d)?;
+        let x = one_d_input(s);
+        for v in 0..5 {
+            theirs_1d.tiles_wrap(TILINGS as usize, &x[v..=v], &wrap_1d[v..=v], Some(&[v as isize]));
+        }
+    }
+    let theirs_1 = median_ns(3, STATES, |i| {
+        let x = one_d_input(&data[i]);
+        for v in 0..5 {
+            black_box(theirs_1d.tiles_wrap(TILINGS as usize, &x[v..=v], &wrap_1d[v..=v], Some(&[v as isize])));
+        }
+    });
+    let ours_1 = median_ns(7, STATES, |i| {
+        one_d.encode_into(&one_d_input(&data[i]), &[], &mut ours_1d, &mut active_1d).unwrap();
+        black_box(&active_1d);
+    });
+    rows.push(("1-D set, 5 variables x 32 tilings", theirs_1, ours_1));
+
+    // Q for 5 actions from each state's 32 active tiles: 5 separate weight vectors indexed by the reference's
+    // indices, against this crate's weights stored side by side per tile.
+    let mut all_active = Vec::with_capacity(STATES * TILINGS as usize);
+    for s in &data {
+        coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)?;
+        all_active.extend_from_slice(&active);
+    }
+    let mut rng = Pcg64::seed_from_u64(11);
+    let tiles = ours.len() as usize;
+    let separate: Vec<Vec<f64>> =
+        (0..ACTIONS).map(|_| (0..tiles).map(|_| rng.random_range(-1.0..1.0)).collect()).collect();
+    let mut side_by_side = ActionWeights::with_tiles(ACTIONS as u32, tiles as u32)?;
+    for (a, w) in separate.iter().enumerate() {
+        for (i, &v) in w.iter().enumerate() {
+            side_by_side.add(&[i as u32], a, v);
+        }
+    }
+    let theirs_q = median_ns(7, STATES, |i| {
+        let act = &all_active[i * 32..i * 32 + 32];
+        let mut q = [0.0; ACTIONS];
+        for (q, w) in q.iter_mut().zip(&separate) {
+            *q = act.iter().map(|&j| w[j as usize]).sum();
+        }
+        black_box(q);
+    });
+    let ours_q = median_ns(7, STATES, |i| {
+        let mut q = [0.0; ACTIONS];
+        side_by_side.values(&all_active[i * 32..i * 32 + 32], &mut q);
+        black_box(q);
+    });
+    rows.push(("Q, 5 actions x 32 tiles, random states", theirs_q, ours_q));
+
+    println!("medians, ns per call, same inputs ({STATES} seeded random states, {TILINGS} tilings)");
+    println!("{:<42} {:>16} {:>12} {:>9}", "operation", "tilecoding 0.3.0", "this crate", "speedup");
+    for (name, t, o) in &rows {
+        println!("{name:<42} {t:>16.1} {o:>12.1} {:>8.1}x", t / o);
+    }
+    println!("(Q row: the reference column is 5 separate weight vectors, indexed as a user of that crate would)");
+    println!("speedup_5d_random: {:.1}", theirs_rand / ours_rand);
+    Ok(())
+}
