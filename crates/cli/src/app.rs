@@ -48,16 +48,16 @@ pub struct LearnerArgs {
     #[arg(long)]
     pub variant: Option<Variant>,
     /// Step size α, normalised by the number of active tiles [default: 0.125].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub alpha: Option<f64>,
     /// Exploration ε [default: 0.01].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub epsilon: Option<f64>,
     /// Discount γ per cycle (SMDP γ^τ) [default: 1].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub gamma: Option<f64>,
     /// Replacing-trace decay λ; 0 is one-step Sarsa, the study's [default: 0].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub lambda: Option<f64>,
     /// Tiling offsets: uniform (j/32 of a width in every dimension, the paper's) or odd (1, 3, 5, 7) [default: uniform].
     #[arg(long)]

@@ -175,8 +175,9 @@ where
     let last = f.len() - 1;
     let moments = [0, last / 3, 2 * last / 3, last];
     let pw = w as f64 / 4.0;
-    let side = (pw.min(h as f64 - 70.0) - 16.0).max(40.0);
-    let scale = side / 22.0;
+    // The view: x in [-11, 13] (the race beyond the right line), y in [-11, 11].
+    let scale = ((pw - 16.0) / 24.0).min((h as f64 - 110.0) / 22.0).max(1.0);
+    let side = 22.0 * scale;
     let green = RGBColor(58, 141, 58);
     for (panel, &m) in panels.iter().zip(&moments) {
         let ox = 8.0;
@@ -321,7 +322,7 @@ pub fn rcg_log(ep: &Episode<'_>, params: &ServerParams, player_type: &PlayerType
             unum: 1,
             kinematics: [p.pos.x, p.pos.y, p.vel.x, p.vel.y],
             body: p.body_deg,
-            stamina: [p.stamina, 1.0, 1.0, 130600.0],
+            stamina: [p.stamina, p.effort, p.recovery, p.capacity],
             kick_dash_turn: counts,
             kicked,
         }

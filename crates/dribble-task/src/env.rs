@@ -237,6 +237,9 @@ fn player_frame(w: &World<Pcg64Mcg>, id: PlayerId) -> PlayerFrame {
         vel: p.vel(),
         body_deg: p.body_deg(),
         stamina: p.stamina(),
+        effort: p.effort(),
+        recovery: p.recovery(),
+        capacity: p.capacity(),
     }
 }
 

@@ -16,6 +16,12 @@ pub struct PlayerFrame {
     pub body_deg: f64,
     /// Stamina.
     pub stamina: f64,
+    /// Effort.
+    pub effort: f64,
+    /// Recovery.
+    pub recovery: f64,
+    /// Remaining stamina capacity.
+    pub capacity: f64,
 }
 
 /// One cycle: the commands issued at its start and the state after its move.
