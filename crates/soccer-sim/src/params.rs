@@ -68,6 +68,14 @@ pub struct ServerParams {
     pub maxmoment: f64,
     /// Turn moment and kick direction lower bound, degrees. Default −180.
     pub minmoment: f64,
+    /// Neck angle upper bound relative to the body, degrees. Default 90.
+    pub maxneckang: f64,
+    /// Neck angle lower bound relative to the body, degrees. Default −90.
+    pub minneckang: f64,
+    /// `turn_neck` moment upper bound, degrees. Default 180.
+    pub maxneckmoment: f64,
+    /// `turn_neck` moment lower bound, degrees. Default −180.
+    pub minneckmoment: f64,
     /// Dash power upper bound. Default 100.
     pub max_dash_power: f64,
     /// Dash power lower bound (negative = 14.0.3 back dashes). Default −100.
@@ -160,6 +168,10 @@ impl Default for ServerParams {
             minpower: -100.0,
             maxmoment: 180.0,
             minmoment: -180.0,
+            maxneckang: 90.0,
+            minneckang: -90.0,
+            maxneckmoment: 180.0,
+            minneckmoment: -180.0,
             max_dash_power: 100.0,
             min_dash_power: -100.0,
             max_dash_angle: 180.0,
@@ -248,7 +260,11 @@ impl ServerParams {
     /// Checks that every value is finite and inside the range the physics needs
     /// (radii and caps positive, decays in [0, 1], bounds ordered, …).
     pub fn validate(&self) -> Result<(), ParamError> {
-        let fields: [(&'static str, f64); 52] = [
+        let fields: [(&'static str, f64); 56] = [
+            ("maxneckang", self.maxneckang),
+            ("minneckang", self.minneckang),
+            ("maxneckmoment", self.maxneckmoment),
+            ("minneckmoment", self.minneckmoment),
             ("ball_size", self.ball_size),
             ("ball_decay", self.ball_decay),
             ("ball_rand", self.ball_rand),
@@ -378,6 +394,13 @@ impl ServerParams {
         for (lo_name, lo, hi_name, hi) in [
             ("minpower", self.minpower, "maxpower", self.maxpower),
             ("minmoment", self.minmoment, "maxmoment", self.maxmoment),
+            ("minneckang", self.minneckang, "maxneckang", self.maxneckang),
+            (
+                "minneckmoment",
+                self.minneckmoment,
+                "maxneckmoment",
+                self.maxneckmoment,
+            ),
             (
                 "min_dash_power",
                 self.min_dash_power,

@@ -152,6 +152,8 @@ pub struct Player {
     body: f64,
     body_next: f64,
     neck: f64,
+    neck_next: f64,
+    neck_done: bool,
     stamina: f64,
     effort: f64,
     recovery: f64,
@@ -206,9 +208,13 @@ impl Player {
     pub fn body_deg(&self) -> f64 {
         rad_to_deg(self.body)
     }
-    /// Neck angle relative to the body, radians (always 0 here: no `turn_neck`).
+    /// Committed neck angle relative to the body, radians.
     pub fn neck(&self) -> f64 {
         self.neck
+    }
+    /// Committed neck angle relative to the body, degrees.
+    pub fn neck_deg(&self) -> f64 {
+        rad_to_deg(self.neck)
     }
     /// Stamina.
     pub fn stamina(&self) -> f64 {
@@ -383,6 +389,8 @@ impl<R: Rng> World<R> {
             body,
             body_next: body,
             neck: 0.0,
+            neck_next: 0.0,
+            neck_done: false,
             stamina: p.stamina_max,
             effort: self.ptype.effort_max,
             recovery: p.recover_init,
@@ -530,6 +538,30 @@ impl<R: Rng> World<R> {
         p.last_command = Some(CommandKind::Turn);
         p.body_next = normalize_angle(
             p.body + noise * moment / (1.0 + self.ptype.inertia_moment * p.vel.r()),
+        );
+        Ok(())
+    }
+
+    /// `(turn_neck moment)` (`Player::turn_neck`): the neck angle relative to the body
+    /// becomes `clip(minneckang, neck + clip(minneckmoment, moment, maxneckmoment),
+    /// maxneckang)` (±90° of the body; moment ±180°), committed in the next step. No noise.
+    /// It has its own once-per-cycle flag, independent of the main command.
+    pub fn turn_neck(&mut self, id: PlayerId, moment: f64) -> Result<(), CommandError> {
+        check_finite("turn_neck", &[("moment", moment)])?;
+        let sp = &self.params;
+        let p = self
+            .players
+            .get_mut(id.0)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?;
+        if p.neck_done {
+            return Err(CommandError::AlreadyActed(id.0));
+        }
+        p.neck_done = true;
+        let m = deg_to_rad(clip(sp.minneckmoment, moment, sp.maxneckmoment));
+        p.neck_next = clip(
+            deg_to_rad(sp.minneckang),
+            p.neck + m,
+            deg_to_rad(sp.maxneckang),
         );
         Ok(())
     }
@@ -690,6 +722,7 @@ impl<R: Rng> World<R> {
                 p.last_command = None;
             }
             p.command_done = false;
+            p.neck_done = false;
             p.collided_ball = false;
             p.collided_player = false;
         }
@@ -733,6 +766,7 @@ impl<R: Rng> World<R> {
             // `Player::updateAngle`, inside `_inc` after the caps; it reads nothing the
             // caps change, so committing first is the same.
             p.body = p.body_next;
+            p.neck = p.neck_next;
             inc(
                 &mut p.pos,
                 &mut p.vel,
@@ -1289,6 +1323,29 @@ mod tests {
                 "turning never rotates the velocity"
             );
         }
+    }
+
+    #[test]
+    fn turn_neck_is_clipped_committed_next_step_and_independent() {
+        let mut w = quiet();
+        let id = w
+            .add_player(Side::Left, 1, Vec2::new(0.0, 5.0), 0.0)
+            .unwrap();
+        w.turn(id, 30.0).unwrap();
+        w.turn_neck(id, 200.0).unwrap(); // moment clipped to 180, angle to 90
+        assert_eq!(w.turn_neck(id, 10.0), Err(CommandError::AlreadyActed(0)));
+        assert_eq!(
+            w.player(id).unwrap().neck(),
+            0.0,
+            "committed only by the step"
+        );
+        w.step();
+        let p = w.player(id).unwrap();
+        assert!((p.neck_deg() - 90.0).abs() < 1e-9);
+        assert!((p.body_deg() - 30.0).abs() < 1e-9);
+        w.turn_neck(id, -120.0).unwrap();
+        w.step();
+        assert!((w.player(id).unwrap().neck_deg() + 30.0).abs() < 1e-9);
     }
 
     #[test]

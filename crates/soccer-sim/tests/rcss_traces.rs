@@ -218,6 +218,7 @@ fn apply_commands(
         let r = match t[0].as_str() {
             "dash" => w.dash(id, arg(1, 0.0), arg(2, 0.0)),
             "turn" => w.turn(id, arg(1, 0.0)),
+            "turn_neck" => w.turn_neck(id, arg(1, 0.0)),
             "kick" => {
                 kicked = true;
                 w.kick(id, arg(1, 0.0), arg(2, 0.0)).map(|_| ())
@@ -317,6 +318,8 @@ fn replay_noise_free(trace: &Trace) -> Check {
                 let e = num(&rcg[4]);
                 let err = angle_diff_deg(e, p.body_deg());
                 check.value(t, &format!("{key} body (rcg)"), 0.0, err, 0.0005);
+                let err = angle_diff_deg(num(&rcg[5]), p.neck_deg());
+                check.value(t, &format!("{key} neck (rcg)"), 0.0, err, 0.0005);
                 for (i, q, got) in [
                     (6, "stamina", p.stamina()),
                     (7, "effort", p.effort()),
