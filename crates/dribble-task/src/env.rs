@@ -3,7 +3,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
-use soccer_sim::{Command, PlayerId, PlayerState, Side, Vec2, World};
+use soccer_sim::{Command, PlayerId, Side, SoccerWorld, Vec2, World, WorldError};
 
 use crate::coach::{Outcome, Referee};
 use crate::config::{
@@ -19,6 +19,12 @@ use crate::start::{Placement, StartConfig};
 pub const STREAM_COACH: u64 = 0xC0AC_4000_0000_0001;
 /// XOR-ed into the seed for the simulator-noise stream.
 pub const STREAM_SIM_NOISE: u64 = 0x5133_0000_0000_0002;
+/// XOR-ed into an episode's noise seed for the command-order stream (C25 random order).
+pub const STREAM_COMMAND_ORDER: u64 = 0x0DE2_0000_0000_0003;
+
+/// Where the players wait while the coach re-places everything (far apart, off the field),
+/// so that no intermediate position collides.
+const PARK: [Vec2; 2] = [Vec2::new(-40.0, 30.0), Vec2::new(40.0, 30.0)];
 
 /// HoldBall kick-distance ratio of the dribbler (§3.3) and of the adversary (§4.1).
 const DRIBBLER_HOLD_RATIO: f64 = 0.7;
@@ -200,14 +206,15 @@ enum Phase {
 /// `reset(None)` continues. [`reset_to`](Self::reset_to) places a given start
 /// configuration and reseeds the noise stream with its `noise_seed`.
 #[derive(Debug, Clone)]
-pub struct DribbleEnv {
+pub struct DribbleEnv<W = World<Pcg64Mcg>> {
     config: DribbleConfig,
     placement: Placement,
-    world: World<Pcg64Mcg>,
+    world: W,
     phys: Phys,
     drib: PlayerId,
     adv: PlayerId,
     coach_rng: Pcg64Mcg,
+    order_rng: Pcg64Mcg,
     referee: Referee,
     next_episode: u64,
     episode: u64,
@@ -220,32 +227,37 @@ pub struct DribbleEnv {
     record: Option<EpisodeRecord>,
 }
 
-fn kin(w: &World<Pcg64Mcg>, id: PlayerId) -> Kin {
-    let p = &w.players()[id.0];
+fn view<W: SoccerWorld>(w: &W, id: PlayerId) -> soccer_sim::PlayerView {
+    w.player(id)
+        .expect("the environment's players exist in its world")
+}
+
+fn kin<W: SoccerWorld>(w: &W, id: PlayerId) -> Kin {
+    let p = view(w, id);
     Kin {
-        pos: p.pos(),
-        vel: p.vel(),
-        body: p.body_deg(),
-        effort: p.effort(),
+        pos: p.pos,
+        vel: p.vel,
+        body: p.body_deg,
+        effort: p.effort,
     }
 }
 
-fn player_frame(w: &World<Pcg64Mcg>, id: PlayerId) -> PlayerFrame {
-    let p = &w.players()[id.0];
+fn player_frame<W: SoccerWorld>(w: &W, id: PlayerId) -> PlayerFrame {
+    let p = view(w, id);
     PlayerFrame {
-        pos: p.pos(),
-        vel: p.vel(),
-        body_deg: p.body_deg(),
-        stamina: p.stamina(),
-        effort: p.effort(),
-        recovery: p.recovery(),
-        capacity: p.capacity(),
+        pos: p.pos,
+        vel: p.vel,
+        body_deg: p.body_deg,
+        stamina: p.stamina,
+        effort: p.effort,
+        recovery: p.recovery,
+        capacity: p.capacity,
     }
 }
 
-impl DribbleEnv {
-    /// A new environment; call [`reset`](Self::reset) or [`reset_to`](Self::reset_to)
-    /// before stepping.
+impl DribbleEnv<World<Pcg64Mcg>> {
+    /// A new environment on the embedded simulator; call [`reset`](Self::reset) or
+    /// [`reset_to`](Self::reset_to) before stepping.
     ///
     /// # Errors
     /// The configuration does not validate ([`DribbleConfig::validate`]).
@@ -261,6 +273,69 @@ impl DribbleEnv {
         let adv = world
             .add_player(Side::Right, 1, Vec2::new(5.0, 5.0), 180.0)
             .map_err(|_| ConfigError::Zero { name: "players" })?;
+        Self::with_world(config, world, drib, adv, seed)
+    }
+
+    /// Starts a new episode with the coach's random placement (spec §2.1).
+    ///
+    /// `Some(seed)` reseeds the placement and simulator-noise streams and starts a new
+    /// run (the next episode has index 0, so both players are restored); `None` continues
+    /// the current streams and run.
+    pub fn reset(&mut self, seed: Option<u64>) -> (Observation, StepInfo) {
+        self.try_reset(seed).expect(EMBEDDED)
+    }
+
+    /// Starts a new episode on a given start configuration (e.g. one of the fixed test
+    /// configurations of spec §2.5), reseeding the simulator-noise stream with its
+    /// `noise_seed`. The episode index advances as for [`reset`](Self::reset), so the
+    /// stamina schedule applies.
+    ///
+    /// Positions outside the field are clamped onto it; non-finite values are replaced by
+    /// the default start (use [`crate::read_start_configs`] to check files).
+    pub fn reset_to(&mut self, config: &StartConfig) -> (Observation, StepInfo) {
+        self.try_reset_to(config).expect(EMBEDDED)
+    }
+
+    /// Resets onto start configuration `index` of `configs`; `None` if out of range.
+    pub fn reset_to_index(
+        &mut self,
+        configs: &[StartConfig],
+        index: usize,
+    ) -> Option<(Observation, StepInfo)> {
+        configs.get(index).map(|c| self.reset_to(c))
+    }
+
+    /// Runs one macro-action from the current decision point until the next decision
+    /// point or the end of the episode (spec §3.1).
+    ///
+    /// # Panics
+    /// Before the first [`reset`](Self::reset) and after the episode ended
+    /// (`terminated || truncated`), as Gymnasium's `ResetNeeded`: both are caller bugs.
+    pub fn step(&mut self, action: DribbleAction) -> Step {
+        self.try_step(action).expect(EMBEDDED)
+    }
+}
+
+const EMBEDDED: &str = "the embedded simulator accepts every command the skills produce";
+
+impl<W: SoccerWorld> DribbleEnv<W> {
+    /// An environment on any world (the embedded simulator or a live server), with the
+    /// ids of the dribbler and the adversary in it. `seed` seeds the coach's placement
+    /// stream (and, on the embedded simulator, the noise stream is the world's own).
+    ///
+    /// # Errors
+    /// The configuration does not validate, or a player id is unknown to the world.
+    pub fn with_world(
+        config: DribbleConfig,
+        world: W,
+        dribbler: PlayerId,
+        adversary: PlayerId,
+        seed: u64,
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        if world.player(dribbler).is_none() || world.player(adversary).is_none() {
+            return Err(ConfigError::Zero { name: "players" });
+        }
         let phys = Phys::from_world(&world);
         let referee = Referee::new(&config, phys.k, phys.ball_size);
         let placement = Placement {
@@ -273,9 +348,10 @@ impl DribbleEnv {
             placement,
             world,
             phys,
-            drib,
-            adv,
+            drib: dribbler,
+            adv: adversary,
             coach_rng: Pcg64Mcg::seed_from_u64(seed ^ STREAM_COACH),
+            order_rng: Pcg64Mcg::seed_from_u64(seed ^ STREAM_COMMAND_ORDER),
             referee,
             next_episode: 0,
             episode: 0,
@@ -295,9 +371,9 @@ impl DribbleEnv {
         &self.config
     }
 
-    /// The simulated world (read-only), e.g. for rendering.
+    /// The world (read-only), e.g. for rendering.
     #[must_use]
-    pub fn world(&self) -> &World<Pcg64Mcg> {
+    pub fn world(&self) -> &W {
         &self.world
     }
 
@@ -331,30 +407,30 @@ impl DribbleEnv {
         self.record.take()
     }
 
-    /// Starts a new episode with the coach's random placement (spec §2.1).
+    /// [`reset`](DribbleEnv::reset) on any world.
     ///
-    /// `Some(seed)` reseeds the placement and simulator-noise streams and starts a new
-    /// run (the next episode has index 0, so both players are restored); `None` continues
-    /// the current streams and run.
-    pub fn reset(&mut self, seed: Option<u64>) -> (Observation, StepInfo) {
+    /// # Errors
+    /// The world refused a trainer operation (a live server gone, …).
+    pub fn try_reset(&mut self, seed: Option<u64>) -> Result<(Observation, StepInfo), WorldError> {
         if let Some(s) = seed {
             self.coach_rng = Pcg64Mcg::seed_from_u64(s ^ STREAM_COACH);
-            *self.world.rng_mut() = Pcg64Mcg::seed_from_u64(s ^ STREAM_SIM_NOISE);
+            self.world.reseed_noise(s ^ STREAM_SIM_NOISE);
             self.next_episode = 0;
         }
         let index = u32::try_from(self.next_episode).unwrap_or(u32::MAX);
         let cfg = self.placement.draw(index, &mut self.coach_rng);
+        self.order_rng = Pcg64Mcg::seed_from_u64(cfg.noise_seed ^ STREAM_COMMAND_ORDER);
         self.begin(cfg)
     }
 
-    /// Starts a new episode on a given start configuration (e.g. one of the fixed test
-    /// configurations of spec §2.5), reseeding the simulator-noise stream with its
-    /// `noise_seed`. The episode index advances as for [`reset`](Self::reset), so the
-    /// stamina schedule applies.
+    /// [`reset_to`](DribbleEnv::reset_to) on any world.
     ///
-    /// Positions outside the field are clamped onto it; non-finite values are replaced by
-    /// the default start (use [`crate::read_start_configs`] to check files).
-    pub fn reset_to(&mut self, config: &StartConfig) -> (Observation, StepInfo) {
+    /// # Errors
+    /// The world refused a trainer operation (a live server gone, …).
+    pub fn try_reset_to(
+        &mut self,
+        config: &StartConfig,
+    ) -> Result<(Observation, StepInfo), WorldError> {
         let fix = |v: f64, default: f64| {
             if v.is_finite() {
                 v.clamp(-10.0, 10.0)
@@ -375,28 +451,20 @@ impl DribbleEnv {
             drib_y: fix(config.drib_y, d.y),
             ..*config
         };
-        *self.world.rng_mut() = Pcg64Mcg::seed_from_u64(c.noise_seed);
+        self.world.reseed_noise(c.noise_seed);
+        self.order_rng = Pcg64Mcg::seed_from_u64(c.noise_seed ^ STREAM_COMMAND_ORDER);
         self.begin(c)
     }
 
-    /// Resets onto start configuration `index` of `configs`; `None` if out of range.
-    pub fn reset_to_index(
-        &mut self,
-        configs: &[StartConfig],
-        index: usize,
-    ) -> Option<(Observation, StepInfo)> {
-        configs.get(index).map(|c| self.reset_to(c))
-    }
-
-    fn begin(&mut self, cfg: StartConfig) -> (Observation, StepInfo) {
+    fn begin(&mut self, cfg: StartConfig) -> Result<(Observation, StepInfo), WorldError> {
         self.episode = self.next_episode;
         self.next_episode += 1;
         if self.episode % u64::from(self.config.stamina_restore_period) == 0 {
-            self.world.recover();
+            self.world.recover()?;
         }
-        self.place(&cfg);
-        let ds = self.world.players()[self.drib.0].stamina();
-        let as_ = self.world.players()[self.adv.0].stamina();
+        self.place(&cfg)?;
+        let ds = view(&self.world, self.drib).stamina;
+        let as_ = view(&self.world, self.adv).stamina;
         self.start = Some((cfg, ds, as_));
         self.referee.reset();
         self.phase = Phase::Decision;
@@ -406,43 +474,40 @@ impl DribbleEnv {
         self.action_counts = [0; 5];
         self.record = self.config.record.then(|| EpisodeRecord {
             episode: self.episode,
-            start_ball: self.world.ball().pos(),
+            start_ball: self.world.ball().pos,
             start_dribbler: Some(player_frame(&self.world, self.drib)),
             start_adversary: Some(player_frame(&self.world, self.adv)),
             frames: Vec::new(),
         });
-        (self.observe(), self.info(None))
+        Ok((self.observe(), self.info(None)))
     }
 
-    fn place(&mut self, cfg: &StartConfig) {
-        let set = |w: &mut World<Pcg64Mcg>, id: PlayerId, pos: Vec2, body: f64| {
-            let p = &w.players()[id.0];
-            let st = PlayerState {
-                pos,
-                vel: Vec2::ZERO,
-                body_deg: body,
-                stamina: p.stamina(),
-                effort: p.effort(),
-                recovery: p.recovery(),
-                capacity: p.capacity(),
-            };
-            let r = w.set_player_state(id, &st);
-            debug_assert!(r.is_ok(), "finite start state");
-        };
-        set(&mut self.world, self.drib, cfg.dribbler(), 0.0);
-        set(&mut self.world, self.adv, cfg.adversary(), cfg.adv_body_deg);
-        let r = self.world.move_ball(cfg.ball(), Vec2::ZERO);
-        debug_assert!(r.is_ok());
+    /// The coach's placement through trainer moves: both players to far-apart parking
+    /// spots, the ball to its start, then the players to theirs (at rest, stamina kept), so
+    /// that no intermediate position collides.
+    fn place(&mut self, cfg: &StartConfig) -> Result<(), WorldError> {
+        let w = &mut self.world;
+        w.move_player(self.drib, PARK[0], None, Some(Vec2::ZERO))?;
+        w.move_player(self.adv, PARK[1], None, Some(Vec2::ZERO))?;
+        w.move_ball(cfg.ball(), Vec2::ZERO)?;
+        w.move_player(self.drib, cfg.dribbler(), Some(0.0), Some(Vec2::ZERO))?;
+        w.move_player(
+            self.adv,
+            cfg.adversary(),
+            Some(cfg.adv_body_deg),
+            Some(Vec2::ZERO),
+        )?;
+        Ok(())
     }
 
     fn observe(&self) -> Observation {
-        let d = &self.world.players()[self.drib.0];
-        let a = &self.world.players()[self.adv.0];
+        let d = view(&self.world, self.drib);
+        let a = view(&self.world, self.adv);
         Observation::from_state(
-            d.pos(),
-            d.body_deg(),
-            self.world.ball().pos(),
-            a.pos(),
+            d.pos,
+            d.body_deg,
+            self.world.ball().pos,
+            a.pos,
             self.config.angle_frame,
         )
     }
@@ -460,12 +525,12 @@ impl DribbleEnv {
     fn ctx(&self, me: PlayerId, opp: PlayerId, dribbler: bool) -> Ctx<'_> {
         let ball = self.world.ball();
         let ball = BallKin {
-            pos: ball.pos(),
-            vel: ball.vel(),
+            pos: ball.pos,
+            vel: ball.vel,
         };
         let mut forecast_vel = ball.vel;
         if !dribbler && self.config.skills.holder_rule && self.world.is_kickable(self.drib) {
-            forecast_vel = self.world.players()[self.drib.0].vel();
+            forecast_vel = view(&self.world, self.drib).vel;
         }
         Ctx {
             phys: &self.phys,
@@ -554,13 +619,16 @@ impl DribbleEnv {
         self.running.is_none() && has
     }
 
-    /// Runs one macro-action from the current decision point until the next decision
-    /// point or the end of the episode (spec §3.1).
+    /// [`step`](DribbleEnv::step) on any world.
+    ///
+    /// # Errors
+    /// The world refused a command or could not step (a live server gone, …); the episode
+    /// cannot go on and needs a reset.
     ///
     /// # Panics
-    /// Before the first [`reset`](Self::reset) and after the episode ended
-    /// (`terminated || truncated`), as Gymnasium's `ResetNeeded`: both are caller bugs.
-    pub fn step(&mut self, action: DribbleAction) -> Step {
+    /// Before the first reset and after the episode ended (`terminated || truncated`), as
+    /// Gymnasium's `ResetNeeded`: both are caller bugs.
+    pub fn try_step(&mut self, action: DribbleAction) -> Result<Step, WorldError> {
         match self.phase {
             Phase::Decision => {}
             Phase::NeedsReset => panic!("DribbleEnv::step called before reset"),
@@ -584,22 +652,27 @@ impl DribbleEnv {
             let dc = self.dribbler_command();
             let ac = self.adversary_command();
             let adversary_first = self.config.command_order == CommandOrder::Random
-                && self.world.rng_mut().random::<bool>();
+                && self.order_rng.random::<bool>();
             let order = if adversary_first {
                 [(self.adv, ac), (self.drib, dc)]
             } else {
                 [(self.drib, dc), (self.adv, ac)]
             };
             for (id, cmd) in order {
-                let r = self.world.command(id, cmd);
-                debug_assert!(r.is_ok(), "skill produced a refused command {cmd:?}: {r:?}");
+                if let Err(e) = self.world.command(id, cmd) {
+                    self.phase = Phase::NeedsReset;
+                    return Err(e);
+                }
             }
-            self.world.step();
+            if let Err(e) = self.world.step() {
+                self.phase = Phase::NeedsReset;
+                return Err(e);
+            }
             self.cycles += 1;
             duration += 1;
-            let ball = self.world.ball().pos();
-            let dpos = self.world.players()[self.drib.0].pos();
-            let apos = self.world.players()[self.adv.0].pos();
+            let ball = self.world.ball().pos;
+            let dpos = view(&self.world, self.drib).pos;
+            let apos = view(&self.world, self.adv).pos;
             if let Some(rec) = self.record.as_mut() {
                 rec.frames.push(Frame {
                     cycle: self.cycles,
@@ -607,7 +680,7 @@ impl DribbleEnv {
                     dribbler_command: Some(dc),
                     adversary_command: Some(ac),
                     ball_pos: ball,
-                    ball_vel: self.world.ball().vel(),
+                    ball_vel: self.world.ball().vel,
                     dribbler: player_frame(&self.world, self.drib),
                     adversary: player_frame(&self.world, self.adv),
                 });
@@ -617,17 +690,17 @@ impl DribbleEnv {
                 outcome = Some(Outcome::Timeout);
             }
             if let Some(o) = outcome {
-                return self.finish(o, duration);
+                return Ok(self.finish(o, duration));
             }
             if self.advance_macro() {
-                return Step {
+                return Ok(Step {
                     observation: self.observe(),
                     reward: 0.0,
                     terminated: false,
                     truncated: false,
                     duration_cycles: duration,
                     info: self.info(None),
-                };
+                });
             }
         }
     }

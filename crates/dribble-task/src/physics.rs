@@ -3,7 +3,7 @@
 //! Everything here is in the server's frame and in degrees (spec §1.1): a direction is
 //! measured from +x toward +y (clockwise on screen) and normalised to (-180, 180].
 
-use soccer_sim::{Command, ServerParams, Vec2, World};
+use soccer_sim::{Command, ServerParams, SoccerWorld, Vec2};
 
 /// Wraps an angle in degrees into (-180, 180] with the Euclidean remainder.
 #[must_use]
@@ -106,7 +106,7 @@ pub(crate) struct Phys {
 }
 
 impl Phys {
-    pub fn from_world<R: rand::Rng>(w: &World<R>) -> Self {
+    pub fn from_world<W: SoccerWorld + ?Sized>(w: &W) -> Self {
         let sp: &ServerParams = w.params();
         let pt = w.player_type();
         Phys {

@@ -38,11 +38,13 @@
 //! mode, in which a trainer alone controls the game), tackles, catches, heterogeneous
 //! player types, vision and hearing.
 
+pub mod backend;
 pub mod error;
 pub mod geom;
 pub mod params;
 pub mod world;
 
+pub use backend::{BallView, PlayerView, SoccerWorld, WorldError};
 pub use error::{CommandError, ParamError};
 pub use geom::Vec2;
 pub use params::{Noise, PlayerType, ServerParams};
