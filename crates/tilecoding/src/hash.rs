@@ -57,8 +57,9 @@ pub(crate) fn widen(word: u32) -> u64 {
 ///
 /// `h = s + Σ_i m_i · w_i  (mod 2^64)`, where `w_i` is key word `i` read as a signed 32-bit integer and
 /// sign-extended to 64 bits, `s` is the first output of SplitMix64 started from state 0 and `m_i` is its
-/// `(i + 2)`-th output with the low bit set. A table of `2^b` slots uses the top `b` bits of `h` as the home slot
-/// and probes linearly from there.
+/// `(i + 2)`-th output with the low bit set. The tiling number (word 0) is not hashed by the table: all tilings of
+/// a cell share one map slot and one record of indices, so the table hashes `h` with word 0 set to 0. A table of
+/// `2^b` slots uses the top `b` bits of [`finalize`]`(h)` as the home slot and probes linearly from there.
 ///
 /// Being linear, the hash of every tiling of an input is obtained from one base value by adding a few
 /// precomputed terms, which is what makes encoding cheap. The function is part of the crate's stable behaviour:
@@ -70,6 +71,16 @@ pub(crate) fn widen(word: u32) -> u64 {
 pub fn key_hash(key: &[i32]) -> u64 {
     assert!(key.len() <= MAX_KEY_WORDS, "key longer than MAX_KEY_WORDS");
     hash_words(bytemuck_words(key))
+}
+
+/// MurmurHash3's 64-bit finaliser (`fmix64`), applied to a [`key_hash`] value before taking a slot from its top
+/// bits, so that keys differing by small steps in one word do not land in neighbouring slots.
+#[inline(always)]
+#[must_use]
+pub fn finalize(h: u64) -> u64 {
+    let h = (h ^ (h >> 33)).wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+    let h = (h ^ (h >> 33)).wrapping_mul(0xC4CE_B9FE_1A85_EC53);
+    h ^ (h >> 33)
 }
 
 /// Same as [`key_hash`] over the stored (bit-identical `u32`) form of the words.

@@ -368,18 +368,28 @@ struct FixedBatch<'a, const K: usize> {
     thr: &'a [u32; K],
     dw: &'a [u32; K],
     dh: &'a [u64; K],
+    /// The key word of the only coordinate, if there is exactly one (a 1-D group): then masks are 0 or one bit and
+    /// the lookup takes a shorter path.
+    single: Option<usize>,
 }
 
 impl<'a, const K: usize> FixedBatch<'a, K> {
     #[inline(always)]
     fn new(b: &Batch<'a>) -> Self {
+        let thr: &[u32; K] = b.thr.try_into().expect("key width");
+        let mut coords = (1..K).filter(|&w| thr[w] != u32::MAX);
+        let single = match (coords.next(), coords.next()) {
+            (Some(w), None) => Some(w),
+            _ => None,
+        };
         Self {
             base: b.base.try_into().expect("key width"),
             h_base: b.h_base,
             offsets: b.offsets,
-            thr: b.thr.try_into().expect("key width"),
+            thr,
             dw: b.dw.try_into().expect("key width"),
             dh: b.dh.try_into().expect("key width"),
+            single,
         }
     }
 
@@ -728,10 +738,16 @@ impl Dense {
     }
 
     /// Adopts `shape` if unset; errors if another one is set.
+    #[inline]
     fn use_shape(&mut self, shape: Shape) -> Result<(), TileError> {
         if self.shape == shape {
             return Ok(());
         }
+        self.adopt_shape(shape)
+    }
+
+    #[cold]
+    fn adopt_shape(&mut self, shape: Shape) -> Result<(), TileError> {
         if self.shape != Shape::Unset {
             return Err(TileError::KeyWidthMismatch { table: self.width(), key: shape.width() });
         }
@@ -762,9 +778,10 @@ impl Dense {
         (1usize << self.bits) - 1
     }
 
+    /// The home slot of hash `h`: the top `bits` bits of [`finalize`](crate::hash::finalize)`(h)`.
     #[inline(always)]
     fn home(&self, h: u64) -> usize {
-        (h >> (64 - self.bits)) as usize
+        (crate::hash::finalize(h) >> (64 - self.bits)) as usize
     }
 
     /// `Ok(record)` if the cell is known, else `Err(free slot)`.
@@ -928,9 +945,19 @@ impl Dense {
             // 1. masks (bit w - 1 for key word w; word 0 never moves, so masks are below 2^7) and the set of
             // distinct ones.
             let mut masks = [0u8; CHUNK];
-            batch.masks(t0, &mut masks[..out.len()]);
             let mut nd = 0;
-            if K <= 7 {
+            if let Some(w) = batch.single {
+                // One coordinate: the cell of tiling t moves up iff its offset reaches the threshold. Offsets
+                // cover 0..tilings, so both cells occur unless the threshold is out of reach.
+                let n = batch.offsets.len() / K;
+                distinct[0] = 0;
+                nd = 1;
+                if (batch.thr[w] as usize) < n {
+                    distinct[1] = 1 << (w - 1);
+                    nd = 2;
+                }
+            } else if K <= 7 {
+                batch.masks(t0, &mut masks[..out.len()]);
                 let mut present = masks[..out.len()].iter().fold(0u64, |p, &m| p | (1u64 << (m & 63)));
                 while present != 0 {
                     distinct[nd] = present.trailing_zeros() as u8;
@@ -938,6 +965,7 @@ impl Dense {
                     nd += 1;
                 }
             } else {
+                batch.masks(t0, &mut masks[..out.len()]);
                 let mut present = masks[..out.len()].iter().fold(0u128, |p, &m| p | (1u128 << (m & 127)));
                 while present != 0 {
                     distinct[nd] = present.trailing_zeros() as u8;
@@ -947,7 +975,7 @@ impl Dense {
             }
             // 2. home slots of the distinct cells, first word loaded.
             for j in 0..nd {
-                let pos = (batch.cell_hash(distinct[j]) >> shift) as usize;
+                let pos = (crate::hash::finalize(batch.cell_hash(distinct[j])) >> shift) as usize;
                 home[j] = pos as u32;
                 first[j] = slots[pos * stride];
             }
@@ -980,11 +1008,44 @@ impl Dense {
                     &self.indices[rec as usize * rec_len + t0..][..len]
                 }
             };
-            if nd <= 2 {
-                // A blend of two rows (always so for a group of one continuous input).
+            if let Some(w) = batch.single {
+                let n = batch.offsets.len() / K;
+                let (thr, r0, r1) = (batch.thr[w], row(record[0]), row(record[nd - 1]));
+                let col = &batch.offsets[w * n + t0..w * n + t0 + len];
+                if let (Ok(o), Ok(col), Ok(r0), Ok(r1)) = (
+                    <&mut [u32; CHUNK]>::try_from(&mut *out),
+                    <&[u32; CHUNK]>::try_from(col),
+                    <&[u32; CHUNK]>::try_from(r0),
+                    <&[u32; CHUNK]>::try_from(r1),
+                ) {
+                    // Fixed length: branch-free and vectorised.
+                    // Offsets and thresholds are at most MAX_TILINGS, so a signed compare is exact (and SSE2 has
+                    // one).
+                    let thr = thr as i32;
+                    for i in 0..CHUNK {
+                        let up = -i32::from(col[i] as i32 >= thr) as u32;
+                        o[i] = (r1[i] & up) | (r0[i] & !up);
+                    }
+                } else {
+                    for (((o, &off), &a), &b) in out.iter_mut().zip(col).zip(r0).zip(r1) {
+                        *o = if off >= thr { b } else { a };
+                    }
+                }
+            } else if nd <= 2 {
+                // A blend of two rows.
                 let (m0, r0, r1) = (distinct[0], row(record[0]), row(record[nd - 1]));
-                for (((o, &mk), &a), &b) in out.iter_mut().zip(&masks).zip(r0).zip(r1) {
-                    *o = if mk == m0 { a } else { b };
+                if let (Ok(o), Ok(r0), Ok(r1)) =
+                    (<&mut [u32; CHUNK]>::try_from(&mut *out), <&[u32; CHUNK]>::try_from(r0), <&[u32; CHUNK]>::try_from(r1))
+                {
+                    // Fixed length: branch-free and vectorised.
+                    for i in 0..CHUNK {
+                        let pick0 = u32::from(masks[i] == m0).wrapping_neg();
+                        o[i] = (r0[i] & pick0) | (r1[i] & !pick0);
+                    }
+                } else {
+                    for (((o, &mk), &a), &b) in out.iter_mut().zip(&masks).zip(r0).zip(r1) {
+                        *o = if mk == m0 { a } else { b };
+                    }
                 }
             } else {
                 let mut slot_of = [0u8; 128];
