@@ -1,0 +1,872 @@
+//! Blocking std UDP clients: [`PlayerClient`] (player port) and [`TrainerClient`] (coach
+//! port).
+//!
+//! # Connection
+//! A client sends its `init` to the server's well-known port and reads the answer: the
+//! init reply, `server_param`, `player_param` and one `player_type` per type. The server
+//! answers from a new port for this client; the socket is then *connected* to that port,
+//! so every later command goes there and a vanished server shows up as
+//! [`ClientError::ServerGone`] or [`ClientError::Timeout`], never as a hang. The
+//! `server_param` is checked against [`Requirements`] (synch mode, coach, fullstate).
+//!
+//! # Synch-mode cycle
+//! [`PlayerClient::wait_think`] / [`TrainerClient::wait_think`] read everything up to the
+//! next `(think)` and return it as one [`PlayerCycle`] / [`TrainerCycle`]. A `see` (or any
+//! other message) that arrives after `(done)` is kept for the next cycle, never taken as
+//! the end of one. Then the client sends its commands ([`PlayerClient::send`],
+//! [`TrainerClient::command`], which waits for the trainer's `(ok …)`), and
+//! [`PlayerClient::done`] / [`TrainerClient::done`]. Every wait is bounded by
+//! [`Timeouts::reply`]; the default (3 s) is above the server's own step timeout (about
+//! 1.25 s), so a slow peer never looks like a dead server.
+
+use std::collections::VecDeque;
+use std::io::ErrorKind;
+use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, ToSocketAddrs, UdpSocket};
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use crate::command::{PlayerCommand, PlayerInit, PlayerReconnect, TrainerCommand, TrainerInit};
+use crate::error::{excerpt, ClientError, ParseError};
+use crate::message::{
+    parse, Fullstate, Hear, InitReply, OkReply, PlayMode, PlayerTypeParams, See, SeeGlobal,
+    SenseBody, ServerErrorCode, ServerMessage, Side,
+};
+use crate::params::{check_server_mode, ParamList, Requirements};
+
+/// Receive buffer size (the server's messages are at most 8192 bytes).
+const RECV_BUFFER: usize = 16_384;
+/// Datagrams from foreign addresses ignored in a row before giving up a wait.
+const MAX_FOREIGN: usize = 1_000;
+
+/// How long the clients wait.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Timeouts {
+    /// Longest wait for one expected message: an init answer, a trainer reply, the next
+    /// `(think)`. Default 3 s (the server steps after ~1.25 s when a client misses a cycle).
+    pub reply: Duration,
+    /// How long [`PlayerClient::poll_think`] waits in the connection phase, where not every
+    /// client is part of every cycle. Default 20 ms.
+    pub poll: Duration,
+}
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Timeouts {
+            reply: Duration::from_secs(3),
+            poll: Duration::from_millis(20),
+        }
+    }
+}
+
+/// What the server sent in answer to an init: its parameters.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ServerInfo {
+    /// `server_param`.
+    pub server_param: ParamList,
+    /// `player_param`.
+    pub player_param: ParamList,
+    /// Every `player_type`, by id order of arrival.
+    pub player_types: Vec<PlayerTypeParams>,
+}
+
+impl ServerInfo {
+    /// The player type with this id.
+    #[must_use]
+    pub fn player_type(&self, id: u32) -> Option<&PlayerTypeParams> {
+        self.player_types.iter().find(|t| t.id == id)
+    }
+}
+
+/// One UDP socket talking to one server port, with a queue of messages read early.
+#[derive(Debug)]
+struct Connection {
+    socket: UdpSocket,
+    server: SocketAddr,
+    peer: Option<SocketAddr>,
+    buf: Vec<u8>,
+    timeouts: Timeouts,
+    read_timeout: Option<Duration>,
+}
+
+fn io(context: &'static str) -> impl FnOnce(std::io::Error) -> ClientError {
+    move |source| ClientError::Io { context, source }
+}
+
+impl Connection {
+    fn open(host: &str, port: u16, timeouts: Timeouts) -> Result<Connection, ClientError> {
+        let resolve = || ClientError::Resolve {
+            host: host.chars().take(128).collect(),
+            port,
+        };
+        let server = (host, port)
+            .to_socket_addrs()
+            .map_err(|_| resolve())?
+            .next()
+            .ok_or_else(resolve)?;
+        let local: IpAddr = match server.ip() {
+            IpAddr::V4(ip) if ip.is_loopback() => Ipv4Addr::LOCALHOST.into(),
+            IpAddr::V4(_) => Ipv4Addr::UNSPECIFIED.into(),
+            IpAddr::V6(ip) if ip.is_loopback() => Ipv6Addr::LOCALHOST.into(),
+            IpAddr::V6(_) => Ipv6Addr::UNSPECIFIED.into(),
+        };
+        let socket = UdpSocket::bind((local, 0)).map_err(io("bind"))?;
+        Ok(Connection {
+            socket,
+            server,
+            peer: None,
+            buf: vec![0; RECV_BUFFER],
+            timeouts,
+            read_timeout: None,
+        })
+    }
+
+    fn send_text(&mut self, text: &str) -> Result<(), ClientError> {
+        let mut bytes = Vec::with_capacity(text.len() + 1);
+        bytes.extend_from_slice(text.as_bytes());
+        bytes.push(0);
+        let result = match self.peer {
+            Some(_) => self.socket.send(&bytes),
+            None => self.socket.send_to(&bytes, self.server),
+        };
+        match result {
+            Ok(_) => Ok(()),
+            Err(e) if e.kind() == ErrorKind::ConnectionRefused => Err(ClientError::ServerGone {
+                waiting_for: "sending a command",
+            }),
+            Err(e) => Err(ClientError::Io {
+                context: "send",
+                source: e,
+            }),
+        }
+    }
+
+    /// Connects the socket to the port the server answered from.
+    fn adopt_peer(&mut self, from: SocketAddr) -> Result<(), ClientError> {
+        if self.peer.is_none() {
+            self.socket.connect(from).map_err(io("connect"))?;
+            self.peer = Some(from);
+        }
+        Ok(())
+    }
+
+    /// One datagram, waiting until `deadline` at the latest. `Ok(None)` when the
+    /// deadline passed.
+    fn recv_until(
+        &mut self,
+        deadline: Instant,
+        waiting_for: &'static str,
+    ) -> Result<Option<(Result<ServerMessage, ClientError>, SocketAddr)>, ClientError> {
+        let mut foreign = 0;
+        loop {
+            let now = Instant::now();
+            let wait = deadline.saturating_duration_since(now);
+            let nonblocking = wait < Duration::from_millis(1);
+            if nonblocking {
+                self.socket
+                    .set_nonblocking(true)
+                    .map_err(io("set_nonblocking"))?;
+            } else if self.read_timeout != Some(wait) {
+                self.socket
+                    .set_read_timeout(Some(wait))
+                    .map_err(io("set_read_timeout"))?;
+                self.read_timeout = Some(wait);
+            }
+            let got = self.socket.recv_from(&mut self.buf);
+            if nonblocking {
+                self.socket
+                    .set_nonblocking(false)
+                    .map_err(io("set_nonblocking"))?;
+            }
+            match got {
+                Ok((n, from)) => {
+                    if self.peer.is_none() && from.ip() != self.server.ip() {
+                        foreign += 1;
+                        if foreign > MAX_FOREIGN {
+                            return Ok(None);
+                        }
+                        continue;
+                    }
+                    let data = &self.buf[..n];
+                    let msg = parse(data).map_err(|source| ClientError::Parse {
+                        excerpt: excerpt(&String::from_utf8_lossy(data), 120),
+                        source,
+                    });
+                    return Ok(Some((msg, from)));
+                }
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                    if nonblocking || Instant::now() >= deadline {
+                        return Ok(None);
+                    }
+                }
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
+                    return Err(ClientError::ServerGone { waiting_for });
+                }
+                Err(e) => {
+                    return Err(ClientError::Io {
+                        context: "recv",
+                        source: e,
+                    })
+                }
+            }
+        }
+    }
+
+    /// Sends an init text and reads the reply and the parameter messages.
+    fn handshake(
+        &mut self,
+        init_text: &str,
+        requirements: &Requirements,
+    ) -> Result<(ServerMessage, ServerInfo), ClientError> {
+        self.send_text(init_text)?;
+        let deadline = Instant::now() + self.timeouts.reply;
+        let after = self.timeouts.reply;
+        let timeout = |waiting_for| ClientError::Timeout { waiting_for, after };
+        // The init reply.
+        let reply = loop {
+            let Some((msg, from)) = self.recv_until(deadline, "the init reply")? else {
+                return Err(timeout("the init reply"));
+            };
+            match msg? {
+                ServerMessage::Error(code) => {
+                    return Err(ClientError::Refused {
+                        command: excerpt(init_text, 120),
+                        code,
+                    })
+                }
+                m @ (ServerMessage::Init(_) | ServerMessage::Reconnect { .. }) => {
+                    self.adopt_peer(from)?;
+                    break m;
+                }
+                other => {
+                    return Err(ClientError::Unexpected {
+                        waiting_for: "the init reply",
+                        excerpt: other.kind().to_owned(),
+                    })
+                }
+            }
+        };
+        // server_param, player_param, then `player_types` player_type messages.
+        let mut info = ServerInfo::default();
+        let mut expected_types: Option<usize> = None;
+        let mut have_server = false;
+        loop {
+            if have_server && expected_types.is_some_and(|n| info.player_types.len() >= n) {
+                break;
+            }
+            let Some((msg, _)) = self.recv_until(deadline, "the server's parameters")? else {
+                return Err(timeout("the server's parameters"));
+            };
+            match msg? {
+                ServerMessage::ServerParam(p) => {
+                    check_server_mode(&p, requirements)?;
+                    info.server_param = p;
+                    have_server = true;
+                }
+                ServerMessage::PlayerParam(p) => {
+                    let n = p.number("player_types").unwrap_or(1.0);
+                    expected_types = Some(if (0.0..=1000.0).contains(&n) {
+                        n as usize
+                    } else {
+                        1
+                    });
+                    info.player_param = p;
+                }
+                ServerMessage::PlayerType(t) => info.player_types.push(t),
+                other => {
+                    return Err(ClientError::Unexpected {
+                        waiting_for: "the server's parameters",
+                        excerpt: other.kind().to_owned(),
+                    })
+                }
+            }
+        }
+        Ok((reply, info))
+    }
+}
+
+/// Everything a player received in one cycle, up to and including its `(think)`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlayerCycle {
+    /// The cycle: the time of the latest `fullstate` / `sense_body` received.
+    pub time: u32,
+    /// The latest `sense_body` (an extra one requested with `(sense_body)` may replace
+    /// the cycle's regular one; both carry the same time).
+    pub sense_body: Option<SenseBody>,
+    /// The cycle's `fullstate` (with fullstate on).
+    pub fullstate: Option<Fullstate>,
+    /// `see` messages, including the late one of the previous cycle that arrives after
+    /// `(done)`.
+    pub see: Vec<See>,
+    /// `hear` messages.
+    pub hear: Vec<Hear>,
+    /// `(error …)` replies to this player's commands of the previous think phase.
+    pub errors: Vec<ServerErrorCode>,
+    /// Any other message (warnings, a play-mode `reconnect`, …).
+    pub other: Vec<ServerMessage>,
+    /// Datagrams that did not parse: their first 120 characters and the error.
+    pub unparsed: Vec<(String, ParseError)>,
+}
+
+impl PlayerCycle {
+    /// The cycle's fullstate.
+    ///
+    /// # Errors
+    /// [`ClientError::MissingState`] when none arrived (fullstate off for this side).
+    pub fn require_fullstate(&self) -> Result<&Fullstate, ClientError> {
+        self.fullstate.as_ref().ok_or(ClientError::MissingState {
+            time: self.time,
+            missing: "fullstate",
+        })
+    }
+}
+
+/// Everything the trainer received in one cycle, up to and including its `(think)`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TrainerCycle {
+    /// The cycle: the time of the latest `see_global`.
+    pub time: u32,
+    /// The cycle's `see_global` (eye on).
+    pub see_global: Option<SeeGlobal>,
+    /// `hear` messages (ear on).
+    pub hear: Vec<Hear>,
+    /// `(error …)` messages that answered no pending command.
+    pub errors: Vec<ServerErrorCode>,
+    /// Any other message (an `(ok …)` that answered no pending command, warnings).
+    pub other: Vec<ServerMessage>,
+    /// Datagrams that did not parse.
+    pub unparsed: Vec<(String, ParseError)>,
+}
+
+impl TrainerCycle {
+    /// The cycle's see_global.
+    ///
+    /// # Errors
+    /// [`ClientError::MissingState`] when none arrived (eye off).
+    pub fn require_see_global(&self) -> Result<&SeeGlobal, ClientError> {
+        self.see_global.as_ref().ok_or(ClientError::MissingState {
+            time: self.time,
+            missing: "see_global",
+        })
+    }
+}
+
+/// Collects messages into cycles: a cycle is complete at its `(think)`.
+#[derive(Debug, Default)]
+struct Inbox<C> {
+    partial: C,
+    ready: VecDeque<C>,
+    /// Distinct state-message times in `partial` (for the not-in-synch-mode check).
+    state_times: Vec<u32>,
+}
+
+impl<C: Default> Inbox<C> {
+    fn complete(&mut self) {
+        let c = std::mem::take(&mut self.partial);
+        self.ready.push_back(c);
+        self.state_times.clear();
+    }
+
+    /// Records a state message's time; an error once three cycles passed without think.
+    fn note_time(&mut self, t: u32) -> Result<(), ClientError> {
+        if !self.state_times.contains(&t) {
+            self.state_times.push(t);
+        }
+        if self.state_times.len() >= 3 {
+            let first = self.state_times.iter().copied().min().unwrap_or(t);
+            let last = self.state_times.iter().copied().max().unwrap_or(t);
+            return Err(ClientError::NoThink { first, last });
+        }
+        Ok(())
+    }
+}
+
+impl Inbox<PlayerCycle> {
+    fn absorb(&mut self, msg: Result<ServerMessage, ClientError>) -> Result<(), ClientError> {
+        let msg = match msg {
+            Ok(m) => m,
+            Err(ClientError::Parse { excerpt, source }) => {
+                self.partial.unparsed.push((excerpt, source));
+                return Ok(());
+            }
+            Err(e) => return Err(e),
+        };
+        let p = &mut self.partial;
+        match msg {
+            ServerMessage::Think => self.complete(),
+            ServerMessage::SenseBody(sb) => {
+                p.time = p.time.max(sb.time);
+                let t = sb.time;
+                p.sense_body = Some(*sb);
+                self.note_time(t)?;
+            }
+            ServerMessage::Fullstate(fs) => {
+                p.time = p.time.max(fs.time);
+                let t = fs.time;
+                p.fullstate = Some(*fs);
+                self.note_time(t)?;
+            }
+            ServerMessage::See(s) => p.see.push(*s),
+            ServerMessage::Hear(h) => p.hear.push(h),
+            ServerMessage::Error(code) => p.errors.push(code),
+            other => p.other.push(other),
+        }
+        Ok(())
+    }
+}
+
+impl Inbox<TrainerCycle> {
+    fn absorb(&mut self, msg: Result<ServerMessage, ClientError>) -> Result<(), ClientError> {
+        let msg = match msg {
+            Ok(m) => m,
+            Err(ClientError::Parse { excerpt, source }) => {
+                self.partial.unparsed.push((excerpt, source));
+                return Ok(());
+            }
+            Err(e) => return Err(e),
+        };
+        let p = &mut self.partial;
+        match msg {
+            ServerMessage::Think => self.complete(),
+            ServerMessage::SeeGlobal(sg) => {
+                p.time = p.time.max(sg.time);
+                let t = sg.time;
+                p.see_global = Some(*sg);
+                self.note_time(t)?;
+            }
+            ServerMessage::Hear(h) => p.hear.push(h),
+            ServerMessage::Error(code) => p.errors.push(code),
+            other => p.other.push(other),
+        }
+        Ok(())
+    }
+}
+
+/// Where and how a player connects.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlayerConfig {
+    /// Server host (`127.0.0.1`).
+    pub host: String,
+    /// The server's player port (default 6000).
+    pub port: u16,
+    /// Team name, protocol version, goalie.
+    pub init: PlayerInit,
+    /// Waits.
+    pub timeouts: Timeouts,
+    /// What the server's configuration must provide.
+    pub requirements: Requirements,
+}
+
+impl PlayerConfig {
+    /// A field player of `team` speaking protocol `version`, with default timeouts and
+    /// requirements.
+    #[must_use]
+    pub fn new(host: &str, port: u16, team: &str, version: u32) -> PlayerConfig {
+        PlayerConfig {
+            host: host.to_owned(),
+            port,
+            init: PlayerInit {
+                team: team.to_owned(),
+                version,
+                goalie: false,
+            },
+            timeouts: Timeouts::default(),
+            requirements: Requirements::default(),
+        }
+    }
+}
+
+/// A connected player.
+///
+/// ```no_run
+/// use rcss_client::{PlayerClient, PlayerCommand, PlayerConfig};
+/// let mut p = PlayerClient::connect(&PlayerConfig::new("127.0.0.1", 6000, "L", 14))?;
+/// loop {
+///     let cycle = p.wait_think()?;                       // sense_body, fullstate, …, (think)
+///     let me = cycle.require_fullstate()?.player(p.side().letter(), p.unum()).cloned();
+///     if let Some(me) = me {
+///         p.send(&PlayerCommand::Turn { moment: -me.body_deg })?;
+///     }
+///     p.done()?;                                         // (done): the server may step
+/// }
+/// # Ok::<(), rcss_client::ClientError>(())
+/// ```
+#[derive(Debug)]
+pub struct PlayerClient {
+    conn: Connection,
+    side: Side,
+    unum: u8,
+    play_mode: PlayMode,
+    info: ServerInfo,
+    inbox: Inbox<PlayerCycle>,
+}
+
+impl PlayerClient {
+    /// Sends `(init TEAM (version V))` and reads the reply and the parameters.
+    ///
+    /// # Errors
+    /// [`ClientError::Refused`] when the server answers `(error …)`,
+    /// [`ClientError::Timeout`] when it does not answer, [`ClientError::ServerMode`]
+    /// when its `server_param` misses a [`Requirements`] item (the player then sends
+    /// `(bye)`).
+    pub fn connect(config: &PlayerConfig) -> Result<PlayerClient, ClientError> {
+        let text = config.init.encode()?;
+        PlayerClient::connect_with_text(config, &text)
+    }
+
+    /// Like [`PlayerClient::connect`] with `(reconnect TEAM UNUM)`.
+    ///
+    /// # Errors
+    /// As [`PlayerClient::connect`].
+    pub fn reconnect(
+        config: &PlayerConfig,
+        reconnect: &PlayerReconnect,
+    ) -> Result<PlayerClient, ClientError> {
+        let text = reconnect.encode()?;
+        PlayerClient::connect_with_text(config, &text)
+    }
+
+    /// Connects with a verbatim init text (for tests of the server's refusals, and for
+    /// init options this crate does not model). `config.init` is not used.
+    ///
+    /// # Errors
+    /// As [`PlayerClient::connect`].
+    pub fn connect_with_text(
+        config: &PlayerConfig,
+        init_text: &str,
+    ) -> Result<PlayerClient, ClientError> {
+        let mut conn = Connection::open(&config.host, config.port, config.timeouts)?;
+        let (reply, info) = match conn.handshake(init_text, &config.requirements) {
+            Ok(ok) => ok,
+            Err(e) => {
+                if conn.peer.is_some() {
+                    let _ = conn.send_text("(bye)");
+                }
+                return Err(e);
+            }
+        };
+        let (side, unum, play_mode) = match reply {
+            ServerMessage::Init(InitReply::Player {
+                side,
+                unum,
+                play_mode,
+            }) => (side, unum, play_mode),
+            ServerMessage::Reconnect { side, play_mode } => (side, 0, play_mode),
+            other => {
+                return Err(ClientError::Unexpected {
+                    waiting_for: "a player init reply",
+                    excerpt: other.kind().to_owned(),
+                })
+            }
+        };
+        Ok(PlayerClient {
+            conn,
+            side,
+            unum,
+            play_mode,
+            info,
+            inbox: Inbox::default(),
+        })
+    }
+
+    /// The side the server put this player on.
+    #[must_use]
+    pub fn side(&self) -> Side {
+        self.side
+    }
+
+    /// The uniform number the server gave (0 after a reconnect, which does not print it).
+    #[must_use]
+    pub fn unum(&self) -> u8 {
+        self.unum
+    }
+
+    /// The play mode of the init reply.
+    #[must_use]
+    pub fn initial_play_mode(&self) -> &PlayMode {
+        &self.play_mode
+    }
+
+    /// The server's parameters as received at connection.
+    #[must_use]
+    pub fn server_info(&self) -> &ServerInfo {
+        &self.info
+    }
+
+    /// The local address of this client's socket.
+    ///
+    /// # Errors
+    /// An I/O error from the OS.
+    pub fn local_addr(&self) -> Result<SocketAddr, ClientError> {
+        self.conn.socket.local_addr().map_err(io("local_addr"))
+    }
+
+    /// Sends one command. The server never acknowledges player commands; a malformed one
+    /// is answered by `(error …)`, which shows up in the next [`PlayerCycle::errors`].
+    ///
+    /// # Errors
+    /// [`ClientError::Encode`] for bad arguments; socket errors.
+    pub fn send(&mut self, command: &PlayerCommand) -> Result<(), ClientError> {
+        let text = command.encode()?;
+        self.conn.send_text(&text)
+    }
+
+    /// Sends a verbatim text (plus the NUL). For tests and commands this crate does not
+    /// model.
+    ///
+    /// # Errors
+    /// Socket errors.
+    pub fn send_raw(&mut self, text: &str) -> Result<(), ClientError> {
+        self.conn.send_text(text)
+    }
+
+    /// `(done)`: this player has sent its commands for the cycle.
+    ///
+    /// # Errors
+    /// Socket errors.
+    pub fn done(&mut self) -> Result<(), ClientError> {
+        self.conn.send_text("(done)")
+    }
+
+    /// `(bye)`: leave the game. The client should not be used afterwards.
+    ///
+    /// # Errors
+    /// Socket errors.
+    pub fn bye(&mut self) -> Result<(), ClientError> {
+        self.conn.send_text("(bye)")
+    }
+
+    /// Reads up to the next `(think)` and returns the cycle's messages.
+    ///
+    /// # Errors
+    /// [`ClientError::Timeout`] after [`Timeouts::reply`] without a `(think)`,
+    /// [`ClientError::NoThink`] when three cycles arrive without one (not synch mode),
+    /// [`ClientError::ServerGone`].
+    pub fn wait_think(&mut self) -> Result<PlayerCycle, ClientError> {
+        let wait = self.conn.timeouts.reply;
+        match self.poll_think(wait)? {
+            Some(c) => Ok(c),
+            None => Err(ClientError::Timeout {
+                waiting_for: "a player's (think)",
+                after: wait,
+            }),
+        }
+    }
+
+    /// Like [`PlayerClient::wait_think`] but waits at most `wait` and returns `None`
+    /// if no `(think)` came; messages read so far are kept for the next call.
+    ///
+    /// # Errors
+    /// As [`PlayerClient::wait_think`], without the timeout.
+    pub fn poll_think(&mut self, wait: Duration) -> Result<Option<PlayerCycle>, ClientError> {
+        let deadline = Instant::now() + wait;
+        loop {
+            if let Some(c) = self.inbox.ready.pop_front() {
+                return Ok(Some(c));
+            }
+            match self.conn.recv_until(deadline, "a player's (think)")? {
+                Some((msg, _)) => self.inbox.absorb(msg)?,
+                None => return Ok(None),
+            }
+        }
+    }
+
+    /// One raw message (not sorted into cycles), waiting at most `wait`. Cycles already
+    /// complete stay queued for [`PlayerClient::wait_think`].
+    ///
+    /// # Errors
+    /// Socket errors, [`ClientError::Parse`].
+    pub fn recv_timeout(&mut self, wait: Duration) -> Result<Option<ServerMessage>, ClientError> {
+        let deadline = Instant::now() + wait;
+        match self.conn.recv_until(deadline, "a message")? {
+            Some((msg, _)) => msg.map(Some),
+            None => Ok(None),
+        }
+    }
+}
+
+/// Where and how the trainer connects.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrainerConfig {
+    /// Server host.
+    pub host: String,
+    /// The server's trainer (coach) port (default 6001).
+    pub port: u16,
+    /// Protocol version.
+    pub version: u32,
+    /// Waits.
+    pub timeouts: Timeouts,
+    /// What the server's configuration must provide.
+    pub requirements: Requirements,
+}
+
+impl TrainerConfig {
+    /// A trainer speaking protocol `version`, with default timeouts and requirements.
+    #[must_use]
+    pub fn new(host: &str, port: u16, version: u32) -> TrainerConfig {
+        TrainerConfig {
+            host: host.to_owned(),
+            port,
+            version,
+            timeouts: Timeouts::default(),
+            requirements: Requirements::default(),
+        }
+    }
+}
+
+/// The connected trainer (offline coach).
+///
+/// ```no_run
+/// use rcss_client::{TrainerClient, TrainerCommand, TrainerConfig};
+/// let mut t = TrainerClient::connect(&TrainerConfig::new("127.0.0.1", 6001, 14))?;
+/// t.command(&TrainerCommand::Eye(true))?;           // see_global + (think) every cycle
+/// let cycle = t.wait_think()?;
+/// println!("ball at {:?}", cycle.require_see_global()?.ball);
+/// t.command(&TrainerCommand::Recover)?;             // answered by (ok recover)
+/// t.done()?;
+/// # Ok::<(), rcss_client::ClientError>(())
+/// ```
+#[derive(Debug)]
+pub struct TrainerClient {
+    conn: Connection,
+    info: ServerInfo,
+    inbox: Inbox<TrainerCycle>,
+}
+
+impl TrainerClient {
+    /// Sends `(init (version V))` and reads the reply and the parameters.
+    ///
+    /// # Errors
+    /// As [`PlayerClient::connect`].
+    pub fn connect(config: &TrainerConfig) -> Result<TrainerClient, ClientError> {
+        let text = TrainerInit {
+            version: config.version,
+        }
+        .encode();
+        TrainerClient::connect_with_text(config, &text)
+    }
+
+    /// Connects with a verbatim init text.
+    ///
+    /// # Errors
+    /// As [`PlayerClient::connect`].
+    pub fn connect_with_text(
+        config: &TrainerConfig,
+        init_text: &str,
+    ) -> Result<TrainerClient, ClientError> {
+        let mut conn = Connection::open(&config.host, config.port, config.timeouts)?;
+        let (reply, info) = conn.handshake(init_text, &config.requirements)?;
+        if reply != ServerMessage::Init(InitReply::Trainer) {
+            return Err(ClientError::Unexpected {
+                waiting_for: "(init ok)",
+                excerpt: reply.kind().to_owned(),
+            });
+        }
+        Ok(TrainerClient {
+            conn,
+            info,
+            inbox: Inbox::default(),
+        })
+    }
+
+    /// The server's parameters as received at connection.
+    #[must_use]
+    pub fn server_info(&self) -> &ServerInfo {
+        &self.info
+    }
+
+    /// Sends a command and waits for its `(ok …)`. Other messages read meanwhile (a
+    /// `see_global`, `(think)`, a `hear`) are kept for [`TrainerClient::wait_think`].
+    /// For [`TrainerCommand::Done`] nothing is awaited and `OkReply::Other` is returned.
+    ///
+    /// # Errors
+    /// [`ClientError::Refused`] with the server's code for `(error …)`;
+    /// [`ClientError::Timeout`] without an answer.
+    pub fn command(&mut self, command: &TrainerCommand) -> Result<OkReply, ClientError> {
+        let text = command.encode()?;
+        if !command.expects_reply() {
+            self.conn.send_text(&text)?;
+            return Ok(OkReply::Other {
+                command: command.name().to_owned(),
+                args: Vec::new(),
+            });
+        }
+        self.command_raw(&text)
+    }
+
+    /// Sends a verbatim command text and waits for its `(ok …)` or `(error …)`.
+    ///
+    /// # Errors
+    /// As [`TrainerClient::command`].
+    pub fn command_raw(&mut self, text: &str) -> Result<OkReply, ClientError> {
+        self.conn.send_text(text)?;
+        let deadline = Instant::now() + self.conn.timeouts.reply;
+        loop {
+            let Some((msg, _)) = self.conn.recv_until(deadline, "a trainer reply")? else {
+                return Err(ClientError::Timeout {
+                    waiting_for: "a trainer reply",
+                    after: self.conn.timeouts.reply,
+                });
+            };
+            match msg {
+                Ok(ServerMessage::Ok(ok)) => return Ok(*ok),
+                Ok(ServerMessage::Error(code)) => {
+                    return Err(ClientError::Refused {
+                        command: excerpt(text, 120),
+                        code,
+                    })
+                }
+                other => self.inbox.absorb(other)?,
+            }
+        }
+    }
+
+    /// `(done)`: the trainer has sent its commands for the cycle.
+    ///
+    /// # Errors
+    /// Socket errors.
+    pub fn done(&mut self) -> Result<(), ClientError> {
+        self.conn.send_text("(done)")
+    }
+
+    /// Sends a verbatim text without waiting for a reply.
+    ///
+    /// # Errors
+    /// Socket errors.
+    pub fn send_raw(&mut self, text: &str) -> Result<(), ClientError> {
+        self.conn.send_text(text)
+    }
+
+    /// Reads up to the next `(think)` (only sent while the eye is on).
+    ///
+    /// # Errors
+    /// As [`PlayerClient::wait_think`].
+    pub fn wait_think(&mut self) -> Result<TrainerCycle, ClientError> {
+        let wait = self.conn.timeouts.reply;
+        match self.poll_think(wait)? {
+            Some(c) => Ok(c),
+            None => Err(ClientError::Timeout {
+                waiting_for: "the trainer's (think)",
+                after: wait,
+            }),
+        }
+    }
+
+    /// Like [`TrainerClient::wait_think`] but waits at most `wait`.
+    ///
+    /// # Errors
+    /// As [`PlayerClient::poll_think`].
+    pub fn poll_think(&mut self, wait: Duration) -> Result<Option<TrainerCycle>, ClientError> {
+        let deadline = Instant::now() + wait;
+        loop {
+            if let Some(c) = self.inbox.ready.pop_front() {
+                return Ok(Some(c));
+            }
+            match self.conn.recv_until(deadline, "the trainer's (think)")? {
+                Some((msg, _)) => self.inbox.absorb(msg)?,
+                None => return Ok(None),
+            }
+        }
+    }
+}

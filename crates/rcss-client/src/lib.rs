@@ -1,0 +1,59 @@
+//! # rcss-client
+//!
+//! The text protocol of the RoboCup soccer server (rcssserver, protocol versions 9 and
+//! 14) for a player and a trainer, and blocking std UDP clients that drive them through
+//! synchronous-mode cycles. It knows nothing of learning.
+//!
+//! * [`message`]: typed server messages and [`parse`], total over arbitrary bytes
+//!   (a message or a [`ParseError`], never a panic).
+//! * [`command`]: [`PlayerCommand`], [`TrainerCommand`] and the init / reconnect
+//!   commands, with checked encoders.
+//! * [`params`]: `server_param` / `player_type` mapped onto soccer-sim's
+//!   [`soccer_sim::ServerParams`] / [`soccer_sim::PlayerType`], differences from what a
+//!   caller expects, and the synch / coach / fullstate checks.
+//! * [`client`]: [`PlayerClient`] and [`TrainerClient`] (connect, `wait_think`, `send`,
+//!   `command`, `done`), every wait bounded by [`Timeouts`].
+//! * [`session`]: [`Session`], two players and a trainer in lock step.
+//!
+//! Frame and units are the server's everywhere: metres, metres per cycle, cycles,
+//! degrees; +x toward the right goal, +y toward the bottom touch line, directions
+//! measured from +x toward +y. `fullstate`, `see_global` and the trainer's `move` use
+//! global coordinates for both sides, so nothing is mirrored for the right player.
+//!
+//! ```
+//! use rcss_client::{parse, PlayerCommand, ServerMessage};
+//! let msg = parse(b"(sense_body 5 (view_mode high normal) (stamina 7930 1 130510) (speed 0.26 1) \
+//!     (head_angle 0) (kick 1) (dash 2) (turn 0) (say 0) (turn_neck 0) (catch 0) (move 0) \
+//!     (change_view 0) (arm (movable 0) (expires 0) (target 0 0) (count 0)) \
+//!     (focus (target none) (count 0)) (tackle (expires 0) (count 0)) (collision none) \
+//!     (foul  (charged 0) (card none)))\0")?;
+//! let ServerMessage::SenseBody(body) = msg else { panic!() };
+//! assert_eq!((body.time, body.counters.dash, body.stamina.capacity), (5, 2, Some(130510.0)));
+//! assert_eq!(PlayerCommand::Dash { power: 80.0, direction: None }.encode()?, "(dash 80)");
+//! assert!(parse(b"(dash 50").is_err());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod client;
+pub mod command;
+pub mod error;
+pub mod message;
+pub mod params;
+pub mod session;
+pub mod sexp;
+
+pub use client::{
+    PlayerClient, PlayerConfig, PlayerCycle, ServerInfo, Timeouts, TrainerClient, TrainerConfig,
+    TrainerCycle,
+};
+pub use command::{
+    MoveTarget, PlayerCommand, PlayerInit, PlayerReconnect, TrainerCommand, TrainerInit,
+};
+pub use error::{
+    ClientError, EncodeError, ModeProblem, ParamMapError, ParseError, ServerModeError,
+};
+pub use message::{parse, parse_str, OkReply, PlayMode, ServerErrorCode, ServerMessage, Side};
+pub use params::{
+    check_server_mode, compare_server_params, ParamList, Requirements, ServerParamsReport,
+};
+pub use session::{Cycle, Session, SessionConfig};
