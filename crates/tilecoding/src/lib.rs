@@ -90,6 +90,11 @@
 //! * R. S. Sutton, Tile coding software, versions 2 and 3 (`tiles.C`, `tiles3.py`).
 //! * P. Stone, R. S. Sutton, G. Kuhlmann (2005), Reinforcement learning for RoboCup soccer keepaway.
 
+/// The README's example, compiled and run as a doc-test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
+
 mod coder;
 mod error;
 pub mod hash;

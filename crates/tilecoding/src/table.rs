@@ -669,6 +669,10 @@ struct Dense {
     indices: Vec<u32>,
     /// `rec_len` times `EMPTY`: the row of an unknown cell.
     empty_row: Vec<u32>,
+    /// Per record, how many of its tilings have an index.
+    filled: Vec<u32>,
+    /// Bit set of the records whose every tiling has an index (a lookup that only meets those has no miss).
+    complete: Vec<u64>,
     len: u32,
 }
 
@@ -683,12 +687,28 @@ fn aligned_words(words: usize, fill: u32) -> (Vec<u32>, usize) {
 impl Clone for Dense {
     fn clone(&self) -> Self {
         if self.slots.is_empty() {
-            return Self { slots: Vec::new(), off: 0, indices: Vec::new(), empty_row: Vec::new(), ..*self };
+            return Self {
+                slots: Vec::new(),
+                off: 0,
+                indices: Vec::new(),
+                empty_row: Vec::new(),
+                filled: Vec::new(),
+                complete: Vec::new(),
+                ..*self
+            };
         }
         let words = self.stride << self.bits;
         let (mut slots, off) = aligned_words(words, EMPTY);
         slots[off..off + words].copy_from_slice(&self.slots[self.off..self.off + words]);
-        Self { slots, off, indices: self.indices.clone(), empty_row: self.empty_row.clone(), ..*self }
+        Self {
+            slots,
+            off,
+            indices: self.indices.clone(),
+            empty_row: self.empty_row.clone(),
+            filled: self.filled.clone(),
+            complete: self.complete.clone(),
+            ..*self
+        }
     }
 }
 
@@ -718,6 +738,8 @@ impl Dense {
             records: 0,
             indices: Vec::new(),
             empty_row: Vec::new(),
+            filled: Vec::new(),
+            complete: Vec::new(),
             len: 0,
         }
     }
@@ -825,6 +847,10 @@ impl Dense {
         self.slots[s + 1..s + 1 + cell.len()].copy_from_slice(cell);
         self.records += 1;
         self.indices.resize(self.indices.len() + self.rec_len, EMPTY);
+        self.filled.push(0);
+        if self.complete.len() * 64 < self.records as usize {
+            self.complete.push(0);
+        }
         rec
     }
 
@@ -857,7 +883,18 @@ impl Dense {
         debug_assert_eq!(*e, EMPTY);
         *e = idx;
         self.len += 1;
+        let f = &mut self.filled[rec as usize];
+        *f += 1;
+        if *f as usize == self.rec_len {
+            self.complete[rec as usize / 64] |= 1 << (rec % 64);
+        }
         idx
+    }
+
+    /// Whether every tiling of record `rec` has an index.
+    #[inline(always)]
+    fn is_complete(&self, rec: u32) -> bool {
+        rec != NO_RECORD && self.complete[rec as usize / 64] & (1 << (rec % 64)) != 0
     }
 
     fn get_raw(&self, key: &[u32], probes: &mut u64) -> Option<u32> {
@@ -1021,10 +1058,16 @@ impl Dense {
                     // Fixed length: branch-free and vectorised.
                     // Offsets and thresholds are at most MAX_TILINGS, so a signed compare is exact (and SSE2 has
                     // one).
+                    // The mask goes through memory so that the blend stays bitwise (as a select of loads it
+                    // would not vectorise).
                     let thr = thr as i32;
+                    let mut up = [0u32; CHUNK];
+                    for (u, &c) in up.iter_mut().zip(col) {
+                        *u = -i32::from(c as i32 >= thr) as u32;
+                    }
+                    let up = std::hint::black_box(up);
                     for i in 0..CHUNK {
-                        let up = -i32::from(col[i] as i32 >= thr) as u32;
-                        o[i] = (r1[i] & up) | (r0[i] & !up);
+                        o[i] = r0[i] ^ ((r0[i] ^ r1[i]) & up[i]);
                     }
                 } else {
                     for (((o, &off), &a), &b) in out.iter_mut().zip(col).zip(r0).zip(r1) {
@@ -1056,7 +1099,9 @@ impl Dense {
                     *o = row(record[slot_of[mk as usize] as usize])[i];
                 }
             }
-            misses += out.iter().map(|&o| u32::from(o == EMPTY)).sum::<u32>();
+            if !record[..nd].iter().all(|&r| self.is_complete(r)) {
+                misses += out.iter().map(|&o| u32::from(o == EMPTY)).sum::<u32>();
+            }
         }
         misses
     }
