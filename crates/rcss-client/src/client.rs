@@ -78,6 +78,9 @@ impl ServerInfo {
     }
 }
 
+/// A datagram read: the parsed message (or its parse error) and where it came from.
+type Received = (Result<ServerMessage, ClientError>, SocketAddr);
+
 /// One UDP socket talking to one server port, with a queue of messages read early.
 #[derive(Debug)]
 struct Connection {
@@ -156,7 +159,7 @@ impl Connection {
         &mut self,
         deadline: Instant,
         waiting_for: &'static str,
-    ) -> Result<Option<(Result<ServerMessage, ClientError>, SocketAddr)>, ClientError> {
+    ) -> Result<Option<Received>, ClientError> {
         let mut foreign = 0;
         loop {
             let now = Instant::now();
@@ -224,27 +227,25 @@ impl Connection {
         let after = self.timeouts.reply;
         let timeout = |waiting_for| ClientError::Timeout { waiting_for, after };
         // The init reply.
-        let reply = loop {
-            let Some((msg, from)) = self.recv_until(deadline, "the init reply")? else {
-                return Err(timeout("the init reply"));
-            };
-            match msg? {
-                ServerMessage::Error(code) => {
-                    return Err(ClientError::Refused {
-                        command: excerpt(init_text, 120),
-                        code,
-                    })
-                }
-                m @ (ServerMessage::Init(_) | ServerMessage::Reconnect { .. }) => {
-                    self.adopt_peer(from)?;
-                    break m;
-                }
-                other => {
-                    return Err(ClientError::Unexpected {
-                        waiting_for: "the init reply",
-                        excerpt: other.kind().to_owned(),
-                    })
-                }
+        let Some((msg, from)) = self.recv_until(deadline, "the init reply")? else {
+            return Err(timeout("the init reply"));
+        };
+        let reply = match msg? {
+            ServerMessage::Error(code) => {
+                return Err(ClientError::Refused {
+                    command: excerpt(init_text, 120),
+                    code,
+                })
+            }
+            m @ (ServerMessage::Init(_) | ServerMessage::Reconnect { .. }) => {
+                self.adopt_peer(from)?;
+                m
+            }
+            other => {
+                return Err(ClientError::Unexpected {
+                    waiting_for: "the init reply",
+                    excerpt: other.kind().to_owned(),
+                })
             }
         };
         // server_param, player_param, then `player_types` player_type messages.

@@ -164,3 +164,20 @@ fn player_types_map_onto_soccer_sim() {
         );
     }
 }
+
+/// The mapping covers every field of soccer-sim's ServerParams (guards against a field
+/// added there and silently never filled from the server).
+#[test]
+fn mapping_covers_every_server_params_field() {
+    let v = serde_json::to_value(ServerParams::default()).expect("serialises");
+    let mut fields: Vec<&str> = v
+        .as_object()
+        .expect("a struct")
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let mut mapped = rcss_client::params::SERVER_PARAM_NAMES.to_vec();
+    fields.sort_unstable();
+    mapped.sort_unstable();
+    assert_eq!(fields, mapped);
+}
