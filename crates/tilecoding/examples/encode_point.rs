@@ -24,7 +24,10 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     let mut read = vec![0u32; coder.num_active()];
     let unseen = coder.lookup_into(&[3.0, 10.0], &[], &table, &mut read)?;
-    println!("read-only (3.0 m, 10°): {unseen} unseen tiles, marked {UNSEEN}; table still holds {}", table.len());
+    println!(
+        "read-only (3.0 m, 10°): {unseen} unseen tiles, marked {UNSEEN}; table still holds {}",
+        table.len()
+    );
 
     // Weights of 3 actions side by side per tile.
     let mut weights = ActionWeights::new(3)?;
@@ -40,7 +43,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         match coder.encode_into(&[x, 0.0], &[], &mut table, &mut active) {
             Ok(()) => x += 2.0,
             Err(TileError::TableFull { capacity }) => {
-                println!("table full at {} of {capacity} keys when encoding x = {x}", table.len());
+                println!(
+                    "table full at {} of {capacity} keys when encoding x = {x}",
+                    table.len()
+                );
                 break;
             }
             Err(e) => return Err(e.into()),

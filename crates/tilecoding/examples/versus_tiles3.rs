@@ -88,7 +88,11 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
     }
     drop(reference);
-    rows.push(("5-D joint, fresh table (inserting)", theirs_fresh, ours_fresh));
+    rows.push((
+        "5-D joint, fresh table (inserting)",
+        theirs_fresh,
+        ours_fresh,
+    ));
 
     let theirs_rand = median_ns(3, STATES, |i| {
         let s = &data[i];
@@ -96,10 +100,16 @@ fn main() -> Result<(), Box<dyn Error>> {
     });
     let ours_rand = median_ns(7, STATES, |i| {
         let s = &data[i];
-        coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active).unwrap();
+        coder
+            .encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)
+            .unwrap();
         black_box(&active);
     });
-    rows.push(("5-D joint, 100k random states, warm", theirs_rand, ours_rand));
+    rows.push((
+        "5-D joint, 100k random states, warm",
+        theirs_rand,
+        ours_rand,
+    ));
 
     let hot = 64;
     let calls = 200_000;
@@ -109,10 +119,16 @@ fn main() -> Result<(), Box<dyn Error>> {
     });
     let ours_hot = median_ns(7, calls, |i| {
         let s = &data[i % hot];
-        coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active).unwrap();
+        coder
+            .encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)
+            .unwrap();
         black_box(&active);
     });
-    rows.push(("5-D joint, 64 states cycled (cache-hot)", theirs_hot, ours_hot));
+    rows.push((
+        "5-D joint, 64 states cycled (cache-hot)",
+        theirs_hot,
+        ours_hot,
+    ));
 
     // The 1-D set: the same five variables, one 32-tiling group each (the integer as a unit-width float).
     let one_d = TileCoder::builder(&[1.0; 5], TILINGS)
@@ -125,22 +141,42 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut ours_1d = IndexTable::growable();
     let mut theirs_1d = IHT::new(1 << 14);
     let mut active_1d = vec![0u32; one_d.num_active()];
-    let one_d_input = |s: &State| [s.int as f64, s.floats[0], s.floats[1], s.floats[2], s.floats[3]];
+    let one_d_input = |s: &State| {
+        [
+            s.int as f64,
+            s.floats[0],
+            s.floats[1],
+            s.floats[2],
+            s.floats[3],
+        ]
+    };
     for s in &data {
         one_d.encode_into(&one_d_input(s), &[], &mut ours_1d, &mut active_1d)?;
         let x = one_d_input(s);
         for v in 0..5 {
-            theirs_1d.tiles_wrap(TILINGS as usize, &x[v..=v], &wrap_1d[v..=v], Some(&[v as isize]));
+            theirs_1d.tiles_wrap(
+                TILINGS as usize,
+                &x[v..=v],
+                &wrap_1d[v..=v],
+                Some(&[v as isize]),
+            );
         }
     }
     let theirs_1 = median_ns(3, STATES, |i| {
         let x = one_d_input(&data[i]);
         for v in 0..5 {
-            black_box(theirs_1d.tiles_wrap(TILINGS as usize, &x[v..=v], &wrap_1d[v..=v], Some(&[v as isize])));
+            black_box(theirs_1d.tiles_wrap(
+                TILINGS as usize,
+                &x[v..=v],
+                &wrap_1d[v..=v],
+                Some(&[v as isize]),
+            ));
         }
     });
     let ours_1 = median_ns(7, STATES, |i| {
-        one_d.encode_into(&one_d_input(&data[i]), &[], &mut ours_1d, &mut active_1d).unwrap();
+        one_d
+            .encode_into(&one_d_input(&data[i]), &[], &mut ours_1d, &mut active_1d)
+            .unwrap();
         black_box(&active_1d);
     });
     rows.push(("1-D set, 5 variables x 32 tilings", theirs_1, ours_1));
@@ -154,8 +190,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     let mut rng = Pcg64::seed_from_u64(11);
     let tiles = ours.len() as usize;
-    let separate: Vec<Vec<f64>> =
-        (0..ACTIONS).map(|_| (0..tiles).map(|_| rng.random_range(-1.0..1.0)).collect()).collect();
+    let separate: Vec<Vec<f64>> = (0..ACTIONS)
+        .map(|_| (0..tiles).map(|_| rng.random_range(-1.0..1.0)).collect())
+        .collect();
     let mut side_by_side = ActionWeights::with_tiles(ACTIONS as u32, tiles as u32)?;
     for (a, w) in separate.iter().enumerate() {
         for (i, &v) in w.iter().enumerate() {
@@ -177,8 +214,13 @@ fn main() -> Result<(), Box<dyn Error>> {
     });
     rows.push(("Q, 5 actions x 32 tiles, random states", theirs_q, ours_q));
 
-    println!("medians, ns per call, same inputs ({STATES} seeded random states, {TILINGS} tilings)");
-    println!("{:<42} {:>16} {:>12} {:>9}", "operation", "tilecoding 0.3.0", "this crate", "speedup");
+    println!(
+        "medians, ns per call, same inputs ({STATES} seeded random states, {TILINGS} tilings)"
+    );
+    println!(
+        "{:<42} {:>16} {:>12} {:>9}",
+        "operation", "tilecoding 0.3.0", "this crate", "speedup"
+    );
     for (name, t, o) in &rows {
         println!("{name:<42} {t:>16.1} {o:>12.1} {:>8.1}x", t / o);
     }

@@ -46,7 +46,10 @@ impl Group {
     /// A group over the given continuous and integer inputs.
     #[must_use]
     pub fn new(continuous: &[u32], ints: &[u32]) -> Self {
-        Self { continuous: continuous.to_vec(), ints: ints.to_vec() }
+        Self {
+            continuous: continuous.to_vec(),
+            ints: ints.to_vec(),
+        }
     }
 }
 
@@ -236,7 +239,10 @@ impl TryFrom<CoderConfig> for TileCoder {
             return Err(ConfigError::NoInputs);
         }
         if n == 0 || n > MAX_TILINGS {
-            return Err(ConfigError::Tilings { tilings: n, max: MAX_TILINGS });
+            return Err(ConfigError::Tilings {
+                tilings: n,
+                max: MAX_TILINGS,
+            });
         }
         let mut scale = Vec::with_capacity(dims);
         for (index, &w) in config.widths.iter().enumerate() {
@@ -256,15 +262,27 @@ impl TryFrom<CoderConfig> for TileCoder {
         }
         if let Displacement::Explicit(d) = &config.displacement {
             if d.len() != dims {
-                return Err(ConfigError::DisplacementLength { expected: dims, found: d.len() });
+                return Err(ConfigError::DisplacementLength {
+                    expected: dims,
+                    found: d.len(),
+                });
             }
         }
         let all_ints: Vec<u32> = (0..config.ints).collect();
         let groups = match &config.layout {
-            Layout::Joint => vec![Group { continuous: (0..dims as u32).collect(), ints: all_ints }],
-            Layout::PerVariable if dims == 0 => vec![Group { continuous: Vec::new(), ints: all_ints }],
+            Layout::Joint => vec![Group {
+                continuous: (0..dims as u32).collect(),
+                ints: all_ints,
+            }],
+            Layout::PerVariable if dims == 0 => vec![Group {
+                continuous: Vec::new(),
+                ints: all_ints,
+            }],
             Layout::PerVariable => (0..dims as u32)
-                .map(|i| Group { continuous: vec![i], ints: all_ints.clone() })
+                .map(|i| Group {
+                    continuous: vec![i],
+                    ints: all_ints.clone(),
+                })
                 .collect(),
             Layout::Groups(g) => g.clone(),
         };
@@ -279,7 +297,9 @@ impl TryFrom<CoderConfig> for TileCoder {
             if g.continuous.is_empty() && g.ints.is_empty() {
                 return Err(bad);
             }
-            if g.continuous.iter().any(|&i| i as usize >= dims) || g.ints.iter().any(|&i| i >= config.ints) {
+            if g.continuous.iter().any(|&i| i as usize >= dims)
+                || g.ints.iter().any(|&i| i >= config.ints)
+            {
                 return Err(bad);
             }
             let mut c = g.continuous.clone();
@@ -293,7 +313,11 @@ impl TryFrom<CoderConfig> for TileCoder {
             }
             let width = 1 + usize::from(multi) + g.continuous.len() + g.ints.len();
             if width > MAX_KEY_WORDS {
-                return Err(ConfigError::KeyTooWide { group: gi, width, max: MAX_KEY_WORDS });
+                return Err(ConfigError::KeyTooWide {
+                    group: gi,
+                    width,
+                    max: MAX_KEY_WORDS,
+                });
             }
             key_width = key_width.max(width);
             plans.push(GroupPlan {
@@ -407,7 +431,12 @@ impl TileCoder {
     ///
     /// # Errors
     /// As [`encode_into`](Self::encode_into).
-    pub fn encode(&self, input: &[f64], table: &mut IndexTable, out: &mut Vec<u32>) -> Result<(), TileError> {
+    pub fn encode(
+        &self,
+        input: &[f64],
+        table: &mut IndexTable,
+        out: &mut Vec<u32>,
+    ) -> Result<(), TileError> {
         self.encode_with_ints(input, &[], table, out)
     }
 
@@ -551,16 +580,23 @@ impl TileCoder {
         mut visit: impl FnMut(usize, &Batch<'_>) -> Result<(), TileError>,
     ) -> Result<(), TileError> {
         if input.len() != self.scale.len() {
-            return Err(TileError::DimensionMismatch { expected: self.scale.len(), found: input.len() });
+            return Err(TileError::DimensionMismatch {
+                expected: self.scale.len(),
+                found: input.len(),
+            });
         }
         if ints.len() != self.config.ints as usize {
-            return Err(TileError::IntCountMismatch { expected: self.config.ints as usize, found: ints.len() });
+            return Err(TileError::IntCountMismatch {
+                expected: self.config.ints as usize,
+                found: ints.len(),
+            });
         }
         for (index, (&x, &s)) in input.iter().zip(&self.scale).enumerate() {
             if !x.is_finite() {
                 return Err(TileError::NonFinite { index });
             }
-            if !((x * s).abs() < self.limit) {
+            // `<` is false for NaN, but NaN was rejected above.
+            if (x * s).abs() >= self.limit {
                 return Err(TileError::OutOfRange { index });
             }
         }
@@ -632,7 +668,18 @@ mod tests {
 
     #[test]
     fn floor_matches_std() {
-        for v in [-2.5, -2.0, -1e-300, 0.0, -0.0, 0.5, 1.0, 7.999999, -7.0000001, 1e15 + 0.5] {
+        for v in [
+            -2.5,
+            -2.0,
+            -1e-300,
+            0.0,
+            -0.0,
+            0.5,
+            1.0,
+            7.999999,
+            -7.0000001,
+            1e15 + 0.5,
+        ] {
             assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
         }
     }
@@ -640,7 +687,11 @@ mod tests {
     #[test]
     fn keys_follow_the_documented_formula() {
         // 2 tilings, widths 1: q = floor(2x); c = floor((q + t·d mod 2) / 2).
-        let coder = TileCoder::builder(&[1.0, 1.0], 2).displacement(Displacement::OddIntegers).ints(1).build().unwrap();
+        let coder = TileCoder::builder(&[1.0, 1.0], 2)
+            .displacement(Displacement::OddIntegers)
+            .ints(1)
+            .build()
+            .unwrap();
         let mut keys = Vec::new();
         coder.keys(&[0.6, -0.2], &[9], &mut keys).unwrap();
         // q = (1, -1); t = 0: c = (0, -1); t = 1: offsets (1, 3 mod 2 = 1): c = (1, 0).
@@ -661,23 +712,73 @@ mod tests {
     fn config_errors() {
         use ConfigError as E;
         assert_eq!(TileCoder::new(&[], 8).unwrap_err(), E::NoInputs);
-        assert_eq!(TileCoder::new(&[1.0, 0.0], 8).unwrap_err(), E::BadWidth { index: 1 });
-        assert_eq!(TileCoder::new(&[f64::NAN], 8).unwrap_err(), E::BadWidth { index: 0 });
-        assert_eq!(TileCoder::new(&[1e-320], 8).unwrap_err(), E::BadWidth { index: 0 });
-        assert_eq!(TileCoder::new(&[1.0], 0).unwrap_err(), E::Tilings { tilings: 0, max: MAX_TILINGS });
-        assert_eq!(TileCoder::builder(&[1.0], 8).wrap(1, 4).build().unwrap_err(), E::BadWrap { index: 1 });
-        assert_eq!(TileCoder::builder(&[1.0], 8).wrap(0, 0).build().unwrap_err(), E::BadWrap { index: 0 });
         assert_eq!(
-            TileCoder::builder(&[1.0], 8).displacement(Displacement::Explicit(vec![1, 3])).build().unwrap_err(),
-            E::DisplacementLength { expected: 1, found: 2 }
+            TileCoder::new(&[1.0, 0.0], 8).unwrap_err(),
+            E::BadWidth { index: 1 }
         );
-        let groups = |g: Vec<Group>| TileCoder::builder(&[1.0, 1.0], 8).ints(1).layout(Layout::Groups(g)).build();
+        assert_eq!(
+            TileCoder::new(&[f64::NAN], 8).unwrap_err(),
+            E::BadWidth { index: 0 }
+        );
+        assert_eq!(
+            TileCoder::new(&[1e-320], 8).unwrap_err(),
+            E::BadWidth { index: 0 }
+        );
+        assert_eq!(
+            TileCoder::new(&[1.0], 0).unwrap_err(),
+            E::Tilings {
+                tilings: 0,
+                max: MAX_TILINGS
+            }
+        );
+        assert_eq!(
+            TileCoder::builder(&[1.0], 8)
+                .wrap(1, 4)
+                .build()
+                .unwrap_err(),
+            E::BadWrap { index: 1 }
+        );
+        assert_eq!(
+            TileCoder::builder(&[1.0], 8)
+                .wrap(0, 0)
+                .build()
+                .unwrap_err(),
+            E::BadWrap { index: 0 }
+        );
+        assert_eq!(
+            TileCoder::builder(&[1.0], 8)
+                .displacement(Displacement::Explicit(vec![1, 3]))
+                .build()
+                .unwrap_err(),
+            E::DisplacementLength {
+                expected: 1,
+                found: 2
+            }
+        );
+        let groups = |g: Vec<Group>| {
+            TileCoder::builder(&[1.0, 1.0], 8)
+                .ints(1)
+                .layout(Layout::Groups(g))
+                .build()
+        };
         assert_eq!(groups(vec![]).unwrap_err(), E::BadGroup { group: 0 });
-        assert_eq!(groups(vec![Group::new(&[0], &[]), Group::new(&[2], &[])]).unwrap_err(), E::BadGroup { group: 1 });
-        assert_eq!(groups(vec![Group::new(&[0, 0], &[])]).unwrap_err(), E::BadGroup { group: 0 });
-        assert_eq!(groups(vec![Group::new(&[], &[1])]).unwrap_err(), E::BadGroup { group: 0 });
+        assert_eq!(
+            groups(vec![Group::new(&[0], &[]), Group::new(&[2], &[])]).unwrap_err(),
+            E::BadGroup { group: 1 }
+        );
+        assert_eq!(
+            groups(vec![Group::new(&[0, 0], &[])]).unwrap_err(),
+            E::BadGroup { group: 0 }
+        );
+        assert_eq!(
+            groups(vec![Group::new(&[], &[1])]).unwrap_err(),
+            E::BadGroup { group: 0 }
+        );
         assert!(groups(vec![Group::new(&[], &[0]), Group::new(&[1, 0], &[0])]).is_ok());
-        assert!(matches!(TileCoder::new(&[1.0; 40], 8).unwrap_err(), E::KeyTooWide { .. }));
+        assert!(matches!(
+            TileCoder::new(&[1.0; 40], 8).unwrap_err(),
+            E::KeyTooWide { .. }
+        ));
     }
 
     #[test]
@@ -685,15 +786,41 @@ mod tests {
         let coder = TileCoder::builder(&[1.0, 2.0], 8).ints(1).build().unwrap();
         let mut t = IndexTable::growable();
         let mut out = Vec::new();
-        let e = |x: &[f64], i: &[i32], t: &mut IndexTable, o: &mut Vec<u32>| coder.encode_with_ints(x, i, t, o);
-        assert_eq!(e(&[1.0, f64::NAN], &[0], &mut t, &mut out), Err(TileError::NonFinite { index: 1 }));
-        assert_eq!(e(&[f64::INFINITY, f64::NAN], &[0], &mut t, &mut out), Err(TileError::NonFinite { index: 0 }));
-        assert_eq!(e(&[1e300, 0.0], &[0], &mut t, &mut out), Err(TileError::OutOfRange { index: 0 }));
-        assert_eq!(e(&[1.0], &[0], &mut t, &mut out), Err(TileError::DimensionMismatch { expected: 2, found: 1 }));
-        assert_eq!(e(&[1.0, 1.0], &[], &mut t, &mut out), Err(TileError::IntCountMismatch { expected: 1, found: 0 }));
+        let e = |x: &[f64], i: &[i32], t: &mut IndexTable, o: &mut Vec<u32>| {
+            coder.encode_with_ints(x, i, t, o)
+        };
+        assert_eq!(
+            e(&[1.0, f64::NAN], &[0], &mut t, &mut out),
+            Err(TileError::NonFinite { index: 1 })
+        );
+        assert_eq!(
+            e(&[f64::INFINITY, f64::NAN], &[0], &mut t, &mut out),
+            Err(TileError::NonFinite { index: 0 })
+        );
+        assert_eq!(
+            e(&[1e300, 0.0], &[0], &mut t, &mut out),
+            Err(TileError::OutOfRange { index: 0 })
+        );
+        assert_eq!(
+            e(&[1.0], &[0], &mut t, &mut out),
+            Err(TileError::DimensionMismatch {
+                expected: 2,
+                found: 1
+            })
+        );
+        assert_eq!(
+            e(&[1.0, 1.0], &[], &mut t, &mut out),
+            Err(TileError::IntCountMismatch {
+                expected: 1,
+                found: 0
+            })
+        );
         assert_eq!(
             coder.encode_into(&[1.0, 1.0], &[0], &mut t, &mut [0; 3]),
-            Err(TileError::OutputLength { expected: 8, found: 3 })
+            Err(TileError::OutputLength {
+                expected: 8,
+                found: 3
+            })
         );
         assert!(t.is_empty());
         assert_eq!(e(&[-1e8, 1e8], &[i32::MIN], &mut t, &mut out), Ok(()));

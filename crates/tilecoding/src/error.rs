@@ -16,7 +16,7 @@ pub enum TileError {
         index: usize,
     },
     /// Continuous input `index` is finite but, divided by its tile width, too large for 32-bit tile coordinates
-    /// (|x / width| must stay below 2^31 / tilings tiles).
+    /// (`|x / width|` must stay below 2^30 tiles).
     #[error("input {index} is out of the representable range")]
     OutOfRange {
         /// Position of the offending value in the continuous input slice.

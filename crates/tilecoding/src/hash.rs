@@ -137,7 +137,8 @@ pub(crate) fn unh_hash_words<I: IntoIterator<Item = u32>>(
 ) -> u64 {
     let r = &random_table[..UNH_TABLE_LEN];
     let sum = words.into_iter().enumerate().fold(0u64, |sum, (k, w)| {
-        let pos = (w as i32 as i64).wrapping_add(increment.wrapping_mul(k as i64)) & (UNH_TABLE_LEN as i64 - 1);
+        let pos = (w as i32 as i64).wrapping_add(increment.wrapping_mul(k as i64))
+            & (UNH_TABLE_LEN as i64 - 1);
         sum + u64::from(r[pos as usize])
     });
     sum % modulus
@@ -173,7 +174,10 @@ mod tests {
         assert_eq!(r, unh_random_table(0));
         assert_ne!(r, unh_random_table(1));
         let m = 1 << 20;
-        assert_eq!(unh_hash(&r, &[5, 2048 + 9], m, 449), unh_hash(&r, &[5, 9], m, 449));
+        assert_eq!(
+            unh_hash(&r, &[5, 2048 + 9], m, 449),
+            unh_hash(&r, &[5, 9], m, 449)
+        );
         assert_eq!(unh_hash(&r, &[-1], m, 449), u64::from(r[2047]) % m);
     }
 }

@@ -53,7 +53,11 @@ pub struct UnhConfig {
 
 impl Default for UnhConfig {
     fn default() -> Self {
-        Self { memory_size: 1 << 20, seed: 0, on_collision: OnCollision::Probe }
+        Self {
+            memory_size: 1 << 20,
+            seed: 0,
+            on_collision: OnCollision::Probe,
+        }
     }
 }
 
@@ -85,6 +89,11 @@ pub struct TableStats {
 }
 
 /// A map from the exact key of a tile to its weight index. Two different keys never get the same index.
+///
+/// The dense scheme stores, per cell (a tile's coordinates, group and integers), one slot holding the cell and a
+/// record of `tilings` indices, so that all tilings of an input that share a cell cost one probe. Memory is one
+/// slot of `1 + cell words + tilings` words (rounded up to whole 64-byte lines) per map entry, the map being kept
+/// at most 3/4 full: about 190 bytes per cell for 32 tilings.
 ///
 /// Keys are fixed-width lists of 32-bit words; the table adopts the width of the first key it sees and refuses
 /// other widths with [`TileError::KeyWidthMismatch`]. A [`TileCoder`](crate::TileCoder) produces keys of
@@ -185,7 +194,12 @@ impl IndexTable {
     }
 
     fn from_inner(inner: Inner) -> Self {
-        Self { inner, lookups: AtomicU64::new(0), probes: AtomicU64::new(0), refused: 0 }
+        Self {
+            inner,
+            lookups: AtomicU64::new(0),
+            probes: AtomicU64::new(0),
+            refused: 0,
+        }
     }
 }
 
@@ -266,7 +280,11 @@ impl IndexTable {
         }
     }
 
-    /// The index of `key`, or `None` if it was never inserted (nothing is inserted).
+    /// The index of raw key `key`, or `None` if it was never inserted (nothing is inserted).
+    ///
+    /// The raw-key methods serve tables used without a [`TileCoder`](crate::TileCoder): a dense table that a coder
+    /// filled splits its keys into tiling number and cell, and answers through the coder's methods (here it
+    /// returns `None`).
     #[must_use]
     pub fn get(&self, key: &[i32]) -> Option<u32> {
         let words = to_words(key)?;
@@ -292,8 +310,10 @@ impl IndexTable {
     /// [`TileError::KeyWidthMismatch`] (a key of another width than the stored ones, or longer than
     /// [`MAX_KEY_WORDS`]).
     pub fn get_or_insert(&mut self, key: &[i32]) -> Result<u32, TileError> {
-        let words = to_words(key)
-            .ok_or(TileError::KeyWidthMismatch { table: MAX_KEY_WORDS, key: key.len() })?;
+        let words = to_words(key).ok_or(TileError::KeyWidthMismatch {
+            table: MAX_KEY_WORDS,
+            key: key.len(),
+        })?;
         let words = &words[..key.len()];
         *self.lookups.get_mut() += 1;
         let mut probes = 0;
@@ -302,7 +322,10 @@ impl IndexTable {
             Inner::Unh(u) => u.get_or_insert(words, &mut probes, None),
         };
         *self.probes.get_mut() += probes;
-        if matches!(result, Err(TileError::TableFull { .. } | TileError::HashCollision { .. })) {
+        if matches!(
+            result,
+            Err(TileError::TableFull { .. } | TileError::HashCollision { .. })
+        ) {
             self.refused += 1;
         }
         result
@@ -435,7 +458,10 @@ impl<'a, const K: usize> FixedBatch<'a, K> {
 impl Batch<'_> {
     /// The dense-table shape of a coder's keys with `tilings` tilings.
     fn shape(&self, tilings: usize) -> Shape {
-        Shape::Tiled { tilings, cell: self.base.len() - 1 }
+        Shape::Tiled {
+            tilings,
+            cell: self.base.len() - 1,
+        }
     }
 
     /// Offset of key word `w` in tiling `t`.
@@ -448,7 +474,9 @@ impl Batch<'_> {
     /// As [`FixedBatch::masks`], for one tiling.
     #[inline]
     pub(crate) fn mask(&self, t: usize) -> u32 {
-        (1..self.base.len()).fold(0, |bits, w| bits | (u32::from(self.offset(w, t) >= self.thr[w]) << (w - 1)))
+        (1..self.base.len()).fold(0, |bits, w| {
+            bits | (u32::from(self.offset(w, t) >= self.thr[w]) << (w - 1))
+        })
     }
 
     #[inline]
@@ -462,7 +490,7 @@ impl Batch<'_> {
     #[inline]
     pub(crate) fn cell(&self, bits: u32, buf: &mut [u32; MAX_KEY_WORDS]) {
         for w in 1..self.base.len() {
-            let m = u32::from((bits >> (w - 1)) & 1).wrapping_neg();
+            let m = ((bits >> (w - 1)) & 1).wrapping_neg();
             buf[w - 1] = self.base[w].wrapping_add(self.dw[w] & m);
         }
     }
@@ -471,11 +499,17 @@ impl Batch<'_> {
     #[inline]
     pub(crate) fn key(&self, t: usize, buf: &mut [u32; MAX_KEY_WORDS]) {
         let bits = self.mask(t);
-        buf[0] = t as u32;
-        for w in 1..self.base.len() {
-            let m = u32::from((bits >> (w - 1)) & 1).wrapping_neg();
-            buf[w] = self.base[w].wrapping_add(self.dw[w] & m);
+        let kw = self.base.len();
+        for (w, (b, (&base, &dw))) in buf[..kw]
+            .iter_mut()
+            .zip(self.base.iter().zip(self.dw))
+            .enumerate()
+            .skip(1)
+        {
+            let m = ((bits >> (w - 1)) & 1).wrapping_neg();
+            *b = base.wrapping_add(dw & m);
         }
+        buf[0] = t as u32;
     }
 }
 
@@ -485,7 +519,11 @@ const CHUNK: usize = 32;
 impl IndexTable {
     /// Looks up every tiling of `batch`; writes its index, or `u32::MAX` for an unseen key, into `out` and returns
     /// the number of unseen keys. Nothing is inserted.
-    pub(crate) fn lookup_batch(&self, batch: &Batch<'_>, out: &mut [u32]) -> Result<u32, TileError> {
+    pub(crate) fn lookup_batch(
+        &self,
+        batch: &Batch<'_>,
+        out: &mut [u32],
+    ) -> Result<u32, TileError> {
         let mut probes = 0;
         let misses = match &self.inner {
             Inner::Dense(d) => {
@@ -495,7 +533,10 @@ impl IndexTable {
                         out.iter_mut().for_each(|o| *o = EMPTY);
                         return Ok(out.len() as u32);
                     }
-                    return Err(TileError::KeyWidthMismatch { table: d.width(), key: shape.width() });
+                    return Err(TileError::KeyWidthMismatch {
+                        table: d.width(),
+                        key: shape.width(),
+                    });
                 }
                 d.lookup_batch(batch, out, &mut probes)
             }
@@ -505,7 +546,10 @@ impl IndexTable {
                         out.iter_mut().for_each(|o| *o = EMPTY);
                         return Ok(out.len() as u32);
                     }
-                    return Err(TileError::KeyWidthMismatch { table: u.key_width, key: batch.base.len() });
+                    return Err(TileError::KeyWidthMismatch {
+                        table: u.key_width,
+                        key: batch.base.len(),
+                    });
                 }
                 let mut key = [0u32; MAX_KEY_WORDS];
                 let kw = batch.base.len();
@@ -523,7 +567,11 @@ impl IndexTable {
     }
 
     /// Mutable twin of [`lookup_batch`](Self::lookup_batch) (counts without atomics).
-    pub(crate) fn lookup_batch_mut(&mut self, batch: &Batch<'_>, out: &mut [u32]) -> Result<u32, TileError> {
+    pub(crate) fn lookup_batch_mut(
+        &mut self,
+        batch: &Batch<'_>,
+        out: &mut [u32],
+    ) -> Result<u32, TileError> {
         let mut probes = 0;
         let misses = match &mut self.inner {
             Inner::Dense(d) => {
@@ -533,7 +581,10 @@ impl IndexTable {
             Inner::Unh(u) => {
                 if u.key_width != batch.base.len() {
                     if u.key_width != 0 {
-                        return Err(TileError::KeyWidthMismatch { table: u.key_width, key: batch.base.len() });
+                        return Err(TileError::KeyWidthMismatch {
+                            table: u.key_width,
+                            key: batch.base.len(),
+                        });
                     }
                     u.set_width(batch.base.len());
                 }
@@ -560,7 +611,9 @@ impl IndexTable {
             let limit = d.limit();
             if u64::from(d.len) + u64::from(new_keys) > u64::from(limit) {
                 self.refused += 1;
-                return Err(TileError::TableFull { capacity: u64::from(limit) });
+                return Err(TileError::TableFull {
+                    capacity: u64::from(limit),
+                });
             }
         }
         Ok(())
@@ -623,19 +676,25 @@ pub(crate) struct ClaimLog {
 // Exact dense table.
 //
 // Keys are split into a tiling number `t` (word 0) and a cell (the other words). A hash map with open addressing
-// and linear probing maps each cell to a record of `tilings` indices, one per tiling (u32::MAX = unseen). All
-// tilings of a cell share one map slot and one record, so the tiles of one input touch only as many records as it
-// has distinct cells (at most `dims + 1` with uniform offsets, at most 2^dims in general, 2 per 1-D group)
-// instead of one random slot per tiling. Keys used through the raw-key methods are cells of a one-tiling record.
+// and linear probing maps each cell to a slot that holds the cell and its record of `tilings` indices, one per
+// tiling (u32::MAX = unseen). All tilings of a cell share one slot, so the tiles of one input touch only as many
+// slots as it has distinct cells (at most `dims + 1` with uniform offsets, at most 2^dims in general, 2 per 1-D
+// group) instead of one random slot per tiling. Keys used through the raw-key methods are cells of a one-tiling
+// record.
 
 /// How keys split into tiling number and cell, fixed by the first use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Shape {
     Unset,
     /// Raw keys (`get` / `get_or_insert`): the whole key is the cell, one index per record.
-    Raw { width: usize },
+    Raw {
+        width: usize,
+    },
     /// Coder keys: word 0 is the tiling number in `0..tilings`, the rest is the cell.
-    Tiled { tilings: usize, cell: usize },
+    Tiled {
+        tilings: usize,
+        cell: usize,
+    },
 }
 
 impl Shape {
@@ -649,7 +708,7 @@ impl Shape {
     }
 }
 
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct Dense {
     capacity: Capacity,
     shape: Shape,
@@ -657,22 +716,17 @@ struct Dense {
     rec_len: usize,
     /// Words per cell.
     cell: usize,
-    /// Words per map slot: a power of two at least `cell + 1` (record id, then the cell).
+    /// Words per slot: the fill count (or `EMPTY` for a free slot), the cell, the record of `rec_len` indices,
+    /// rounded up to a power of two (up to 16 words) or to whole 64-byte lines.
     stride: usize,
     /// The map has `1 << bits` slots.
     bits: u32,
-    /// Map storage; slot 0 starts at word `off`, chosen so that slots are aligned to 64 bytes.
+    /// Slot storage; slot 0 starts at word `off`, chosen so that slots are aligned to 64 bytes.
     slots: Vec<u32>,
     off: usize,
     records: u32,
-    /// `records × rec_len` indices.
-    indices: Vec<u32>,
     /// `rec_len` times `EMPTY`: the row of an unknown cell.
     empty_row: Vec<u32>,
-    /// Per record, how many of its tilings have an index.
-    filled: Vec<u32>,
-    /// Bit set of the records whose every tiling has an index (a lookup that only meets those has no miss).
-    complete: Vec<u64>,
     len: u32,
 }
 
@@ -684,41 +738,13 @@ fn aligned_words(words: usize, fill: u32) -> (Vec<u32>, usize) {
     (v, (16 - misalign) % 16)
 }
 
-impl Clone for Dense {
-    fn clone(&self) -> Self {
-        if self.slots.is_empty() {
-            return Self {
-                slots: Vec::new(),
-                off: 0,
-                indices: Vec::new(),
-                empty_row: Vec::new(),
-                filled: Vec::new(),
-                complete: Vec::new(),
-                ..*self
-            };
-        }
-        let words = self.stride << self.bits;
-        let (mut slots, off) = aligned_words(words, EMPTY);
-        slots[off..off + words].copy_from_slice(&self.slots[self.off..self.off + words]);
-        Self {
-            slots,
-            off,
-            indices: self.indices.clone(),
-            empty_row: self.empty_row.clone(),
-            filled: self.filled.clone(),
-            complete: self.complete.clone(),
-            ..*self
-        }
-    }
-}
-
 /// Hash of a cell: [`key_hash`](crate::hash::key_hash) of the key with tiling number 0, i.e. cell word `i` is
 /// multiplied by `m_{i+1}`.
 #[inline]
 fn cell_hash(cell: &[u32]) -> u64 {
-    cell.iter()
-        .enumerate()
-        .fold(hash_words([]), |h, (i, &w)| h.wrapping_add(multiplier(i + 1).wrapping_mul(crate::hash::widen(w))))
+    cell.iter().enumerate().fold(hash_words([]), |h, (i, &w)| {
+        h.wrapping_add(multiplier(i + 1).wrapping_mul(crate::hash::widen(w)))
+    })
 }
 
 /// Marks "no record" in the per-call record lists.
@@ -736,10 +762,7 @@ impl Dense {
             slots: Vec::new(),
             off: 0,
             records: 0,
-            indices: Vec::new(),
             empty_row: Vec::new(),
-            filled: Vec::new(),
-            complete: Vec::new(),
             len: 0,
         }
     }
@@ -771,7 +794,10 @@ impl Dense {
     #[cold]
     fn adopt_shape(&mut self, shape: Shape) -> Result<(), TileError> {
         if self.shape != Shape::Unset {
-            return Err(TileError::KeyWidthMismatch { table: self.width(), key: shape.width() });
+            return Err(TileError::KeyWidthMismatch {
+                table: self.width(),
+                key: shape.width(),
+            });
         }
         debug_assert!(self.len == 0 && shape.width() <= MAX_KEY_WORDS);
         let (rec_len, cell) = match shape {
@@ -783,16 +809,27 @@ impl Dense {
         self.rec_len = rec_len;
         self.empty_row = vec![EMPTY; rec_len];
         self.cell = cell;
-        self.stride = (cell + 1).next_power_of_two();
+        let words = 1 + cell + rec_len;
+        self.stride = if words <= 16 {
+            words.next_power_of_two()
+        } else {
+            words.div_ceil(16) * 16
+        };
         self.bits = MIN_BITS;
         (self.slots, self.off) = aligned_words(self.stride << self.bits, EMPTY);
         Ok(())
     }
 
-    /// The map's slot words.
+    /// The slot words.
     #[inline(always)]
     fn region(&self) -> &[u32] {
         &self.slots[self.off..]
+    }
+
+    /// Word offset of the record (indices) within a slot.
+    #[inline(always)]
+    fn idx_off(&self) -> usize {
+        1 + self.cell
     }
 
     #[inline(always)]
@@ -806,7 +843,7 @@ impl Dense {
         (crate::hash::finalize(h) >> (64 - self.bits)) as usize
     }
 
-    /// `Ok(record)` if the cell is known, else `Err(free slot)`.
+    /// `Ok(slot)` if the cell is known, else `Err(free slot)`.
     #[inline]
     fn find_record(&self, h: u64, cell: &[u32], probes: &mut u64) -> Result<u32, usize> {
         if self.slots.is_empty() {
@@ -817,19 +854,18 @@ impl Dense {
         let mut pos = self.home(h);
         loop {
             let s = pos * self.stride;
-            let rec = slots[s];
-            if rec == EMPTY {
+            if slots[s] == EMPTY {
                 return Err(pos);
             }
             if &slots[s + 1..s + 1 + self.cell] == cell {
-                return Ok(rec);
+                return Ok(pos as u32);
             }
             *probes += 1;
             pos = (pos + 1) & mask;
         }
     }
 
-    /// Adds a record for an unknown cell, growing the map to keep its load at most 3/4.
+    /// Adds a record for an unknown cell, growing the map to keep its load at most 3/4; returns its slot.
     fn insert_record(&mut self, h: u64, cell: &[u32], probes: &mut u64) -> u32 {
         let needed = u64::from(self.records) + 1;
         if needed * 4 > (3u64 << self.bits) {
@@ -841,17 +877,11 @@ impl Dense {
             *probes += 1;
             pos = (pos + 1) & mask;
         }
-        let rec = self.records;
         let s = self.off + pos * self.stride;
-        self.slots[s] = rec;
+        self.slots[s] = 0;
         self.slots[s + 1..s + 1 + cell.len()].copy_from_slice(cell);
         self.records += 1;
-        self.indices.resize(self.indices.len() + self.rec_len, EMPTY);
-        self.filled.push(0);
-        if self.complete.len() * 64 < self.records as usize {
-            self.complete.push(0);
-        }
-        rec
+        pos as u32
     }
 
     fn grow(&mut self) {
@@ -871,51 +901,56 @@ impl Dense {
                 pos = (pos + 1) & mask;
             }
             let s = self.off + pos * self.stride;
-            self.slots[s..s + 1 + self.cell].copy_from_slice(&slot[..1 + self.cell]);
+            self.slots[s..s + self.stride].copy_from_slice(slot);
         }
     }
 
-    /// Gives tiling `t` of record `rec` the next index (it must be unseen, and capacity checked).
+    /// The index of tiling `t` in the record at `slot` (`EMPTY` if unseen).
+    #[inline(always)]
+    fn index_at(&self, slot: u32, t: usize) -> u32 {
+        self.region()[slot as usize * self.stride + self.idx_off() + t]
+    }
+
+    /// Gives tiling `t` of the record at `slot` the next index (it must be unseen, and capacity checked).
     #[inline]
-    fn assign(&mut self, rec: u32, t: usize) -> u32 {
+    fn assign(&mut self, slot: u32, t: usize) -> u32 {
         let idx = self.len;
-        let e = &mut self.indices[rec as usize * self.rec_len + t];
+        let s = self.off + slot as usize * self.stride;
+        let e = &mut self.slots[s + 1 + self.cell + t];
         debug_assert_eq!(*e, EMPTY);
         *e = idx;
+        self.slots[s] += 1;
         self.len += 1;
-        let f = &mut self.filled[rec as usize];
-        *f += 1;
-        if *f as usize == self.rec_len {
-            self.complete[rec as usize / 64] |= 1 << (rec % 64);
-        }
         idx
     }
 
-    /// Whether every tiling of record `rec` has an index.
+    /// Whether every tiling of the record at `slot` has an index.
     #[inline(always)]
-    fn is_complete(&self, rec: u32) -> bool {
-        rec != NO_RECORD && self.complete[rec as usize / 64] & (1 << (rec % 64)) != 0
+    fn is_complete(&self, slot: u32) -> bool {
+        slot != NO_RECORD && self.region()[slot as usize * self.stride] as usize == self.rec_len
     }
 
     fn get_raw(&self, key: &[u32], probes: &mut u64) -> Option<u32> {
         if self.shape != (Shape::Raw { width: key.len() }) {
             return None;
         }
-        let rec = self.find_record(cell_hash(key), key, probes).ok()?;
-        Some(self.indices[rec as usize]).filter(|&i| i != EMPTY)
+        let slot = self.find_record(cell_hash(key), key, probes).ok()?;
+        Some(self.index_at(slot, 0)).filter(|&i| i != EMPTY)
     }
 
     fn get_or_insert(&mut self, key: &[u32], probes: &mut u64) -> Result<u32, TileError> {
         self.use_shape(Shape::Raw { width: key.len() })?;
         let h = cell_hash(key);
-        if let Ok(rec) = self.find_record(h, key, probes) {
-            return Ok(self.indices[rec as usize]);
+        if let Ok(slot) = self.find_record(h, key, probes) {
+            return Ok(self.index_at(slot, 0));
         }
         if self.len >= self.limit() {
-            return Err(TileError::TableFull { capacity: u64::from(self.limit()) });
+            return Err(TileError::TableFull {
+                capacity: u64::from(self.limit()),
+            });
         }
-        let rec = self.insert_record(h, key, probes);
-        Ok(self.assign(rec, 0))
+        let slot = self.insert_record(h, key, probes);
+        Ok(self.assign(slot, 0))
     }
 
     /// Every key with its index (unordered).
@@ -925,13 +960,13 @@ impl Dense {
             return out;
         }
         let words = self.stride << self.bits;
+        let io = self.idx_off();
         for slot in self.region()[..words].chunks_exact(self.stride) {
             if slot[0] == EMPTY {
                 continue;
             }
             let cell = slot[1..1 + self.cell].iter().map(|&w| w as i32);
-            let rec = slot[0] as usize * self.rec_len;
-            for (t, &idx) in self.indices[rec..rec + self.rec_len].iter().enumerate() {
+            for (t, &idx) in slot[io..io + self.rec_len].iter().enumerate() {
                 if idx == EMPTY {
                     continue;
                 }
@@ -966,12 +1001,17 @@ impl Dense {
     /// coordinates moved up by one; the distinct masks are resolved to records (their home slots computed and
     /// loaded first, so that cache misses overlap), then every tiling's index is read from its record.
     #[inline(always)]
-    fn lookup_batch_k<const K: usize>(&self, batch: &FixedBatch<'_, K>, out: &mut [u32], probes: &mut u64) -> u32 {
+    fn lookup_batch_k<const K: usize>(
+        &self,
+        batch: &FixedBatch<'_, K>,
+        out: &mut [u32],
+        probes: &mut u64,
+    ) -> u32 {
         let stride = self.stride;
         let mask = self.mask();
         let shift = 64 - self.bits;
         let slots = self.region();
-        let rec_len = self.rec_len;
+        let io = self.idx_off();
         let mut misses = 0;
         let mut distinct = [0u8; CHUNK];
         let mut record = [NO_RECORD; CHUNK];
@@ -995,7 +1035,9 @@ impl Dense {
                 }
             } else if K <= 7 {
                 batch.masks(t0, &mut masks[..out.len()]);
-                let mut present = masks[..out.len()].iter().fold(0u64, |p, &m| p | (1u64 << (m & 63)));
+                let mut present = masks[..out.len()]
+                    .iter()
+                    .fold(0u64, |p, &m| p | (1u64 << (m & 63)));
                 while present != 0 {
                     distinct[nd] = present.trailing_zeros() as u8;
                     present &= present - 1;
@@ -1003,7 +1045,9 @@ impl Dense {
                 }
             } else {
                 batch.masks(t0, &mut masks[..out.len()]);
-                let mut present = masks[..out.len()].iter().fold(0u128, |p, &m| p | (1u128 << (m & 127)));
+                let mut present = masks[..out.len()]
+                    .iter()
+                    .fold(0u128, |p, &m| p | (1u128 << (m & 127)));
                 while present != 0 {
                     distinct[nd] = present.trailing_zeros() as u8;
                     present &= present - 1;
@@ -1028,8 +1072,14 @@ impl Dense {
                     let s = pos * stride + 1;
                     let stored: &[u32; K] = slots[s..s + K].try_into().expect("key width");
                     // K - 1 cell words; the K-th stored word is padding (or the next slot's record id) and ignored.
-                    if stored.iter().zip(&cell).take(K - 1).fold(0, |acc, (a, b)| acc | (a ^ b)) == 0 {
-                        break rec;
+                    if stored
+                        .iter()
+                        .zip(&cell)
+                        .take(K - 1)
+                        .fold(0, |acc, (a, b)| acc | (a ^ b))
+                        == 0
+                    {
+                        break pos as u32;
                     }
                     *probes += 1;
                     pos = (pos + 1) & mask;
@@ -1042,7 +1092,7 @@ impl Dense {
                 if rec == NO_RECORD {
                     &self.empty_row[t0..t0 + len]
                 } else {
-                    &self.indices[rec as usize * rec_len + t0..][..len]
+                    &slots[rec as usize * stride + io + t0..][..len]
                 }
             };
             if let Some(w) = batch.single {
@@ -1077,9 +1127,11 @@ impl Dense {
             } else if nd <= 2 {
                 // A blend of two rows.
                 let (m0, r0, r1) = (distinct[0], row(record[0]), row(record[nd - 1]));
-                if let (Ok(o), Ok(r0), Ok(r1)) =
-                    (<&mut [u32; CHUNK]>::try_from(&mut *out), <&[u32; CHUNK]>::try_from(r0), <&[u32; CHUNK]>::try_from(r1))
-                {
+                if let (Ok(o), Ok(r0), Ok(r1)) = (
+                    <&mut [u32; CHUNK]>::try_from(&mut *out),
+                    <&[u32; CHUNK]>::try_from(r0),
+                    <&[u32; CHUNK]>::try_from(r1),
+                ) {
                     // Fixed length: branch-free and vectorised.
                     for i in 0..CHUNK {
                         let pick0 = u32::from(masks[i] == m0).wrapping_neg();
@@ -1115,7 +1167,7 @@ impl Dense {
             batch.cell(bits, &mut cell);
             let rec = self.find_record(batch.cell_hash(bits), &cell[..self.cell], probes);
             *o = match rec {
-                Ok(r) => self.indices[r as usize * self.rec_len + t],
+                Ok(slot) => self.index_at(slot, t),
                 Err(_) => EMPTY,
             };
             misses += u32::from(*o == EMPTY);
@@ -1186,12 +1238,21 @@ impl Unh {
     }
 
     fn home(&self, key: &[u32]) -> u32 {
-        unh_hash_words(&self.random, key.iter().copied(), u64::from(self.config.memory_size), UNH_INCREMENT)
-            as u32
+        unh_hash_words(
+            &self.random,
+            key.iter().copied(),
+            u64::from(self.config.memory_size),
+            UNH_INCREMENT,
+        ) as u32
     }
 
     fn step(&self, key: &[u32]) -> u64 {
-        1 + 2 * unh_hash_words(&self.random, key.iter().copied(), STEP_MODULUS, UNH_INCREMENT)
+        1 + 2 * unh_hash_words(
+            &self.random,
+            key.iter().copied(),
+            STEP_MODULUS,
+            UNH_INCREMENT,
+        )
     }
 
     /// `Ok(slot)` if present; `Err(Some(free slot))` if absent with a place to go; `Err(None)` if absent and its
@@ -1239,7 +1300,10 @@ impl Unh {
     ) -> Result<u32, TileError> {
         if self.key_width != key.len() {
             if self.key_width != 0 {
-                return Err(TileError::KeyWidthMismatch { table: self.key_width, key: key.len() });
+                return Err(TileError::KeyWidthMismatch {
+                    table: self.key_width,
+                    key: key.len(),
+                });
             }
             self.set_width(key.len());
         }
@@ -1257,9 +1321,13 @@ impl Unh {
             }
             Err(None) => match self.config.on_collision {
                 OnCollision::Refuse if self.len < self.config.memory_size => {
-                    Err(TileError::HashCollision { index: self.home(key) })
+                    Err(TileError::HashCollision {
+                        index: self.home(key),
+                    })
                 }
-                _ => Err(TileError::TableFull { capacity: u64::from(self.config.memory_size) }),
+                _ => Err(TileError::TableFull {
+                    capacity: u64::from(self.config.memory_size),
+                }),
             },
         }
     }
@@ -1341,9 +1409,11 @@ impl TryFrom<SavedTable> for IndexTable {
             return Err(ConfigError::Corrupt("bad key width"));
         }
         if kw > 0 && s.keys.len() % kw != 0 {
-            return Err(ConfigError::Corrupt("key data is not a whole number of keys"));
+            return Err(ConfigError::Corrupt(
+                "key data is not a whole number of keys",
+            ));
         }
-        let n = if kw == 0 { 0 } else { s.keys.len() / kw };
+        let n = s.keys.len().checked_div(kw).unwrap_or(0);
         let mut table = Self::with_scheme(s.scheme)?;
         let mut probes = 0;
         match &mut table.inner {
@@ -1359,15 +1429,23 @@ impl TryFrom<SavedTable> for IndexTable {
                     let shape = if tilings == 0 {
                         Shape::Raw { width: kw }
                     } else {
-                        Shape::Tiled { tilings, cell: kw - 1 }
+                        Shape::Tiled {
+                            tilings,
+                            cell: kw - 1,
+                        }
                     };
-                    d.use_shape(shape).map_err(|_| ConfigError::Corrupt("bad key shape"))?;
+                    d.use_shape(shape)
+                        .map_err(|_| ConfigError::Corrupt("bad key shape"))?;
                 } else if tilings > 0 {
                     return Err(ConfigError::Corrupt("tilings without keys"));
                 }
                 for key in s.keys.chunks_exact(kw.max(1)) {
                     let words: Vec<u32> = key.iter().map(|&w| w as u32).collect();
-                    let (t, cell) = if tilings == 0 { (0, &words[..]) } else { (words[0] as usize, &words[1..]) };
+                    let (t, cell) = if tilings == 0 {
+                        (0, &words[..])
+                    } else {
+                        (words[0] as usize, &words[1..])
+                    };
                     if t >= d.rec_len {
                         return Err(ConfigError::Corrupt("tiling number out of range"));
                     }
@@ -1376,7 +1454,7 @@ impl TryFrom<SavedTable> for IndexTable {
                         Ok(r) => r,
                         Err(_) => d.insert_record(h, cell, &mut probes),
                     };
-                    if d.indices[rec as usize * d.rec_len + t] != EMPTY {
+                    if d.index_at(rec, t) != EMPTY {
                         return Err(ConfigError::Corrupt("duplicate key"));
                     }
                     d.assign(rec, t);
@@ -1443,7 +1521,10 @@ mod tests {
         for i in 0..3 {
             t.get_or_insert(&[i]).unwrap();
         }
-        assert_eq!(t.get_or_insert(&[9]), Err(TileError::TableFull { capacity: 3 }));
+        assert_eq!(
+            t.get_or_insert(&[9]),
+            Err(TileError::TableFull { capacity: 3 })
+        );
         assert_eq!(t.get_or_insert(&[2]), Ok(2));
         assert_eq!(t.stats().refused, 1);
         assert_eq!(t.stats().capacity, Some(3));
@@ -1451,7 +1532,11 @@ mod tests {
 
     #[test]
     fn unh_refuse_detects_every_collision() {
-        let cfg = UnhConfig { memory_size: 8, seed: 3, on_collision: OnCollision::Refuse };
+        let cfg = UnhConfig {
+            memory_size: 8,
+            seed: 3,
+            on_collision: OnCollision::Refuse,
+        };
         let mut t = IndexTable::unh(cfg).unwrap();
         let mut seen = std::collections::HashMap::new();
         for i in 0..50 {
@@ -1472,14 +1557,25 @@ mod tests {
 
     #[test]
     fn unh_probe_fills_a_power_of_two_table() {
-        let cfg = UnhConfig { memory_size: 16, seed: 0, on_collision: OnCollision::Probe };
+        let cfg = UnhConfig {
+            memory_size: 16,
+            seed: 0,
+            on_collision: OnCollision::Probe,
+        };
         let mut t = IndexTable::unh(cfg).unwrap();
         let mut slots: Vec<u32> = (0..16).map(|i| t.get_or_insert(&[i]).unwrap()).collect();
-        assert_eq!(t.get_or_insert(&[99]), Err(TileError::TableFull { capacity: 16 }));
+        assert_eq!(
+            t.get_or_insert(&[99]),
+            Err(TileError::TableFull { capacity: 16 })
+        );
         slots.sort_unstable();
         assert_eq!(slots, (0..16).collect::<Vec<_>>());
         // the multiple-of-2048 aliasing of the UNH hash is caught by the full key
-        let mut t = IndexTable::unh(UnhConfig { memory_size: 64, ..cfg }).unwrap();
+        let mut t = IndexTable::unh(UnhConfig {
+            memory_size: 64,
+            ..cfg
+        })
+        .unwrap();
         let a = t.get_or_insert(&[5, 0]).unwrap();
         let b = t.get_or_insert(&[5 + 2048, 0]).unwrap();
         assert_ne!(a, b);
@@ -1496,6 +1592,9 @@ mod tests {
         let back: IndexTable = serde_json::from_str(&json).unwrap();
         assert_eq!(back.entries(), t.entries());
         assert_eq!(back.stats(), t.stats());
-        assert!(serde_json::from_str::<IndexTable>(&json.replace("\"format\":1", "\"format\":2")).is_err());
+        assert!(
+            serde_json::from_str::<IndexTable>(&json.replace("\"format\":1", "\"format\":2"))
+                .is_err()
+        );
     }
 }

@@ -43,7 +43,10 @@ impl ActionWeights {
         if actions == 0 {
             return Err(ConfigError::ZeroSize);
         }
-        Ok(Self { actions, weights: vec![0.0; tiles as usize * actions as usize] })
+        Ok(Self {
+            actions,
+            weights: vec![0.0; tiles as usize * actions as usize],
+        })
     }
 
     /// Number of actions.
@@ -71,7 +74,8 @@ impl ActionWeights {
     #[must_use]
     pub fn tile(&self, index: u32) -> Option<&[f64]> {
         let a = self.actions as usize;
-        self.weights.get(index as usize * a..(index as usize + 1) * a)
+        self.weights
+            .get(index as usize * a..(index as usize + 1) * a)
     }
 
     /// All weights, tile-major.
@@ -131,7 +135,10 @@ impl ActionWeights {
     pub fn value(&self, active: &[u32], action: usize) -> f64 {
         assert!(action < self.actions as usize, "action out of range");
         let a = self.actions as usize;
-        active.iter().filter_map(|&i| self.weights.get(i as usize * a + action)).sum()
+        active
+            .iter()
+            .filter_map(|&i| self.weights.get(i as usize * a + action))
+            .sum()
     }
 
     /// Adds `delta` to `action`'s weight at every index of `active`, growing to cover the largest index

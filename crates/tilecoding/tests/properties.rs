@@ -4,18 +4,29 @@ use std::collections::HashMap;
 
 use proptest::prelude::*;
 use tilecoding::{
-    Capacity, Displacement, Group, IndexTable, Layout, OnCollision, TileCoder, TileError, UnhConfig, UNSEEN,
+    Capacity, Displacement, Group, IndexTable, Layout, OnCollision, TileCoder, TileError,
+    UnhConfig, UNSEEN,
 };
 
 fn cases(n: u32) -> ProptestConfig {
-    ProptestConfig { cases: n, ..ProptestConfig::default() }
+    ProptestConfig {
+        cases: n,
+        ..ProptestConfig::default()
+    }
 }
 
 /// A coder over 1–4 continuous inputs (widths powers of two, so that shifted inputs stay exact), 0–2 integers, a
 /// power-of-two number of tilings, optional wraps, and a displacement coprime to the tilings.
 fn coder_strategy() -> impl Strategy<Value = TileCoder> {
-    (1usize..=4, 0u32..=2, 0u32..=5, 0usize..3, any::<u8>(), 0usize..3).prop_map(
-        |(dims, ints, log_n, disp, wrap_bits, layout)| {
+    (
+        1usize..=4,
+        0u32..=2,
+        0u32..=5,
+        0usize..3,
+        any::<u8>(),
+        0usize..3,
+    )
+        .prop_map(|(dims, ints, log_n, disp, wrap_bits, layout)| {
             let widths: Vec<f64> = (0..dims).map(|i| [0.5, 1.0, 2.0, 0.25][i % 4]).collect();
             let n = 1u32 << log_n;
             let displacement = match disp {
@@ -31,26 +42,34 @@ fn coder_strategy() -> impl Strategy<Value = TileCoder> {
                     Group::new(&[0], &(0..ints).collect::<Vec<_>>()),
                 ]),
             };
-            let mut b = TileCoder::builder(&widths, n).displacement(displacement).ints(ints).layout(layout);
+            let mut b = TileCoder::builder(&widths, n)
+                .displacement(displacement)
+                .ints(ints)
+                .layout(layout);
             for i in 0..dims {
                 if wrap_bits & (1 << i) != 0 {
                     b = b.wrap(i, 3 + i as u32);
                 }
             }
             b.build().expect("valid configuration")
-        },
-    )
+        })
 }
 
 /// A point on a 1/1024 grid in [-40, 40), exactly representable, with integers in -3..3.
 fn point(dims: usize, ints: usize) -> impl Strategy<Value = (Vec<f64>, Vec<i32>)> {
     (
-        proptest::collection::vec((-40_960i32..40_960).prop_map(|k| f64::from(k) / 1024.0), dims),
+        proptest::collection::vec(
+            (-40_960i32..40_960).prop_map(|k| f64::from(k) / 1024.0),
+            dims,
+        ),
         proptest::collection::vec(-3i32..3, ints),
     )
 }
 
-fn coder_and_points(k: usize) -> impl Strategy<Value = (TileCoder, Vec<(Vec<f64>, Vec<i32>)>)> {
+/// Continuous values and integers of one input.
+type Point = (Vec<f64>, Vec<i32>);
+
+fn coder_and_points(k: usize) -> impl Strategy<Value = (TileCoder, Vec<Point>)> {
     coder_strategy().prop_flat_map(move |c| {
         let p = proptest::collection::vec(point(c.dims(), c.num_ints()), 1..=k);
         (Just(c), p)
@@ -259,11 +278,21 @@ fn read_only_lookup_inserts_nothing() {
     let coder = TileCoder::new(&[1.0, 1.0], 8).unwrap();
     let mut table = IndexTable::growable();
     let mut read = vec![0; 8];
-    assert_eq!(coder.lookup_into(&[0.5, 0.5], &[], &table, &mut read).unwrap(), 8);
+    assert_eq!(
+        coder
+            .lookup_into(&[0.5, 0.5], &[], &table, &mut read)
+            .unwrap(),
+        8
+    );
     assert!(read.iter().all(|&i| i == UNSEEN));
     let mut out = Vec::new();
     coder.encode(&[0.5, 0.5], &mut table, &mut out).unwrap();
-    assert_eq!(coder.lookup_into(&[0.7, 0.5], &[], &table, &mut read).unwrap(), 1);
+    assert_eq!(
+        coder
+            .lookup_into(&[0.7, 0.5], &[], &table, &mut read)
+            .unwrap(),
+        1
+    );
     assert_eq!(table.len(), 8);
     let mut opt = Vec::new();
     coder.lookup(&[0.7, 0.5], &[], &table, &mut opt).unwrap();
@@ -278,5 +307,8 @@ fn one_table_serves_one_key_shape() {
     let mut table = IndexTable::growable();
     let mut out = Vec::new();
     a.encode(&[0.5, 0.5], &mut table, &mut out).unwrap();
-    assert!(matches!(b.encode(&[0.5], &mut table, &mut out), Err(TileError::KeyWidthMismatch { .. })));
+    assert!(matches!(
+        b.encode(&[0.5], &mut table, &mut out),
+        Err(TileError::KeyWidthMismatch { .. })
+    ));
 }

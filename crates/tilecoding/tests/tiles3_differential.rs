@@ -6,7 +6,10 @@ use tilecoding::{Displacement, IndexTable, TileCoder};
 use tiles3_ref::IHT;
 
 /// Non-negative inputs on a 1/256 grid in [0, 50) (exact), integers in 0..4.
-fn calls(dims: usize, ints: usize) -> impl Strategy<Value = Vec<(Vec<f64>, Vec<i32>)>> {
+/// Continuous values and integers of one call.
+type Call = (Vec<f64>, Vec<i32>);
+
+fn calls(dims: usize, ints: usize) -> impl Strategy<Value = Vec<Call>> {
     proptest::collection::vec(
         (
             proptest::collection::vec((0u32..12_800).prop_map(|k| f64::from(k) / 256.0), dims),
@@ -16,9 +19,14 @@ fn calls(dims: usize, ints: usize) -> impl Strategy<Value = Vec<(Vec<f64>, Vec<i
     )
 }
 
-fn setup() -> impl Strategy<Value = (usize, usize, u32, Vec<(Vec<f64>, Vec<i32>)>)> {
+fn setup() -> impl Strategy<Value = (usize, usize, u32, Vec<Call>)> {
     (1usize..=4, 0usize..=2, 0u32..=5).prop_flat_map(|(dims, ints, log_n)| {
-        (Just(dims), Just(ints), Just(1u32 << log_n), calls(dims, ints))
+        (
+            Just(dims),
+            Just(ints),
+            Just(1u32 << log_n),
+            calls(dims, ints),
+        )
     })
 }
 
