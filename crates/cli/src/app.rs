@@ -64,6 +64,56 @@ pub struct LearnerArgs {
     pub offsets: Option<OffsetsArg>,
 }
 
+/// Where episodes run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendKind {
+    /// The embedded simulator (rcssserver 14.0.3 physics), thousands of episodes a second.
+    Sim,
+    /// A live rcssserver in synch mode with coach and fullstate on (see the README).
+    Rcss,
+}
+
+/// Options that choose the world the episodes run in.
+#[derive(Debug, Args, Clone)]
+pub struct BackendArgs {
+    /// sim: the embedded simulator; rcss: a live rcssserver (synch mode, coach on, fullstate on both sides).
+    #[arg(long, value_enum, default_value = "sim")]
+    pub backend: BackendKind,
+    /// rcssserver host (with --backend rcss).
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: String,
+    /// rcssserver player port (with --backend rcss).
+    #[arg(long, default_value_t = 6000)]
+    pub port: u16,
+    /// rcssserver trainer (coach) port [default: --port + 1].
+    #[arg(long)]
+    pub coach_port: Option<u16>,
+}
+
+impl BackendArgs {
+    /// Connects to the live server: the trainer, then the dribbler (team `Dribbler`, left)
+    /// and the adversary (team `Adversary`, right); reports every server parameter that
+    /// differs from the task's.
+    pub fn connect(&self, expected: &soccer_sim::ServerParams) -> Result<rcss_client::LiveWorld> {
+        let mut cfg = rcss_client::SessionConfig::new(&self.host, self.port);
+        if let Some(p) = self.coach_port {
+            cfg.trainer_port = p;
+        }
+        cfg.left_team = "Dribbler".into();
+        cfg.right_team = "Adversary".into();
+        let w = rcss_client::LiveWorld::connect(&cfg, expected).with_context(|| {
+            format!(
+                "cannot run on the rcssserver at {}:{} (trainer port {})",
+                self.host, self.port, cfg.trainer_port
+            )
+        })?;
+        for d in w.differences() {
+            eprintln!("dribble: warning: the server's parameters differ from the task's: {d}");
+        }
+        Ok(w)
+    }
+}
+
 /// `dribble train`.
 #[derive(Debug, Args)]
 pub struct TrainArgs {
@@ -91,6 +141,9 @@ pub struct TrainArgs {
     /// Overwrite an existing run in --out.
     #[arg(long)]
     pub force: bool,
+    /// The world to train in.
+    #[command(flatten)]
+    pub backend: BackendArgs,
     /// Learner options.
     #[command(flatten)]
     pub learner: LearnerArgs,
@@ -156,6 +209,9 @@ pub struct EvalArgs {
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
+    /// The world to test in (a live server runs the episodes one after another).
+    #[command(flatten)]
+    pub backend: BackendArgs,
 }
 
 /// `dribble reproduce`.
@@ -314,8 +370,8 @@ pub fn read_log(path: &Path) -> Result<Vec<EpisodeRow>> {
 
 /// Runs a trainer to `episodes`, checkpointing; returns all rows (the earlier ones from
 /// `rows`). `tick` is called after each episode.
-pub fn train_loop(
-    t: &mut Trainer,
+pub fn train_loop<W: soccer_sim::SoccerWorld>(
+    t: &mut Trainer<W>,
     mut rows: Vec<EpisodeRow>,
     out: Option<&Path>,
     tick: &dyn Fn(&EpisodeRow),
@@ -338,7 +394,7 @@ pub fn train_loop(
 
 fn train(a: &TrainArgs) -> Result<()> {
     let out = &a.out;
-    let (mut trainer, rows) = if a.resume {
+    if a.resume {
         let l = &a.learner;
         if a.config.is_some()
             || a.seed.is_some()
@@ -353,33 +409,20 @@ fn train(a: &TrainArgs) -> Result<()> {
             bail!("--resume continues with the checkpoint's configuration: only --episodes may be given with it");
         }
         let cp = out.join("checkpoint.bin");
-        let mut t = Trainer::resume(&cp).map_err(anyhow::Error::msg)?;
-        if let Some(e) = a.episodes {
-            if e < t.next_episode {
-                bail!(
-                    "--episodes {e} is less than the {} episodes already in the checkpoint",
-                    t.next_episode
-                );
+        match a.backend.backend {
+            BackendKind::Sim => {
+                let t = Trainer::resume(&cp).map_err(anyhow::Error::msg)?;
+                resume_and_run(a, t)
             }
-            t.config.episodes = e;
+            BackendKind::Rcss => {
+                let task = Trainer::checkpoint_config(&cp)
+                    .map_err(anyhow::Error::msg)?
+                    .task;
+                let world = a.backend.connect(&task.server)?;
+                let t = Trainer::resume_with(&cp, world).map_err(anyhow::Error::msg)?;
+                resume_and_run(a, t)
+            }
         }
-        let mut rows = read_log(&out.join("log.csv"))?;
-        if (rows.len() as u64) < t.next_episode {
-            bail!(
-                "{}: has {} episodes, the checkpoint needs {}",
-                out.join("log.csv").display(),
-                rows.len(),
-                t.next_episode
-            );
-        }
-        rows.truncate(t.next_episode as usize);
-        eprintln!(
-            "resuming {} at episode {} of {}",
-            out.display(),
-            t.next_episode,
-            t.config.episodes
-        );
-        (t, rows)
     } else {
         let mut c = match &a.config {
             Some(p) => load_config_file(p)?,
@@ -403,10 +446,61 @@ fn train(a: &TrainArgs) -> Result<()> {
                 out.display()
             );
         }
+        let sim = match a.backend.backend {
+            BackendKind::Sim => Some(Trainer::new(c.clone()).map_err(anyhow::Error::msg)?),
+            BackendKind::Rcss => None,
+        };
         std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
         crate::store::write_atomic(&out.join("config.toml"), toml::to_string(&c)?.as_bytes())?;
-        (Trainer::new(c).map_err(anyhow::Error::msg)?, Vec::new())
-    };
+        match sim {
+            Some(t) => run_training(out, t, Vec::new()),
+            None => {
+                let world = a.backend.connect(&c.task.server)?;
+                run_training(
+                    out,
+                    Trainer::with_world(c, world).map_err(anyhow::Error::msg)?,
+                    Vec::new(),
+                )
+            }
+        }
+    }
+}
+
+fn resume_and_run<W: soccer_sim::SoccerWorld>(a: &TrainArgs, mut t: Trainer<W>) -> Result<()> {
+    let out = &a.out;
+    if let Some(e) = a.episodes {
+        if e < t.next_episode {
+            bail!(
+                "--episodes {e} is less than the {} episodes already in the checkpoint",
+                t.next_episode
+            );
+        }
+        t.config.episodes = e;
+    }
+    let mut rows = read_log(&out.join("log.csv"))?;
+    if (rows.len() as u64) < t.next_episode {
+        bail!(
+            "{}: has {} episodes, the checkpoint needs {}",
+            out.join("log.csv").display(),
+            rows.len(),
+            t.next_episode
+        );
+    }
+    rows.truncate(t.next_episode as usize);
+    eprintln!(
+        "resuming {} at episode {} of {}",
+        out.display(),
+        t.next_episode,
+        t.config.episodes
+    );
+    run_training(out, t, rows)
+}
+
+fn run_training<W: soccer_sim::SoccerWorld>(
+    out: &Path,
+    mut trainer: Trainer<W>,
+    rows: Vec<EpisodeRow>,
+) -> Result<()> {
     let total = trainer.config.episodes;
     let resumed_from = trainer.next_episode;
     let pb = bar(total, &format!("train {}", trainer.config.variant.code()));
@@ -437,11 +531,12 @@ fn train(a: &TrainArgs) -> Result<()> {
     }
     let n = rows.len().max(1) as f64;
     let w = rows.iter().filter(|r| r.won()).count() as f64;
+    let secs = start.elapsed().as_secs_f64();
+    let this = rows.len() as u64 - resumed_from;
     println!(
-        "{} episodes ({} this session, {:.1} s); training win rate {:.2}%; {} tiles; wrote {}",
+        "{} episodes ({this} this session, {secs:.1} s, {:.0} episodes/s); training win rate {:.2}%; {} tiles; wrote {}",
         rows.len(),
-        rows.len() as u64 - resumed_from,
-        start.elapsed().as_secs_f64(),
+        this as f64 / secs.max(1e-9),
         100.0 * w / n,
         trainer.model.tiles(),
         out.display()
@@ -458,9 +553,16 @@ fn eval(a: &EvalArgs) -> Result<()> {
     }
     let pb = bar(configs.len() as u64, "eval");
     let start = Instant::now();
-    let r = pool(a.threads)?
-        .install(|| crate::learn::evaluate(&model, &task, &configs, &|n| pb.inc(n)))
-        .map_err(anyhow::Error::msg)?;
+    let r = match a.backend.backend {
+        BackendKind::Sim => pool(a.threads)?
+            .install(|| crate::learn::evaluate(&model, &task, &configs, &|n| pb.inc(n)))
+            .map_err(anyhow::Error::msg)?,
+        BackendKind::Rcss => {
+            let world = a.backend.connect(&task.server)?;
+            crate::learn::evaluate_on(world, &model, &task, &configs, &|n| pb.inc(n))
+                .map_err(anyhow::Error::msg)?
+        }
+    };
     pb.finish_and_clear();
     if a.json {
         let j = serde_json::json!({

@@ -23,6 +23,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use sarsa::{EpisodeEnd, SarsaAgent, SarsaConfig};
 use serde::{Deserialize, Serialize};
+use soccer_sim::{PlayerId, SoccerWorld, World};
 use std::collections::BTreeMap;
 use tilecoding::IndexTable;
 
@@ -352,19 +353,21 @@ impl EpisodeRow {
     }
 }
 
-/// Runs one episode from `start` with the model (learning unless the agent is frozen).
-pub fn run_episode(
-    env: &mut DribbleEnv,
+/// Runs one episode from `start` with the model (learning unless the agent is frozen), on
+/// the embedded simulator or a live server.
+pub fn run_episode<W: SoccerWorld>(
+    env: &mut DribbleEnv<W>,
     model: &mut Model,
     start: &StartConfig,
     rng: &mut Pcg64Mcg,
 ) -> Result<EpisodeSummary, String> {
-    let (obs, _) = env.reset_to(start);
+    let world_err = |e: soccer_sim::WorldError| format!("world: {e}");
+    let (obs, _) = env.try_reset_to(start).map_err(world_err)?;
     model.encode(&obs)?;
     let mut a = model.agent.start_episode(&model.active, rng);
     loop {
         let action = DribbleAction::from_index(a).ok_or("learner chose an action outside 0..5")?;
-        let st = env.step(action);
+        let st = env.try_step(action).map_err(world_err)?;
         if st.terminated {
             model
                 .agent
@@ -391,11 +394,11 @@ pub fn run_episode(
     }
 }
 
-/// A training run in progress.
-pub struct Trainer {
+/// A training run in progress, on the embedded simulator (the default) or a live server.
+pub struct Trainer<W = World<Pcg64Mcg>> {
     /// The configuration.
     pub config: TrainConfig,
-    env: DribbleEnv,
+    env: DribbleEnv<W>,
     placement: Placement,
     /// The learner and its tiles.
     pub model: Model,
@@ -412,10 +415,78 @@ struct Checkpoint {
 }
 
 impl Trainer {
-    /// A new run from episode 0.
+    /// A new run from episode 0 on the embedded simulator.
     pub fn new(config: TrainConfig) -> Result<Self, String> {
         config.validate()?;
         let env = DribbleEnv::new(config.task.clone(), config.seed).map_err(|e| e.to_string())?;
+        Self::on(config, env)
+    }
+
+    /// Restores a run on the embedded simulator from a checkpoint file.
+    pub fn resume(path: &std::path::Path) -> Result<Self, String> {
+        let (config, next, model) = read_checkpoint(path)?;
+        let mut t = Trainer::new(config)?;
+        t.restore(next, model, path)?;
+        Ok(t)
+    }
+
+    /// The training configuration stored in a checkpoint.
+    pub fn checkpoint_config(path: &std::path::Path) -> Result<TrainConfig, String> {
+        Ok(read_checkpoint(path)?.0)
+    }
+}
+
+fn read_checkpoint(path: &std::path::Path) -> Result<(TrainConfig, u64, SavedModel), String> {
+    let cp: Checkpoint =
+        crate::store::load(&crate::store::CHECKPOINT_MAGIC, path).map_err(|e| e.to_string())?;
+    let config: TrainConfig = toml::from_str(&cp.config_toml)
+        .map_err(|e| format!("{}: bad configuration: {e}", path.display()))?;
+    Ok((config, cp.next_episode, cp.model))
+}
+
+impl<W: SoccerWorld> Trainer<W> {
+    /// A new run from episode 0 on any world whose dribbler is `PlayerId(0)` and whose
+    /// adversary is `PlayerId(1)` (a live server: `rcss_client::LiveWorld`).
+    pub fn with_world(config: TrainConfig, world: W) -> Result<Self, String> {
+        config.validate()?;
+        let env = DribbleEnv::with_world(
+            config.task.clone(),
+            world,
+            PlayerId(0),
+            PlayerId(1),
+            config.seed,
+        )
+        .map_err(|e| e.to_string())?;
+        Self::on(config, env)
+    }
+
+    /// Restores a run from a checkpoint onto any world.
+    pub fn resume_with(path: &std::path::Path, world: W) -> Result<Self, String> {
+        let (config, next, model) = read_checkpoint(path)?;
+        let mut t = Trainer::with_world(config, world)?;
+        t.restore(next, model, path)?;
+        Ok(t)
+    }
+
+    fn restore(
+        &mut self,
+        next: u64,
+        model: SavedModel,
+        path: &std::path::Path,
+    ) -> Result<(), String> {
+        self.model = Model::from_saved(model).map_err(|e| format!("{}: {e}", path.display()))?;
+        self.next_episode = next;
+        let p = u64::from(self.config.task.stamina_restore_period.max(1));
+        if next % p != 0 {
+            return Err(format!(
+                "{}: checkpoint is not at a stamina restore point",
+                path.display()
+            ));
+        }
+        Ok(())
+    }
+
+    fn on(config: TrainConfig, env: DribbleEnv<W>) -> Result<Self, String> {
         let placement = Placement {
             dribbler_jitter: config.task.dribbler_jitter,
             min_distance_m: config.task.adversary_min_distance_m,
@@ -469,25 +540,6 @@ impl Trainer {
             model: self.model.to_saved(),
         };
         Ok(crate::store::to_bytes(&crate::store::CHECKPOINT_MAGIC, &cp))
-    }
-
-    /// Restores a run from a checkpoint file.
-    pub fn resume(path: &std::path::Path) -> Result<Self, String> {
-        let cp: Checkpoint =
-            crate::store::load(&crate::store::CHECKPOINT_MAGIC, path).map_err(|e| e.to_string())?;
-        let config: TrainConfig = toml::from_str(&cp.config_toml)
-            .map_err(|e| format!("{}: bad configuration: {e}", path.display()))?;
-        let mut t = Trainer::new(config)?;
-        t.model = Model::from_saved(cp.model).map_err(|e| format!("{}: {e}", path.display()))?;
-        t.next_episode = cp.next_episode;
-        let p = u64::from(t.config.task.stamina_restore_period.max(1));
-        if t.next_episode % p != 0 {
-            return Err(format!(
-                "{}: checkpoint is not at a stamina restore point",
-                path.display()
-            ));
-        }
-        Ok(t)
     }
 }
 
@@ -580,6 +632,35 @@ pub fn evaluate(
     Ok(total)
 }
 
+/// Greedy evaluation in one world, episode after episode (for a live server, which runs
+/// one episode at a time).
+pub fn evaluate_on<W: SoccerWorld>(
+    world: W,
+    model: &Model,
+    task: &DribbleConfig,
+    configs: &[StartConfig],
+    progress: &dyn Fn(u64),
+) -> Result<EvalResult, String> {
+    let mut env = DribbleEnv::with_world(task.clone(), world, PlayerId(0), PlayerId(1), 0)
+        .map_err(|e| e.to_string())?;
+    let mut m = model.clone();
+    m.agent.set_frozen(true);
+    let mut r = EvalResult::default();
+    for c in configs {
+        let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(c.noise_seed, stream::TIE_BREAK, 0));
+        let s = run_episode(&mut env, &mut m, c, &mut rng)?;
+        r.add(&s);
+        progress(1);
+    }
+    for o in Outcome::ALL {
+        r.outcomes.entry(o.code().to_string()).or_insert(0);
+    }
+    if r.episodes > 0 {
+        r.mean_cycles /= r.episodes as f64;
+    }
+    Ok(r)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -670,6 +751,24 @@ mod tests {
         let back = Model::load(&w).unwrap();
         let c = evaluate(&back, task, &configs, &|_| {}).unwrap();
         assert_eq!(a, c);
+        // One world, episode after episode (the live-server path), gives the same result.
+        let mut w = World::new(task.effective_server(), Pcg64Mcg::seed_from_u64(0)).unwrap();
+        w.add_player(
+            soccer_sim::Side::Left,
+            1,
+            soccer_sim::Vec2::new(-8.0, 0.0),
+            0.0,
+        )
+        .unwrap();
+        w.add_player(
+            soccer_sim::Side::Right,
+            1,
+            soccer_sim::Vec2::new(5.0, 5.0),
+            180.0,
+        )
+        .unwrap();
+        let d = evaluate_on(w, &t.model, task, &configs, &|_| {}).unwrap();
+        assert_eq!(a, d);
     }
 
     #[test]

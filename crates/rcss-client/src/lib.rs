@@ -37,6 +37,7 @@
 pub mod client;
 pub mod command;
 pub mod error;
+pub mod live;
 pub mod message;
 pub mod params;
 pub mod session;
@@ -56,4 +57,5 @@ pub use message::{parse, parse_str, OkReply, PlayMode, ServerErrorCode, ServerMe
 pub use params::{
     check_server_mode, compare_server_params, ParamList, Requirements, ServerParamsReport,
 };
+pub use live::LiveWorld;
 pub use session::{Cycle, Session, SessionConfig};
