@@ -418,7 +418,7 @@ fn train(a: &TrainArgs) -> Result<()> {
                 let task = Trainer::checkpoint_config(&cp)
                     .map_err(anyhow::Error::msg)?
                     .task;
-                let world = a.backend.connect(&task.server)?;
+                let world = a.backend.connect(&task.effective_server())?;
                 let t = Trainer::resume_with(&cp, world).map_err(anyhow::Error::msg)?;
                 resume_and_run(a, t)
             }
@@ -455,7 +455,7 @@ fn train(a: &TrainArgs) -> Result<()> {
         match sim {
             Some(t) => run_training(out, t, Vec::new()),
             None => {
-                let world = a.backend.connect(&c.task.server)?;
+                let world = a.backend.connect(&c.task.effective_server())?;
                 run_training(
                     out,
                     Trainer::with_world(c, world).map_err(anyhow::Error::msg)?,
@@ -558,7 +558,7 @@ fn eval(a: &EvalArgs) -> Result<()> {
             .install(|| crate::learn::evaluate(&model, &task, &configs, &|n| pb.inc(n)))
             .map_err(anyhow::Error::msg)?,
         BackendKind::Rcss => {
-            let world = a.backend.connect(&task.server)?;
+            let world = a.backend.connect(&task.effective_server())?;
             crate::learn::evaluate_on(world, &model, &task, &configs, &|n| pb.inc(n))
                 .map_err(anyhow::Error::msg)?
         }

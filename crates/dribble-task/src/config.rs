@@ -309,7 +309,8 @@ impl DribbleConfig {
     }
 
     /// The server parameters the world is built with (C27 applied).
-    pub(crate) fn effective_server(&self) -> ServerParams {
+    #[must_use]
+    pub fn effective_server(&self) -> ServerParams {
         let mut sp = self.server.clone();
         if !self.stamina_regeneration {
             sp.stamina_inc_max = 0.0;
