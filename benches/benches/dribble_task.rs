@@ -55,8 +55,15 @@ fn encode(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("dribble_task_features");
     g.throughput(Throughput::Elements(obs.len() as u64));
-    for (name, layout) in [("joint_5d", FeatureLayout::Joint5D), ("one_d", FeatureLayout::OneD)] {
-        let f = Features::new(&FeatureConfig { layout, ..Default::default() }).expect("features");
+    for (name, layout) in [
+        ("joint_5d", FeatureLayout::Joint5D),
+        ("one_d", FeatureLayout::OneD),
+    ] {
+        let f = Features::new(&FeatureConfig {
+            layout,
+            ..Default::default()
+        })
+        .expect("features");
         let mut table = IndexTable::growable();
         let mut out = vec![0u32; f.num_active()];
         g.bench_function(name, |b| {

@@ -53,9 +53,9 @@ pub use command::{
 pub use error::{
     ClientError, EncodeError, ModeProblem, ParamMapError, ParseError, ServerModeError,
 };
+pub use live::LiveWorld;
 pub use message::{parse, parse_str, OkReply, PlayMode, ServerErrorCode, ServerMessage, Side};
 pub use params::{
     check_server_mode, compare_server_params, ParamList, Requirements, ServerParamsReport,
 };
-pub use live::LiveWorld;
 pub use session::{Cycle, Session, SessionConfig};
