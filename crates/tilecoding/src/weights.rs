@@ -4,11 +4,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
 
-/// Linear weights for `actions` actions over tile indices, the actions' weights of one tile next to each other
-/// (tile `i`, action `a` at `i · actions + a`), so that the values of every action from the same active tiles
-/// cost one pass over memory.
+/// Linear weights for `actions` actions over tile indices, the actions' weights of one tile next to each other,
+/// so that the values of every action from the same active tiles cost one pass over memory.
 ///
-/// Indices at or beyond [`tiles`](Self::tiles), such as [`UNSEEN`](crate::UNSEEN), read as weight 0.
+/// Tile `i`, action `a` is at `i · actions + a` (no padding: padding blocks to whole cache lines was measured
+/// slower, as it spreads the weights over more pages). Indices at or beyond [`tiles`](Self::tiles), such as
+/// [`UNSEEN`](crate::UNSEEN), read as weight 0.
+///
+/// The saved form (serde) holds the number of actions and the weights tile by tile without padding.
 ///
 /// # Example
 /// ```
@@ -20,10 +23,31 @@ use crate::error::ConfigError;
 /// assert_eq!(q, [0.0, 0.5, 0.0]);
 /// # Ok::<(), tilecoding::ConfigError>(())
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(into = "SavedWeights", try_from = "SavedWeights")]
 pub struct ActionWeights {
     actions: u32,
-    weights: Vec<f64>,
+    /// Words per tile block.
+    stride: usize,
+    tiles: usize,
+    /// Storage; tile 0 starts at `off`, 64-byte aligned.
+    data: Vec<f64>,
+    off: usize,
+}
+
+/// A zeroed vector with room for `words` words from a 64-byte-aligned offset, and that offset.
+fn aligned(words: usize) -> (Vec<f64>, usize) {
+    let v = vec![0.0; words + 8];
+    let misalign = (v.as_ptr() as usize / 8) % 8;
+    (v, (8 - misalign) % 8)
+}
+
+impl PartialEq for ActionWeights {
+    fn eq(&self, other: &Self) -> bool {
+        self.actions == other.actions
+            && self.tiles == other.tiles
+            && (0..self.tiles as u32).all(|t| self.tile(t) == other.tile(t))
+    }
 }
 
 impl ActionWeights {
@@ -43,9 +67,15 @@ impl ActionWeights {
         if actions == 0 {
             return Err(ConfigError::ZeroSize);
         }
+        let a = actions as usize;
+        let stride = a;
+        let (data, off) = aligned(tiles as usize * stride);
         Ok(Self {
             actions,
-            weights: vec![0.0; tiles as usize * actions as usize],
+            stride,
+            tiles: tiles as usize,
+            data,
+            off,
         })
     }
 
@@ -58,30 +88,45 @@ impl ActionWeights {
     /// Number of tiles with stored weights.
     #[must_use]
     pub fn tiles(&self) -> usize {
-        self.weights.len() / self.actions as usize
+        self.tiles
     }
 
     /// Extends with zero weights up to `tiles` tiles (never shrinks), e.g. to
-    /// [`IndexTable::index_bound`](crate::IndexTable::index_bound).
+    /// [`IndexTable::index_bound`](crate::IndexTable::index_bound). Capacity grows geometrically.
     pub fn ensure_tiles(&mut self, tiles: u32) {
-        let len = tiles as usize * self.actions as usize;
-        if len > self.weights.len() {
-            self.weights.resize(len, 0.0);
+        let tiles = tiles as usize;
+        if tiles <= self.tiles {
+            return;
         }
+        if self.off + tiles * self.stride > self.data.len() {
+            let cap = tiles.max(2 * self.tiles);
+            let (mut data, off) = aligned(cap * self.stride);
+            let used = self.tiles * self.stride;
+            data[off..off + used].copy_from_slice(&self.data[self.off..self.off + used]);
+            self.data = data;
+            self.off = off;
+        }
+        self.tiles = tiles;
     }
 
     /// The weights of tile `index`, one per action (`None` if unknown).
     #[must_use]
     pub fn tile(&self, index: u32) -> Option<&[f64]> {
-        let a = self.actions as usize;
-        self.weights
-            .get(index as usize * a..(index as usize + 1) * a)
+        let i = index as usize;
+        (i < self.tiles).then(|| {
+            let s = self.off + i * self.stride;
+            &self.data[s..s + self.actions as usize]
+        })
     }
 
-    /// All weights, tile-major.
+    /// The weights of tile `index`, mutably (`None` if unknown).
     #[must_use]
-    pub fn as_slice(&self) -> &[f64] {
-        &self.weights
+    pub fn tile_mut(&mut self, index: u32) -> Option<&mut [f64]> {
+        let i = index as usize;
+        (i < self.tiles).then(|| {
+            let s = self.off + i * self.stride;
+            &mut self.data[s..s + self.actions as usize]
+        })
     }
 
     /// Writes into `out` (one entry per action; extra entries are left alone) the sum over `active` of each
@@ -89,21 +134,21 @@ impl ActionWeights {
     #[inline]
     pub fn values(&self, active: &[u32], out: &mut [f64]) {
         match self.actions {
-            1 => self.values_n::<1>(active, out),
-            2 => self.values_n::<2>(active, out),
-            3 => self.values_n::<3>(active, out),
-            4 => self.values_n::<4>(active, out),
-            5 => self.values_n::<5>(active, out),
-            6 => self.values_n::<6>(active, out),
-            7 => self.values_n::<7>(active, out),
-            8 => self.values_n::<8>(active, out),
+            1 => self.values_n::<1, 1>(active, out),
+            2 => self.values_n::<2, 2>(active, out),
+            3 => self.values_n::<3, 3>(active, out),
+            4 => self.values_n::<4, 4>(active, out),
+            5 => self.values_n::<5, 5>(active, out),
+            6 => self.values_n::<6, 6>(active, out),
+            7 => self.values_n::<7, 7>(active, out),
+            8 => self.values_n::<8, 8>(active, out),
             _ => {
                 let a = self.actions as usize;
                 let k = a.min(out.len());
                 let out = &mut out[..k];
                 out.iter_mut().for_each(|o| *o = 0.0);
                 for &i in active {
-                    if let Some(w) = self.weights.get(i as usize * a..(i as usize + 1) * a) {
+                    if let Some(w) = self.tile(i) {
                         out.iter_mut().zip(w).for_each(|(o, w)| *o += w);
                     }
                 }
@@ -111,12 +156,15 @@ impl ActionWeights {
         }
     }
 
+    /// `A` actions in blocks of `S` words.
     #[inline(always)]
-    fn values_n<const A: usize>(&self, active: &[u32], out: &mut [f64]) {
+    fn values_n<const A: usize, const S: usize>(&self, active: &[u32], out: &mut [f64]) {
+        debug_assert_eq!(S, self.stride);
+        let data = &self.data[self.off..self.off + self.tiles * S];
         let mut acc = [0.0; A];
         for &i in active {
-            let s = i as usize * A;
-            if let Some(w) = self.weights.get(s..s + A) {
+            let s = i as usize * S;
+            if let Some(w) = data.get(s..s + A) {
                 for (acc, w) in acc.iter_mut().zip(w) {
                     *acc += w;
                 }
@@ -134,10 +182,9 @@ impl ActionWeights {
     #[must_use]
     pub fn value(&self, active: &[u32], action: usize) -> f64 {
         assert!(action < self.actions as usize, "action out of range");
-        let a = self.actions as usize;
         active
             .iter()
-            .filter_map(|&i| self.weights.get(i as usize * a + action))
+            .filter_map(|&i| self.tile(i).map(|w| w[action]))
             .sum()
     }
 
@@ -148,15 +195,53 @@ impl ActionWeights {
     /// If `action >= actions()`.
     pub fn add(&mut self, active: &[u32], action: usize, delta: f64) {
         assert!(action < self.actions as usize, "action out of range");
-        let a = self.actions as usize;
         if let Some(&max) = active.iter().filter(|&&i| i != crate::UNSEEN).max() {
             self.ensure_tiles(max + 1);
         }
         for &i in active {
-            if let Some(w) = self.weights.get_mut(i as usize * a + action) {
-                *w += delta;
+            if let Some(w) = self.tile_mut(i) {
+                w[action] += delta;
             }
         }
+    }
+}
+
+/// Saved form of [`ActionWeights`]: the weights tile by tile, `actions` per tile, without padding.
+#[derive(Serialize, Deserialize)]
+struct SavedWeights {
+    actions: u32,
+    weights: Vec<f64>,
+}
+
+impl From<ActionWeights> for SavedWeights {
+    fn from(w: ActionWeights) -> Self {
+        let weights = (0..w.tiles as u32)
+            .flat_map(|t| w.tile(t).unwrap_or(&[]).to_vec())
+            .collect();
+        SavedWeights {
+            actions: w.actions,
+            weights,
+        }
+    }
+}
+
+impl TryFrom<SavedWeights> for ActionWeights {
+    type Error = ConfigError;
+
+    fn try_from(s: SavedWeights) -> Result<Self, ConfigError> {
+        let a = s.actions as usize;
+        if a == 0 || s.weights.len() % a != 0 || s.weights.len() / a > u32::MAX as usize {
+            return Err(ConfigError::Corrupt(
+                "weights are not a whole number of tiles",
+            ));
+        }
+        let mut w = Self::with_tiles(s.actions, (s.weights.len() / a) as u32)?;
+        for (t, chunk) in s.weights.chunks_exact(a).enumerate() {
+            w.tile_mut(t as u32)
+                .expect("allocated")
+                .copy_from_slice(chunk);
+        }
+        Ok(w)
     }
 }
 
@@ -179,5 +264,19 @@ mod tests {
             }
         }
         assert!(ActionWeights::new(0).is_err());
+    }
+
+    #[test]
+    fn growth_and_saved_form_keep_weights() {
+        let mut w = ActionWeights::new(5).unwrap();
+        for t in 0..1000u32 {
+            w.add(&[t], (t % 5) as usize, f64::from(t));
+        }
+        assert_eq!(w.tiles(), 1000);
+        assert_eq!(w.tile(999).unwrap()[4], 999.0);
+        let json = serde_json::to_string(&w).unwrap();
+        let back: ActionWeights = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, w);
+        assert!(serde_json::from_str::<ActionWeights>(r#"{"actions":5,"weights":[1.0]}"#).is_err());
     }
 }
