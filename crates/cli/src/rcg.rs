@@ -23,98 +23,7 @@ pub struct RcgError {
     pub message: String,
 }
 
-/// An s-expression: an atom or a list.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Sexp {
-    /// A bare word or number, or a quoted string (quotes removed).
-    Atom(String),
-    /// A parenthesised list.
-    List(Vec<Sexp>),
-}
-
-impl Sexp {
-    fn as_atom(&self) -> Option<&str> {
-        match self {
-            Sexp::Atom(a) => Some(a),
-            Sexp::List(_) => None,
-        }
-    }
-    fn as_list(&self) -> Option<&[Sexp]> {
-        match self {
-            Sexp::List(l) => Some(l),
-            Sexp::Atom(_) => None,
-        }
-    }
-}
-
-/// Parses one complete s-expression (and nothing after it).
-pub fn parse_sexp(text: &str) -> Result<Sexp, String> {
-    let bytes = text.as_bytes();
-    let mut pos = 0;
-    let e = parse_one(bytes, &mut pos)?;
-    skip_ws(bytes, &mut pos);
-    if pos != bytes.len() {
-        return Err(format!(
-            "unexpected text after the expression at byte {pos}"
-        ));
-    }
-    Ok(e)
-}
-
-fn skip_ws(b: &[u8], pos: &mut usize) {
-    while *pos < b.len() && b[*pos].is_ascii_whitespace() {
-        *pos += 1;
-    }
-}
-
-fn parse_one(b: &[u8], pos: &mut usize) -> Result<Sexp, String> {
-    skip_ws(b, pos);
-    match b.get(*pos) {
-        None => Err("unexpected end of line".into()),
-        Some(b'(') => {
-            *pos += 1;
-            let mut items = Vec::new();
-            loop {
-                skip_ws(b, pos);
-                match b.get(*pos) {
-                    None => return Err("unclosed parenthesis".into()),
-                    Some(b')') => {
-                        *pos += 1;
-                        return Ok(Sexp::List(items));
-                    }
-                    Some(_) => items.push(parse_one(b, pos)?),
-                }
-            }
-        }
-        Some(b')') => Err(format!("unexpected ')' at byte {}", *pos)),
-        Some(b'"') => {
-            *pos += 1;
-            let start = *pos;
-            while *pos < b.len() && b[*pos] != b'"' {
-                *pos += 1;
-            }
-            if *pos >= b.len() {
-                return Err("unclosed string".into());
-            }
-            let s = String::from_utf8_lossy(&b[start..*pos]).into_owned();
-            *pos += 1;
-            Ok(Sexp::Atom(s))
-        }
-        Some(_) => {
-            let start = *pos;
-            while *pos < b.len()
-                && !b[*pos].is_ascii_whitespace()
-                && b[*pos] != b'('
-                && b[*pos] != b')'
-            {
-                *pos += 1;
-            }
-            Ok(Sexp::Atom(
-                String::from_utf8_lossy(&b[start..*pos]).into_owned(),
-            ))
-        }
-    }
-}
+use rcss_client::sexp::{parse_one, Sexp};
 
 /// The ball in a `show`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -186,14 +95,14 @@ fn err(line: usize, message: impl Into<String>) -> RcgError {
     }
 }
 
-fn param_map(items: &[Sexp], line: usize) -> Result<BTreeMap<String, String>, RcgError> {
+fn param_map(items: &[Sexp<'_>], line: usize) -> Result<BTreeMap<String, String>, RcgError> {
     let mut m = BTreeMap::new();
     for it in items {
         let l = it
-            .as_list()
+            .list()
             .filter(|l| l.len() == 2)
             .ok_or_else(|| err(line, "a parameter must be (name value)"))?;
-        let (Some(k), Some(v)) = (l[0].as_atom(), l[1].as_atom()) else {
+        let (Some(k), Some(v)) = (l[0].atom(), l[1].text()) else {
             return Err(err(line, "a parameter must be (name value)"));
         };
         if m.insert(k.to_string(), v.to_string()).is_some() {
@@ -203,12 +112,12 @@ fn param_map(items: &[Sexp], line: usize) -> Result<BTreeMap<String, String>, Rc
     Ok(m)
 }
 
-fn atom<'a>(e: &'a Sexp, line: usize, what: &str) -> Result<&'a str, RcgError> {
-    e.as_atom()
+fn atom<'a>(e: &Sexp<'a>, line: usize, what: &str) -> Result<&'a str, RcgError> {
+    e.text()
         .ok_or_else(|| err(line, format!("{what}: expected a value, found a list")))
 }
 
-fn number(e: &Sexp, line: usize, what: &str) -> Result<f64, RcgError> {
+fn number(e: &Sexp<'_>, line: usize, what: &str) -> Result<f64, RcgError> {
     let a = atom(e, line, what)?;
     let v: f64 = a
         .parse()
@@ -219,17 +128,22 @@ fn number(e: &Sexp, line: usize, what: &str) -> Result<f64, RcgError> {
     Ok(v)
 }
 
-fn integer(e: &Sexp, line: usize, what: &str) -> Result<u64, RcgError> {
+fn integer(e: &Sexp<'_>, line: usize, what: &str) -> Result<u64, RcgError> {
     let a = atom(e, line, what)?;
     a.parse()
         .map_err(|_| err(line, format!("{what}: not a non-negative integer: {a:?}")))
 }
 
-fn tagged<'a>(e: &'a Sexp, tag: &str, len: usize, line: usize) -> Result<&'a [Sexp], RcgError> {
+fn tagged<'a, 's>(
+    e: &'a Sexp<'s>,
+    tag: &str,
+    len: usize,
+    line: usize,
+) -> Result<&'a [Sexp<'s>], RcgError> {
     let l = e
-        .as_list()
+        .list()
         .ok_or_else(|| err(line, format!("expected ({tag} …)")))?;
-    if l.first().and_then(Sexp::as_atom) != Some(tag) || l.len() != len {
+    if l.first().and_then(Sexp::atom) != Some(tag) || l.len() != len {
         return Err(err(
             line,
             format!("expected ({tag} …) with {} values", len - 1),
@@ -238,9 +152,9 @@ fn tagged<'a>(e: &'a Sexp, tag: &str, len: usize, line: usize) -> Result<&'a [Se
     Ok(&l[1..])
 }
 
-fn parse_player(e: &Sexp, line: usize) -> Result<ShowPlayer, RcgError> {
+fn parse_player(e: &Sexp<'_>, line: usize) -> Result<ShowPlayer, RcgError> {
     let l = e
-        .as_list()
+        .list()
         .ok_or_else(|| err(line, "a player must be a list"))?;
     if l.len() != 12 {
         return Err(err(
@@ -249,7 +163,7 @@ fn parse_player(e: &Sexp, line: usize) -> Result<ShowPlayer, RcgError> {
         ));
     }
     let id = l[0]
-        .as_list()
+        .list()
         .filter(|x| x.len() == 2)
         .ok_or_else(|| err(line, "player id must be (side unum)"))?;
     let side = match atom(&id[0], line, "side")? {
@@ -310,7 +224,7 @@ fn parse_player(e: &Sexp, line: usize) -> Result<ShowPlayer, RcgError> {
     })
 }
 
-fn parse_show(items: &[Sexp], line: usize) -> Result<Show, RcgError> {
+fn parse_show(items: &[Sexp<'_>], line: usize) -> Result<Show, RcgError> {
     if items.len() != 24 {
         return Err(err(
             line,
@@ -322,10 +236,10 @@ fn parse_show(items: &[Sexp], line: usize) -> Result<Show, RcgError> {
     }
     let time = integer(&items[0], line, "time")?;
     let b = items[1]
-        .as_list()
+        .list()
         .filter(|b| b.len() == 5)
         .ok_or_else(|| err(line, "the ball must be ((b) x y vx vy)"))?;
-    if b[0] != Sexp::List(vec![Sexp::Atom("b".into())]) {
+    if b[0] != Sexp::List(vec![Sexp::Atom("b")]) {
         return Err(err(line, "the ball must start with (b)"));
     }
     let mut ball = [0.0; 4];
@@ -376,9 +290,9 @@ pub fn read(text: &str) -> Result<GameLog, RcgError> {
         if raw.trim().is_empty() {
             continue;
         }
-        let e = parse_sexp(raw).map_err(|m| err(line, m))?;
+        let e = parse_one(raw).map_err(|m| err(line, m.to_string()))?;
         let l = e
-            .as_list()
+            .list()
             .filter(|l| !l.is_empty())
             .ok_or_else(|| err(line, "expected a (record …)"))?;
         let tag = atom(&l[0], line, "record name")?;
@@ -625,20 +539,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sexp_parses_nested_lists_and_strings() {
-        let e = parse_sexp(r#"(msg 44 1 "(result x)")"#).unwrap();
-        assert_eq!(
-            e,
-            Sexp::List(vec![
-                Sexp::Atom("msg".into()),
-                Sexp::Atom("44".into()),
-                Sexp::Atom("1".into()),
-                Sexp::Atom("(result x)".into())
-            ])
+    fn deep_nesting_and_garbage_are_errors_not_panics() {
+        let deep = format!(
+            "ULG5\n(server_param (a 1))\n{}{}\n",
+            "(".repeat(100_000),
+            ")".repeat(100_000)
         );
-        assert!(parse_sexp("(a (b)").is_err());
-        assert!(parse_sexp("(a) b").is_err());
-        assert!(parse_sexp(")").is_err());
+        assert!(read(&deep).is_err());
+        assert!(read("ULG5\n(server_param (a 1))\n(show 1 ((b) 0 0 0 0)\n").is_err());
+        assert!(read("ULG5\n(server_param (a 1)) trailing\n").is_err());
     }
 
     #[test]

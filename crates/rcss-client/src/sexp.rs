@@ -12,7 +12,7 @@ pub const MAX_DEPTH: usize = 32;
 
 /// One node of a parsed message. Borrows from the datagram's text.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) enum Sexp<'a> {
+pub enum Sexp<'a> {
     /// A bare token: `see_global`, `-52.5`, `play_on`.
     Atom(&'a str),
     /// A double-quoted string, without its quotes.
@@ -23,7 +23,7 @@ pub(crate) enum Sexp<'a> {
 
 impl<'a> Sexp<'a> {
     /// The text of an atom or a string.
-    pub(crate) fn text(&self) -> Option<&'a str> {
+    pub fn text(&self) -> Option<&'a str> {
         match self {
             Sexp::Atom(s) | Sexp::Str(s) => Some(s),
             Sexp::List(_) => None,
@@ -31,7 +31,7 @@ impl<'a> Sexp<'a> {
     }
 
     /// The text of a bare atom only.
-    pub(crate) fn atom(&self) -> Option<&'a str> {
+    pub fn atom(&self) -> Option<&'a str> {
         match self {
             Sexp::Atom(s) => Some(s),
             _ => None,
@@ -39,7 +39,7 @@ impl<'a> Sexp<'a> {
     }
 
     /// The items of a list.
-    pub(crate) fn list(&self) -> Option<&[Sexp<'a>]> {
+    pub fn list(&self) -> Option<&[Sexp<'a>]> {
         match self {
             Sexp::List(items) => Some(items),
             _ => None,
@@ -52,7 +52,7 @@ fn is_delim(b: u8) -> bool {
 }
 
 /// Parses exactly one list, allowing white space around it.
-pub(crate) fn parse_one(text: &str) -> Result<Sexp<'_>, ParseError> {
+pub fn parse_one(text: &str) -> Result<Sexp<'_>, ParseError> {
     let bytes = text.as_bytes();
     let mut pos = skip_ws(bytes, 0);
     if pos >= bytes.len() {
