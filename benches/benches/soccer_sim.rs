@@ -11,7 +11,7 @@ const BATCH: usize = 1000;
 
 fn script(seed: u64) -> Vec<[Command; 2]> {
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let mut cmd = |rng: &mut Pcg64Mcg| match rng.random_range(0..3) {
+    let cmd = |rng: &mut Pcg64Mcg| match rng.random_range(0..3) {
         0 => Command::Dash {
             power: rng.random_range(-100.0..100.0),
             dir: rng.random_range(-180.0..180.0),

@@ -42,6 +42,9 @@ pub fn paper(v: Variant) -> Paper {
     }
 }
 
+/// A trained run: variant, run index, its episodes and its model.
+type Trained = (Variant, u32, Vec<EpisodeRow>, crate::learn::Model);
+
 struct RunResult {
     variant: Variant,
     run: u32,
@@ -232,15 +235,14 @@ pub fn reproduce(a: &ReproduceArgs, base: TrainConfig, pool: rayon::ThreadPool) 
             pb.set_position(n);
         }
     };
-    let trained: Vec<Result<(Variant, u32, Vec<EpisodeRow>, crate::learn::Model)>> =
-        pool.install(|| {
-            jobs.par_iter()
-                .map(|(v, r, cfg)| {
-                    let (rows, m) = train_run(&run_dir(&a.out, *v, *r), cfg, &tick)?;
-                    Ok((*v, *r, rows, m))
-                })
-                .collect()
-        });
+    let trained: Vec<Result<Trained>> = pool.install(|| {
+        jobs.par_iter()
+            .map(|(v, r, cfg)| {
+                let (rows, m) = train_run(&run_dir(&a.out, *v, *r), cfg, &tick)?;
+                Ok((*v, *r, rows, m))
+            })
+            .collect()
+    });
     pb.finish_and_clear();
     let trained: Vec<_> = trained.into_iter().collect::<Result<_>>()?;
     let train_secs = start.elapsed().as_secs_f64();
