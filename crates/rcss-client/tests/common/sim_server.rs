@@ -1,0 +1,1169 @@
+//! A fake rcssserver 14 backed by the embedded simulator, for offline end-to-end tests of
+//! the live-server path (`Session`, `LiveWorld`).
+//!
+//! It binds two well-known UDP ports on 127.0.0.1 (ephemeral: a player port and a
+//! trainer port) and speaks the part of protocol 14 that a synch-mode trainer and two
+//! players use, as the real 14.0.3 server does in `connect_v14.jsonl` / `dribble_v14.jsonl`:
+//!
+//! * inits: a trainer `(init (version 14))` is answered from a fresh port by `(init ok)`,
+//!   `server_param`, `player_param` and every `player_type`; a player `(init TEAM (version
+//!   14))` by `(init l 1 before_kick_off)` (first team left, second right) and the same
+//!   parameters. Refused inits are answered from the well-known port.
+//! * `server_param` is the real transcript's line (when the transcript directory is there)
+//!   with every `ServerParams` field replaced by the value the fake server runs; player type
+//!   0 is generated from the same parameters, types 1–17 and `player_param` are the
+//!   transcript's.
+//! * synch-mode cycles: after `(eye on)` (or once a player is connected) each cycle sends
+//!   `sense_body` + `fullstate` to each player, `see_global` to the trainer, then `(think)`
+//!   to left, right, trainer; it steps when every client that got `(think)` sent `(done)`
+//!   (or after `step_timeout`, like the real server's ~1.25 s). Time stays 0 before
+//!   `play_on`; in `play_on` every step is one `World::step`.
+//! * trainer: `move` (ball / player), `recover`, `change_mode` (with the referee's `hear`),
+//!   `eye`, `ear`, `look`, `done`; players: `dash`, `turn`, `kick`, `turn_neck`, `done`,
+//!   `bye` (other known commands are accepted and ignored; see is never sent).
+//!
+//! Numbers are printed as the server prints them (C++ ostream defaults: `%g`, 6
+//! significant digits); see_global's body and neck are rounded integer degrees.
+//!
+//! Everything is bounded: the thread stops on [`SimServer::finish`] / drop, after
+//! `lifetime`, or after `idle_limit` without any datagram.
+#![allow(dead_code)]
+
+use std::net::{SocketAddr, UdpSocket};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use soccer_sim::{Command, CommandKind, PlayerId, ServerParams, Side, Vec2, World};
+
+/// `x` as C++'s `operator<<(double)` prints it: `%g` with 6 significant digits (trailing
+/// zeros dropped, exponent form below 1e-4 and from 1e6, `-0` for negative zero).
+pub fn fmt_g(x: f64) -> String {
+    if x.is_nan() {
+        return "nan".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf" } else { "-inf" }.into();
+    }
+    if x == 0.0 {
+        return if x.is_sign_negative() { "-0" } else { "0" }.into();
+    }
+    fn strip(s: &str) -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            s.to_owned()
+        }
+    }
+    let sci = format!("{x:.5e}");
+    let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    if !(-4..6).contains(&exp) {
+        format!(
+            "{}e{}{:02}",
+            strip(mant),
+            if exp < 0 { '-' } else { '+' },
+            exp.abs()
+        )
+    } else {
+        let decimals = usize::try_from(5 - exp).unwrap_or(0);
+        strip(&format!("{x:.decimals$}"))
+    }
+}
+
+/// Degrees rounded to an integer as see_global prints them (`rint`).
+fn fmt_int_deg(deg: f64) -> String {
+    let r = deg.round_ties_even();
+    format!("{}", r as i64)
+}
+
+fn normalize_deg(mut a: f64) -> f64 {
+    for _ in 0..8 {
+        if a > 180.0 {
+            a -= 360.0;
+        } else if a < -180.0 {
+            a += 360.0;
+        } else {
+            break;
+        }
+    }
+    a
+}
+
+/// The transcript directory (as the other tests find it).
+fn protocol_dir() -> PathBuf {
+    match std::env::var_os("RCSS_PROTOCOL_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/reference/rcss-protocol"),
+    }
+}
+
+/// The real server's parameter messages from `connect_v14.jsonl`, as sent to the trainer:
+/// server_param, player_param, player_type 0..17. `None` without the transcript.
+fn transcript_params() -> Option<(String, String, Vec<String>)> {
+    let text = std::fs::read_to_string(protocol_dir().join("connect_v14.jsonl")).ok()?;
+    let (mut sp, mut pp, mut types) = (None, None, Vec::new());
+    for line in text.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).ok()?;
+        if v["client"] != "trainer" || v["dir"] != "from_server" {
+            continue;
+        }
+        let msg = v["msg"].as_str()?.to_owned();
+        if msg.starts_with("(server_param ") && sp.is_none() {
+            sp = Some(msg);
+        } else if msg.starts_with("(player_param ") && pp.is_none() {
+            pp = Some(msg);
+        } else if msg.starts_with("(player_type ") {
+            types.push(msg);
+        }
+    }
+    Some((sp?, pp?, types))
+}
+
+/// The `(name value)` entries of a parameter message, verbatim.
+fn param_entries(msg: &str, head: &str) -> Vec<(String, String)> {
+    let inner = msg
+        .strip_prefix(&format!("({head} "))
+        .and_then(|s| s.strip_suffix(')'))
+        .unwrap_or("");
+    let mut out = Vec::new();
+    let mut depth = 0usize;
+    let mut start = 0usize;
+    for (i, c) in inner.char_indices() {
+        match c {
+            '(' => {
+                if depth == 0 {
+                    start = i + 1;
+                }
+                depth += 1;
+            }
+            ')' => {
+                depth = depth.saturating_sub(1);
+                if depth == 0 {
+                    let e = &inner[start..i];
+                    let (n, v) = e.split_once(' ').unwrap_or((e, ""));
+                    out.push((n.to_owned(), v.to_owned()));
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// `ServerParams` as `(name, printed value)` pairs (booleans as 0 / 1).
+fn server_param_values(p: &ServerParams) -> Vec<(String, String)> {
+    let v = serde_json::to_value(p).expect("ServerParams serialises");
+    let mut out = Vec::new();
+    if let serde_json::Value::Object(map) = v {
+        for (k, v) in map {
+            let text = match v {
+                serde_json::Value::Bool(b) => if b { "1" } else { "0" }.to_owned(),
+                serde_json::Value::Number(n) => fmt_g(n.as_f64().unwrap_or(f64::NAN)),
+                other => other.to_string(),
+            };
+            out.push((k, text));
+        }
+    }
+    out
+}
+
+/// The messages a client receives after its init reply.
+#[derive(Debug, Clone)]
+struct ParamMessages {
+    server_param: String,
+    player_param: String,
+    player_types: Vec<String>,
+}
+
+fn player_type0(p: &ServerParams) -> String {
+    let t = p.default_player_type();
+    let f = fmt_g;
+    format!(
+        "(player_type (id 0)(player_speed_max {})(stamina_inc_max {})(player_decay {})\
+         (inertia_moment {})(dash_power_rate {})(player_size {})(kickable_margin {})\
+         (kick_rand {})(extra_stamina {})(effort_max {})(effort_min {})(kick_power_rate {})\
+         (foul_detect_probability 0.5)(catchable_area_l_stretch 1))",
+        f(t.player_speed_max),
+        f(t.stamina_inc_max),
+        f(t.player_decay),
+        f(t.inertia_moment),
+        f(t.dash_power_rate),
+        f(t.player_size),
+        f(t.kickable_margin),
+        f(t.kick_rand),
+        f(t.extra_stamina),
+        f(t.effort_max),
+        f(t.effort_min),
+        f(t.kick_power_rate),
+    )
+}
+
+fn param_messages(p: &ServerParams, overrides: &[(String, String)]) -> ParamMessages {
+    let mine = server_param_values(p);
+    let mode = [
+        ("synch_mode", "1"),
+        ("coach", "1"),
+        ("fullstate_l", "1"),
+        ("fullstate_r", "1"),
+    ];
+    let lookup = |name: &str| -> Option<String> {
+        overrides
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.clone())
+            .or_else(|| mine.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()))
+    };
+    let transcript = transcript_params();
+    let mut entries: Vec<(String, String)> = match &transcript {
+        Some((sp, _, _)) => param_entries(sp, "server_param"),
+        None => mode
+            .iter()
+            .map(|(n, v)| ((*n).to_owned(), (*v).to_owned()))
+            .collect(),
+    };
+    for (n, v) in &mut entries {
+        if let Some(new) = lookup(n) {
+            *v = new;
+        }
+    }
+    // Every field the fake server runs is printed, in the server's sorted order.
+    for (n, v) in mine.iter().chain(overrides.iter()) {
+        if !entries.iter().any(|(e, _)| e == n) {
+            entries.push((n.clone(), lookup(n).unwrap_or_else(|| v.clone())));
+        }
+    }
+    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut server_param = String::from("(server_param ");
+    for (n, v) in &entries {
+        server_param.push_str(&format!("({n} {v})"));
+    }
+    server_param.push(')');
+    let (player_param, player_types) = match transcript {
+        Some((_, pp, types)) if types.len() > 1 => {
+            let mut all = vec![player_type0(p)];
+            all.extend(types.into_iter().skip(1));
+            (pp, all)
+        }
+        _ => (
+            "(player_param (player_types 1)(pt_max 1)(subs_max 3))".to_owned(),
+            vec![player_type0(p)],
+        ),
+    };
+    ParamMessages {
+        server_param,
+        player_param,
+        player_types,
+    }
+}
+
+/// What a fake server does once it reaches [`SimServerConfig::stop_at_cycle`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopMode {
+    /// Keeps its sockets and reads, but never answers again (a hung server).
+    Silent,
+    /// The thread ends and its sockets close (a crashed server).
+    Exit,
+}
+
+/// How a [`SimServer`] runs.
+#[derive(Debug, Clone)]
+pub struct SimServerConfig {
+    /// The physics it runs (and prints in `server_param`).
+    pub params: ServerParams,
+    /// Extra `server_param` entries, printed verbatim (e.g. `("fullstate_r", "0")`).
+    pub param_overrides: Vec<(String, String)>,
+    /// How long it waits for a missing `(done)` before stepping anyway (real: ~1.25 s).
+    pub step_timeout: Duration,
+    /// Hard limit of the server thread.
+    pub lifetime: Duration,
+    /// The thread stops after this long without any datagram.
+    pub idle_limit: Duration,
+    /// Stop answering when the clock reaches this cycle (before sending its messages).
+    pub stop_at_cycle: Option<u32>,
+    /// How it stops there.
+    pub stop_mode: StopMode,
+}
+
+impl SimServerConfig {
+    /// Runs `params`, with a 1.25 s step timeout, 60 s lifetime, 5 s idle limit.
+    pub fn new(params: ServerParams) -> SimServerConfig {
+        SimServerConfig {
+            params,
+            param_overrides: Vec::new(),
+            step_timeout: Duration::from_millis(1250),
+            lifetime: Duration::from_secs(60),
+            idle_limit: Duration::from_secs(5),
+            stop_at_cycle: None,
+            stop_mode: StopMode::Silent,
+        }
+    }
+}
+
+/// Why the server thread ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndReason {
+    /// [`SimServer::finish`] or drop.
+    Stopped,
+    /// `lifetime` passed.
+    Lifetime,
+    /// `idle_limit` passed without a datagram.
+    Idle,
+    /// [`StopMode::Exit`] at `stop_at_cycle`.
+    Exited,
+    /// A socket failed.
+    SocketError,
+}
+
+/// What the fake server saw.
+#[derive(Debug, Clone)]
+pub struct SimReport {
+    /// Play-on steps simulated (the server's clock at the end).
+    pub time: u32,
+    /// Cycles served (think phases, time 0 included).
+    pub cycles: u32,
+    /// Steps taken without every `(done)` (after `step_timeout`).
+    pub stalls: u32,
+    /// Main commands applied to the World (dash, turn, kick).
+    pub commands: u32,
+    /// Trainer commands answered with `ok`.
+    pub trainer_oks: u32,
+    /// Anything the clients sent that the fake server refused or did not understand.
+    pub protocol_errors: Vec<String>,
+    /// Why it ended.
+    pub end: EndReason,
+}
+
+/// A running fake server.
+pub struct SimServer {
+    /// The player port (send player inits here).
+    pub player_port: u16,
+    /// The trainer (coach) port.
+    pub trainer_port: u16,
+    stop: Arc<AtomicBool>,
+    handle: Option<JoinHandle<SimReport>>,
+}
+
+impl SimServer {
+    /// Binds the two ports and starts the server thread.
+    pub fn start(config: SimServerConfig) -> std::io::Result<SimServer> {
+        let bind = || -> std::io::Result<UdpSocket> {
+            let s = UdpSocket::bind("127.0.0.1:0")?;
+            s.set_nonblocking(true)?;
+            Ok(s)
+        };
+        let player_wk = bind()?;
+        let trainer_wk = bind()?;
+        let player_port = player_wk.local_addr()?.port();
+        let trainer_port = trainer_wk.local_addr()?.port();
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&stop);
+        let world = World::new(config.params.clone(), Pcg64Mcg::seed_from_u64(0))
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        let handle = std::thread::Builder::new()
+            .name("sim-server".into())
+            .spawn(move || {
+                let s = Server::new(config, world, player_wk, trainer_wk, flag);
+                s.run()
+            })?;
+        Ok(SimServer {
+            player_port,
+            trainer_port,
+            stop,
+            handle: Some(handle),
+        })
+    }
+
+    /// Stops the thread and returns its report.
+    pub fn finish(mut self) -> SimReport {
+        self.stop.store(true, Ordering::SeqCst);
+        self.handle
+            .take()
+            .expect("not finished twice")
+            .join()
+            .expect("the sim-server thread does not panic")
+    }
+}
+
+impl Drop for SimServer {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// A tiny s-expression of a client command.
+#[derive(Debug, Clone, PartialEq)]
+enum Node {
+    Atom(String),
+    List(Vec<Node>),
+}
+
+impl Node {
+    fn atom(&self) -> Option<&str> {
+        match self {
+            Node::Atom(a) => Some(a),
+            Node::List(_) => None,
+        }
+    }
+    fn list(&self) -> Option<&[Node]> {
+        match self {
+            Node::List(l) => Some(l),
+            Node::Atom(_) => None,
+        }
+    }
+}
+
+/// Parses the first list of `text` (like the server, which reads one command per
+/// datagram); `None` when there is none or it is unbalanced.
+fn parse_command(text: &str) -> Option<Node> {
+    let mut stack: Vec<Vec<Node>> = Vec::new();
+    let mut atom = String::new();
+    let mut quoted = false;
+    for c in text.chars() {
+        if quoted {
+            atom.push(c);
+            if c == '"' {
+                quoted = false;
+            }
+            continue;
+        }
+        match c {
+            '(' | ')' | ' ' | '\t' | '\n' | '\r' | '\0' => {
+                if !atom.is_empty() {
+                    stack
+                        .last_mut()?
+                        .push(Node::Atom(std::mem::take(&mut atom)));
+                }
+                if c == '(' {
+                    if stack.len() > 16 {
+                        return None;
+                    }
+                    stack.push(Vec::new());
+                } else if c == ')' {
+                    let done = stack.pop()?;
+                    match stack.last_mut() {
+                        Some(parent) => parent.push(Node::List(done)),
+                        None => return Some(Node::List(done)),
+                    }
+                }
+            }
+            '"' => {
+                atom.push(c);
+                quoted = true;
+            }
+            _ => {
+                if stack.is_empty() {
+                    return None;
+                }
+                atom.push(c);
+            }
+        }
+    }
+    None
+}
+
+fn number(n: Option<&Node>) -> Option<f64> {
+    n.and_then(Node::atom)
+        .and_then(|a| a.parse::<f64>().ok())
+        .filter(|v| v.is_finite())
+}
+
+fn version_of(items: &[Node]) -> Option<f64> {
+    items.iter().find_map(|n| match n.list() {
+        Some([Node::Atom(h), v]) if h == "version" => number(Some(v)),
+        _ => None,
+    })
+}
+
+struct Conn {
+    sock: UdpSocket,
+    addr: SocketAddr,
+}
+
+impl Conn {
+    fn send(&self, text: &str) -> bool {
+        let mut b = Vec::with_capacity(text.len() + 1);
+        b.extend_from_slice(text.as_bytes());
+        b.push(0);
+        self.sock.send_to(&b, self.addr).is_ok()
+    }
+}
+
+struct PlayerConn {
+    conn: Conn,
+    team: String,
+    side: Side,
+    id: PlayerId,
+    /// kick, dash, turn, catch, move, turn_neck, change_view, say (fullstate's order).
+    count: [u32; 8],
+    gone: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Source {
+    PlayerWk,
+    TrainerWk,
+    Trainer,
+    Player(usize),
+}
+
+struct Server {
+    cfg: SimServerConfig,
+    params: ParamMessages,
+    world: World<Pcg64Mcg>,
+    player_wk: UdpSocket,
+    trainer_wk: UdpSocket,
+    stop: Arc<AtomicBool>,
+    trainer: Option<Conn>,
+    eye: bool,
+    ear: bool,
+    players: Vec<PlayerConn>,
+    play_on: bool,
+    time: u32,
+    in_think: bool,
+    think_since: Instant,
+    /// left, right, trainer: got `(think)` and owe a `(done)`.
+    awaiting: [bool; 3],
+    silent: bool,
+    report: SimReport,
+}
+
+const MODE_NAMES: [&str; 2] = ["play_on", "before_kick_off"];
+
+impl Server {
+    fn new(
+        cfg: SimServerConfig,
+        world: World<Pcg64Mcg>,
+        player_wk: UdpSocket,
+        trainer_wk: UdpSocket,
+        stop: Arc<AtomicBool>,
+    ) -> Server {
+        let params = param_messages(&cfg.params, &cfg.param_overrides);
+        Server {
+            cfg,
+            params,
+            world,
+            player_wk,
+            trainer_wk,
+            stop,
+            trainer: None,
+            eye: false,
+            ear: false,
+            players: Vec::new(),
+            play_on: false,
+            time: 0,
+            in_think: false,
+            think_since: Instant::now(),
+            awaiting: [false; 3],
+            silent: false,
+            report: SimReport {
+                time: 0,
+                cycles: 0,
+                stalls: 0,
+                commands: 0,
+                trainer_oks: 0,
+                protocol_errors: Vec::new(),
+                end: EndReason::Stopped,
+            },
+        }
+    }
+
+    fn finish(mut self, end: EndReason) -> SimReport {
+        self.report.end = end;
+        self.report.time = self.time;
+        self.report
+    }
+
+    fn run(mut self) -> SimReport {
+        let start = Instant::now();
+        let mut last_datagram = Instant::now();
+        let mut buf = vec![0u8; 16_384];
+        loop {
+            if self.stop.load(Ordering::SeqCst) {
+                return self.finish(EndReason::Stopped);
+            }
+            if start.elapsed() > self.cfg.lifetime {
+                return self.finish(EndReason::Lifetime);
+            }
+            if last_datagram.elapsed() > self.cfg.idle_limit {
+                return self.finish(EndReason::Idle);
+            }
+            let mut progress = false;
+            // 1. Start a cycle when someone takes part.
+            let has_players = self.players.iter().any(|p| !p.gone);
+            if !self.in_think && !self.silent && (self.eye || has_players) {
+                if self.cfg.stop_at_cycle.is_some_and(|c| self.time >= c) {
+                    if self.cfg.stop_mode == StopMode::Exit {
+                        return self.finish(EndReason::Exited);
+                    }
+                    self.silent = true;
+                } else {
+                    self.send_cycle();
+                    progress = true;
+                }
+            }
+            // 2. Everything that arrived.
+            let mut got: Vec<(Source, SocketAddr, String)> = Vec::new();
+            {
+                let mut sockets: Vec<(Source, &UdpSocket)> = vec![
+                    (Source::PlayerWk, &self.player_wk),
+                    (Source::TrainerWk, &self.trainer_wk),
+                ];
+                if let Some(t) = &self.trainer {
+                    sockets.push((Source::Trainer, &t.sock));
+                }
+                for (k, p) in self.players.iter().enumerate() {
+                    sockets.push((Source::Player(k), &p.conn.sock));
+                }
+                for (src, sock) in sockets {
+                    for _ in 0..256 {
+                        match sock.recv_from(&mut buf) {
+                            Ok((n, from)) => {
+                                let text = String::from_utf8_lossy(&buf[..n]).into_owned();
+                                got.push((src, from, text));
+                            }
+                            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
+                            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => break,
+                            Err(_) => return self.finish(EndReason::SocketError),
+                        }
+                    }
+                }
+            }
+            if !got.is_empty() {
+                progress = true;
+                last_datagram = Instant::now();
+            }
+            for (src, from, text) in got {
+                if self.silent {
+                    continue;
+                }
+                match src {
+                    Source::PlayerWk => self.player_init(from, &text),
+                    Source::TrainerWk => self.trainer_init(from, &text),
+                    Source::Trainer => self.trainer_command(&text),
+                    Source::Player(k) => {
+                        if self.players[k].conn.addr == from {
+                            self.player_command(k, &text);
+                        }
+                    }
+                }
+            }
+            // 3. Step when every (done) is in, or after the step timeout.
+            if self.in_think && !self.silent {
+                let all = !self.awaiting.iter().any(|&a| a);
+                if all || self.think_since.elapsed() > self.cfg.step_timeout {
+                    if !all {
+                        self.report.stalls += 1;
+                    }
+                    self.step();
+                    progress = true;
+                }
+            }
+            if !progress {
+                std::thread::sleep(Duration::from_micros(50));
+            }
+        }
+    }
+
+    fn step(&mut self) {
+        self.in_think = false;
+        self.awaiting = [false; 3];
+        if self.play_on {
+            self.world.step();
+            self.time += 1;
+        }
+    }
+
+    fn mode_name(&self) -> &'static str {
+        if self.play_on {
+            "play_on"
+        } else {
+            "before_kick_off"
+        }
+    }
+
+    fn send_params(&self, conn: &Conn) {
+        conn.send(&self.params.server_param);
+        conn.send(&self.params.player_param);
+        for t in &self.params.player_types {
+            conn.send(t);
+        }
+    }
+
+    fn refuse_on(&mut self, wk_trainer: bool, to: SocketAddr, code: &str, what: &str) {
+        let sock = if wk_trainer {
+            &self.trainer_wk
+        } else {
+            &self.player_wk
+        };
+        let _ = sock.send_to(format!("(error {code})\0").as_bytes(), to);
+        self.report
+            .protocol_errors
+            .push(format!("{what}: (error {code})"));
+    }
+
+    fn new_conn(&mut self, to: SocketAddr) -> Option<Conn> {
+        let sock = UdpSocket::bind("127.0.0.1:0").ok()?;
+        sock.set_nonblocking(true).ok()?;
+        Some(Conn { sock, addr: to })
+    }
+
+    fn trainer_init(&mut self, from: SocketAddr, text: &str) {
+        let Some(Node::List(items)) = parse_command(text) else {
+            return self.refuse_on(true, from, "illegal_command_form", text);
+        };
+        if items.first().and_then(Node::atom) != Some("init") {
+            return self.refuse_on(true, from, "unknown_command", text);
+        }
+        match version_of(&items) {
+            Some(v) if (14.0..15.0).contains(&v) => {}
+            _ => return self.refuse_on(true, from, "illegal_client_version", text),
+        }
+        if self.trainer.is_some() {
+            return self.refuse_on(true, from, "no_more_trainer", text);
+        }
+        let Some(conn) = self.new_conn(from) else {
+            return self.refuse_on(true, from, "cannot_bind", text);
+        };
+        conn.send("(init ok)");
+        self.send_params(&conn);
+        self.trainer = Some(conn);
+    }
+
+    fn player_init(&mut self, from: SocketAddr, text: &str) {
+        let Some(Node::List(items)) = parse_command(text) else {
+            return self.refuse_on(false, from, "illegal_command_form", text);
+        };
+        if items.first().and_then(Node::atom) != Some("init") {
+            return self.refuse_on(false, from, "unknown_command", text);
+        }
+        let Some(team) = items.get(1).and_then(Node::atom).map(str::to_owned) else {
+            return self.refuse_on(false, from, "illegal_command_form", text);
+        };
+        match version_of(&items) {
+            Some(v) if (14.0..15.0).contains(&v) => {}
+            _ => {
+                return self.refuse_on(
+                    false,
+                    from,
+                    "no_more_player_or_goalie_or_illegal_client_version",
+                    text,
+                )
+            }
+        }
+        if self.players.len() >= 2 || self.players.iter().any(|p| p.team == team) {
+            return self.refuse_on(false, from, "no_more_team_or_player_or_goalie", text);
+        }
+        let (side, x) = if self.players.is_empty() {
+            (Side::Left, -3.0)
+        } else {
+            (Side::Right, 3.0)
+        };
+        let Ok(id) = self.world.add_player(side, 1, Vec2::new(x, -37.0), 0.0) else {
+            return self.refuse_on(false, from, "no_more_team_or_player_or_goalie", text);
+        };
+        let Some(conn) = self.new_conn(from) else {
+            return self.refuse_on(false, from, "cannot_bind", text);
+        };
+        conn.send(&format!("(init {} 1 {})", side.letter(), self.mode_name()));
+        self.send_params(&conn);
+        self.players.push(PlayerConn {
+            conn,
+            team,
+            side,
+            id,
+            count: [0; 8],
+            gone: false,
+        });
+    }
+
+    fn trainer_reply(&mut self, text: &str) {
+        if let Some(t) = &self.trainer {
+            t.send(text);
+        }
+    }
+
+    fn trainer_error(&mut self, code: &str, what: &str) {
+        self.trainer_reply(&format!("(error {code})"));
+        self.report
+            .protocol_errors
+            .push(format!("trainer `{what}`: (error {code})"));
+    }
+
+    fn trainer_ok(&mut self, text: &str) {
+        self.report.trainer_oks += 1;
+        self.trainer_reply(text);
+    }
+
+    fn trainer_command(&mut self, text: &str) {
+        let Some(Node::List(items)) = parse_command(text) else {
+            return self.trainer_error("illegal_command_form", text);
+        };
+        let head = items.first().and_then(Node::atom).unwrap_or("");
+        match head {
+            "done" => self.awaiting[2] = false,
+            "eye" | "ear" => {
+                let on = match items.get(1).and_then(Node::atom) {
+                    Some("on") => true,
+                    Some("off") => false,
+                    _ => return self.trainer_error("illegal_command_form", text),
+                };
+                if head == "eye" {
+                    self.eye = on;
+                } else {
+                    self.ear = on;
+                }
+                self.trainer_ok(&format!("(ok {head} {})", if on { "on" } else { "off" }));
+            }
+            "recover" => {
+                self.world.recover();
+                self.trainer_ok("(ok recover)\n");
+            }
+            "change_mode" => {
+                let Some(mode) = items.get(1).and_then(Node::atom) else {
+                    return self.trainer_error("illegal_command_form", text);
+                };
+                if !MODE_NAMES.contains(&mode) {
+                    return self.trainer_error("illegal_mode", text);
+                }
+                self.play_on = mode == "play_on";
+                let mode = mode.to_owned();
+                for p in self.players.iter().filter(|p| !p.gone) {
+                    p.conn.send(&format!("(hear {} referee {mode})", self.time));
+                }
+                if self.ear {
+                    self.trainer_reply(&format!("(hear referee {} {mode})", self.time));
+                }
+                self.trainer_ok("(ok change_mode)");
+            }
+            "look" => {
+                let sg = self.see_global_body();
+                self.trainer_ok(&format!("(ok look {} {sg})", self.time));
+            }
+            "move" => self.trainer_move(&items, text),
+            _ => self.trainer_error("unknown_command", text),
+        }
+    }
+
+    fn trainer_move(&mut self, items: &[Node], text: &str) {
+        let Some(target) = items.get(1).and_then(Node::list) else {
+            return self.trainer_error("illegal_object_form", text);
+        };
+        let nums: Option<Vec<f64>> = items[2..].iter().map(|n| number(Some(n))).collect();
+        let Some(nums) = nums else {
+            return self.trainer_error("illegal_command_form", text);
+        };
+        if ![2, 3, 5].contains(&nums.len()) {
+            return self.trainer_error("illegal_object_form", text);
+        }
+        let pos = Vec2::new(nums[0], nums[1]);
+        let body = nums.get(2).copied();
+        let vel = (nums.len() == 5).then(|| Vec2::new(nums[3], nums[4]));
+        let ok = match target {
+            [Node::Atom(b)] if b == "ball" => {
+                self.world.move_ball(pos, vel.unwrap_or(Vec2::ZERO)).is_ok()
+            }
+            [Node::Atom(p), Node::Atom(team), Node::Atom(unum)] if p == "player" => {
+                let found = self
+                    .players
+                    .iter()
+                    .find(|c| &c.team == team && unum == "1")
+                    .map(|c| c.id);
+                match found {
+                    Some(id) => self.world.move_player(id, pos, body, vel).is_ok(),
+                    // The real server answers (ok move) for a player that is not there.
+                    None => true,
+                }
+            }
+            _ => return self.trainer_error("illegal_object_form", text),
+        };
+        if ok {
+            self.trainer_ok("(ok move)");
+        } else {
+            self.trainer_error("illegal_command_form", text);
+        }
+    }
+
+    fn player_error(&mut self, k: usize, text: &str) {
+        self.players[k].conn.send("(error illegal_command_form)");
+        self.report.protocol_errors.push(format!(
+            "player {} `{}`: (error illegal_command_form)",
+            self.players[k].team,
+            text.trim_end_matches('\0')
+        ));
+    }
+
+    fn player_command(&mut self, k: usize, text: &str) {
+        if self.players[k].gone {
+            return;
+        }
+        let Some(Node::List(items)) = parse_command(text) else {
+            return self.player_error(k, text);
+        };
+        let head = items.first().and_then(Node::atom).unwrap_or("").to_owned();
+        let arg = |i: usize| number(items.get(i));
+        let id = self.players[k].id;
+        let main = match head.as_str() {
+            "done" => {
+                self.awaiting[k] = false;
+                return;
+            }
+            "bye" => {
+                self.players[k].gone = true;
+                self.awaiting[k] = false;
+                return;
+            }
+            "dash" => match (arg(1), items.len()) {
+                (Some(power), 2) => Some((1, Command::Dash { power, dir: 0.0 })),
+                (Some(power), 3) => match arg(2) {
+                    Some(dir) => Some((1, Command::Dash { power, dir })),
+                    None => return self.player_error(k, text),
+                },
+                _ => return self.player_error(k, text),
+            },
+            "turn" => match (arg(1), items.len()) {
+                (Some(moment), 2) => Some((2, Command::Turn { moment })),
+                _ => return self.player_error(k, text),
+            },
+            "kick" => match (arg(1), arg(2), items.len()) {
+                (Some(power), Some(dir), 3) => Some((0, Command::Kick { power, dir })),
+                _ => return self.player_error(k, text),
+            },
+            "turn_neck" => match (arg(1), items.len()) {
+                (Some(m), 2) => {
+                    if self.play_on && self.world.turn_neck(id, m).is_ok() {
+                        self.players[k].count[5] += 1;
+                    }
+                    return;
+                }
+                _ => return self.player_error(k, text),
+            },
+            // Known commands without an effect here.
+            "say" | "catch" | "move" | "change_view" | "sense_body" | "attentionto" | "pointto"
+            | "tackle" | "score" | "compression" | "synch_see" => return,
+            _ => return self.player_error(k, text),
+        };
+        // Before play_on the fake server ignores main commands (nothing moves at time 0).
+        if let Some((counter, cmd)) = main.filter(|_| self.play_on) {
+            let applied = match cmd {
+                // A kick of an unreachable ball is the cycle's command but not counted.
+                Command::Kick { power, dir } => self.world.kick(id, power, dir).ok(),
+                c => self.world.command(id, c).ok().map(|()| true),
+            };
+            if let Some(counted) = applied {
+                self.report.commands += 1;
+                if counted {
+                    self.players[k].count[counter] += 1;
+                }
+            }
+        }
+    }
+
+    fn ball_text(&self) -> String {
+        let b = self.world.ball();
+        format!(
+            "((b) {} {} {} {})",
+            fmt_g(b.pos().x),
+            fmt_g(b.pos().y),
+            fmt_g(b.vel().x),
+            fmt_g(b.vel().y)
+        )
+    }
+
+    fn kicked(&self, id: PlayerId) -> bool {
+        self.world
+            .player(id)
+            .is_some_and(|p| p.last_command() == Some(CommandKind::Kick))
+    }
+
+    /// see_global's content after the time.
+    fn see_global_body(&self) -> String {
+        let mut s = format!("((g r) 52.5 0) ((g l) -52.5 0) {}", self.ball_text());
+        for pc in self.players.iter().filter(|p| !p.gone) {
+            let Some(p) = self.world.player(pc.id) else {
+                continue;
+            };
+            s.push_str(&format!(
+                " ((p \"{}\" 1) {} {} {} {} {} {}{})",
+                pc.team,
+                fmt_g(p.pos().x),
+                fmt_g(p.pos().y),
+                fmt_g(p.vel().x),
+                fmt_g(p.vel().y),
+                fmt_int_deg(p.body_deg()),
+                fmt_int_deg(p.neck_deg()),
+                if self.kicked(pc.id) { " k" } else { "" }
+            ));
+        }
+        s
+    }
+
+    fn sense_body(&self, pc: &PlayerConn) -> String {
+        let Some(p) = self.world.player(pc.id) else {
+            return String::new();
+        };
+        let v = p.vel();
+        let speed = (v.r() * 100.0).round() / 100.0;
+        let dir = normalize_deg(v.th().to_degrees() - p.body_deg() - p.neck_deg()).trunc();
+        let collision = match (p.collided_with_ball(), p.collided_with_player()) {
+            (false, false) => "none".to_owned(),
+            (true, false) => "(ball)".to_owned(),
+            (false, true) => "(player)".to_owned(),
+            (true, true) => "(ball) (player)".to_owned(),
+        };
+        let c = pc.count;
+        format!(
+            "(sense_body {} (view_mode high normal) (stamina {} {} {}) (speed {} {}) \
+             (head_angle {}) (kick {}) (dash {}) (turn {}) (say {}) (turn_neck {}) (catch {}) \
+             (move {}) (change_view {}) (arm (movable 0) (expires 0) (target 0 0) (count 0)) \
+             (focus (target none) (count 0)) (tackle (expires 0) (count 0)) (collision {}) \
+             (foul  (charged 0) (card none)))",
+            self.time,
+            fmt_g(p.stamina()),
+            fmt_g(p.effort()),
+            fmt_g(p.capacity()),
+            fmt_g(speed),
+            fmt_g(dir),
+            fmt_int_deg(p.neck_deg()),
+            c[0],
+            c[1],
+            c[2],
+            c[7],
+            c[5],
+            c[3],
+            c[4],
+            c[6],
+            collision
+        )
+    }
+
+    fn fullstate(&self, pc: &PlayerConn) -> String {
+        let c = pc.count;
+        let mut s = format!(
+            "(fullstate {} (pmode {}) (vmode high normal) (count {} {} {} {} {} {} {} {}) \
+             (arm (movable 0) (expires 0) (target 0 0) (count 0)) (score 0 0) {}",
+            self.time,
+            self.mode_name(),
+            c[0],
+            c[1],
+            c[2],
+            c[3],
+            c[4],
+            c[5],
+            c[6],
+            c[7],
+            self.ball_text()
+        );
+        for other in self.players.iter().filter(|p| !p.gone) {
+            let Some(p) = self.world.player(other.id) else {
+                continue;
+            };
+            s.push_str(&format!(
+                " ((p {} 1 0) {} {} {} {} {} {} (stamina {} {} {} {}){})",
+                other.side.letter(),
+                fmt_g(p.pos().x),
+                fmt_g(p.pos().y),
+                fmt_g(p.vel().x),
+                fmt_g(p.vel().y),
+                fmt_g(p.body_deg()),
+                fmt_g(p.neck_deg()),
+                fmt_g(p.stamina()),
+                fmt_g(p.effort()),
+                fmt_g(p.recovery()),
+                fmt_g(p.capacity()),
+                if self.kicked(other.id) { " k" } else { "" }
+            ));
+        }
+        s.push(')');
+        s
+    }
+
+    /// The sensory burst of the current cycle, then `(think)`.
+    fn send_cycle(&mut self) {
+        // The real server shuffles its players each cycle; alternate the order here.
+        let mut order: Vec<usize> = (0..self.players.len())
+            .filter(|&k| !self.players[k].gone)
+            .collect();
+        if self.time % 2 == 1 {
+            order.reverse();
+        }
+        for &k in &order {
+            let pc = &self.players[k];
+            pc.conn.send(&self.sense_body(pc));
+            pc.conn.send(&self.fullstate(pc));
+        }
+        if self.eye {
+            if let Some(t) = &self.trainer {
+                t.send(&format!(
+                    "(see_global {} {})",
+                    self.time,
+                    self.see_global_body()
+                ));
+            }
+        }
+        self.awaiting = [false; 3];
+        for k in 0..self.players.len() {
+            if !self.players[k].gone {
+                self.players[k].conn.send("(think)");
+                self.awaiting[k] = true;
+            }
+        }
+        if self.eye {
+            if let Some(t) = &self.trainer {
+                t.send("(think)");
+                self.awaiting[2] = true;
+            }
+        }
+        self.in_think = true;
+        self.think_since = Instant::now();
+        self.report.cycles += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_print_like_cpp() {
+        for (x, s) in [
+            (0.0, "0"),
+            (-0.0, "-0"),
+            (-52.5, "-52.5"),
+            (8000.0, "8000"),
+            (130600.0, "130600"),
+            (0.006, "0.006"),
+            (8.869_451e-5, "8.86945e-05"),
+            (-0.356_620_1, "-0.35662"),
+            (0.025_532_74, "0.0255327"),
+            (-164.790_01, "-164.79"),
+            (1_234_567.0, "1.23457e+06"),
+            (0.0001, "0.0001"),
+            (123_456.4, "123456"),
+        ] {
+            assert_eq!(fmt_g(x), s, "{x}");
+        }
+        assert_eq!(fmt_int_deg(-177.235), "-177");
+        assert_eq!(fmt_int_deg(177.591), "178");
+        assert_eq!(fmt_int_deg(-0.3), "0");
+    }
+
+    #[test]
+    fn commands_parse_like_the_server_reads_them() {
+        let n = parse_command("(move (player L 1) -8 0 0 0 0)\0").unwrap();
+        let items = n.list().unwrap();
+        assert_eq!(items.len(), 7);
+        assert!(parse_command("(dash 50").is_none());
+        assert!(parse_command("hello").is_none());
+        let first = parse_command("(turn 10)(dash 30)").unwrap();
+        assert_eq!(first.list().unwrap()[0].atom(), Some("turn"));
+    }
+}
