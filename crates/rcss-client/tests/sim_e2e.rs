@@ -463,3 +463,199 @@ fn a_server_that_stops_answering_gives_an_error_not_a_hang() {
         assert_eq!(report.time, 10, "{mode:?}");
     }
 }
+
+/// A raw UDP client: sends texts, collects the server's datagrams (NUL stripped).
+struct Raw {
+    sock: std::net::UdpSocket,
+    peer: Option<std::net::SocketAddr>,
+}
+
+impl Raw {
+    fn new() -> Raw {
+        let sock = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+        sock.set_read_timeout(Some(Duration::from_millis(50)))
+            .expect("timeout");
+        Raw { sock, peer: None }
+    }
+    fn send(&self, port: u16, text: &str) {
+        let to = self
+            .peer
+            .unwrap_or_else(|| std::net::SocketAddr::from(([127, 0, 0, 1], port)));
+        self.sock
+            .send_to(format!("{text}\0").as_bytes(), to)
+            .expect("send");
+    }
+    /// Datagrams until one equals `last` (included), at most 2 s.
+    fn until(&mut self, last: &str) -> Vec<String> {
+        let end = Instant::now() + Duration::from_secs(2);
+        let mut got = Vec::new();
+        let mut buf = [0u8; 16_384];
+        while Instant::now() < end {
+            if let Ok((n, from)) = self.sock.recv_from(&mut buf) {
+                self.peer.get_or_insert(from);
+                let text = String::from_utf8_lossy(&buf[..n]);
+                let text = text.strip_suffix('\0').unwrap_or(&text).to_owned();
+                let stop = text == last;
+                got.push(text);
+                if stop {
+                    return got;
+                }
+            }
+        }
+        panic!("no `{last}` within 2 s; got {got:?}");
+    }
+    /// Datagrams until the last of `n` arrived.
+    fn take(&mut self, n: usize) -> Vec<String> {
+        let end = Instant::now() + Duration::from_secs(2);
+        let mut got = Vec::new();
+        let mut buf = [0u8; 16_384];
+        while got.len() < n && Instant::now() < end {
+            if let Ok((k, from)) = self.sock.recv_from(&mut buf) {
+                self.peer.get_or_insert(from);
+                let text = String::from_utf8_lossy(&buf[..k]);
+                got.push(text.strip_suffix('\0').unwrap_or(&text).to_owned());
+            }
+        }
+        got
+    }
+}
+
+/// The server's datagrams of `connect_v14.jsonl` to `client`, in order.
+fn transcript_to(client: &str) -> Vec<(u32, String)> {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/reference/rcss-protocol/connect_v14.jsonl");
+    let dir = std::env::var_os("RCSS_PROTOCOL_DIR").map(std::path::PathBuf::from);
+    let path = dir.map_or(path, |d| d.join("connect_v14.jsonl"));
+    let text = std::fs::read_to_string(&path).expect("connect_v14.jsonl");
+    text.lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("JSON line"))
+        .filter(|v| v["client"] == client && v["dir"] == "from_server")
+        .map(|v| {
+            (
+                u32::try_from(v["cycle"].as_u64().expect("cycle")).expect("small"),
+                v["msg"].as_str().expect("msg").to_owned(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn the_fake_server_prints_what_the_real_one_printed() {
+    // The transcript's server ran the 14.0.3 defaults with the wind off.
+    let params = ServerParams {
+        wind_none: true,
+        ..ServerParams::default()
+    };
+    let server = start(SimServerConfig {
+        step_timeout: Duration::from_secs(5),
+        ..SimServerConfig::new(params)
+    });
+    let (pp, tp) = (server.player_port, server.trainer_port);
+    let real_t = transcript_to("trainer");
+    let real_l = transcript_to("l1");
+    let real_r = transcript_to("r1");
+    let mut t = Raw::new();
+    t.send(tp, "(init (version 14))");
+    let got = t.take(21);
+    // init ok, server_param, player_param, player_type 0..17: byte for byte.
+    let want: Vec<&str> = real_t[..21].iter().map(|(_, m)| m.as_str()).collect();
+    assert_eq!(got, want);
+    t.send(tp, "(eye on)");
+    t.until("(ok eye on)");
+    let mut l = Raw::new();
+    l.send(pp, "(init L (version 14))");
+    let got = l.take(21);
+    assert_eq!(got[0], "(init l 1 before_kick_off)");
+    assert_eq!(got[1..], want[1..]);
+    let mut r = Raw::new();
+    r.send(pp, "(init R (version 14))");
+    assert_eq!(r.take(21)[0], "(init r 1 before_kick_off)");
+    // The time-0 cycle the eye opened had only the trainer (the players joined during
+    // it); after its (done) the next one has all three, as in the transcript.
+    t.until("(think)");
+    t.send(0, "(done)");
+    let tc = t.until("(think)");
+    let lc = l.until("(think)");
+    let rc = r.until("(think)");
+    let real0 = |real: &[(u32, String)], head: &str| -> String {
+        real.iter()
+            .rev()
+            .find(|(c, m)| *c == 0 && m.starts_with(head))
+            .map(|(_, m)| m.clone())
+            .expect("a time-0 message")
+    };
+    assert_eq!(
+        lc[..2],
+        [
+            real0(&real_l, "(sense_body 0"),
+            real0(&real_l, "(fullstate 0")
+        ]
+    );
+    assert_eq!(
+        rc[..2],
+        [
+            real0(&real_r, "(sense_body 0"),
+            real0(&real_r, "(fullstate 0")
+        ]
+    );
+    assert_eq!(tc[0], real0(&real_t, "(see_global 0"));
+    t.send(0, "(change_mode play_on)");
+    t.until("(ok change_mode)");
+    for c in [&t, &l, &r] {
+        c.send(0, "(done)");
+    }
+    // Cycle 1, as the real server printed it.
+    let lc = l.until("(think)");
+    let rc = r.until("(think)");
+    let tc = t.until("(think)");
+    let real1 = |real: &[(u32, String)]| -> Vec<String> {
+        real.iter()
+            .filter(|(c, m)| *c == 1 && !m.starts_with("(see "))
+            .map(|(_, m)| m.clone())
+            .collect()
+    };
+    let mut want_l = vec!["(hear 0 referee play_on)".to_owned()];
+    want_l.extend(real1(&real_l));
+    assert_eq!(lc, want_l);
+    let mut want_r = vec!["(hear 0 referee play_on)".to_owned()];
+    want_r.extend(real1(&real_r));
+    assert_eq!(rc, want_r);
+    assert_eq!(tc, real1(&real_t));
+    let report = server.finish();
+    assert!(
+        report.protocol_errors.is_empty(),
+        "{:?}",
+        report.protocol_errors
+    );
+    assert_eq!((report.stalls, report.time), (0, 1));
+}
+
+#[test]
+fn numbers_are_printed_like_every_number_of_the_real_transcript() {
+    let path = std::env::var_os("RCSS_PROTOCOL_DIR")
+        .map_or_else(
+            || {
+                std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                    .join("../../../shared/reference/rcss-protocol")
+            },
+            std::path::PathBuf::from,
+        )
+        .join("dribble_v14.jsonl");
+    let text = std::fs::read_to_string(path).expect("dribble_v14.jsonl");
+    let mut checked = 0usize;
+    for line in text.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).expect("JSON line");
+        let msg = v["msg"].as_str().expect("msg");
+        if v["dir"] != "from_server"
+            || !(msg.starts_with("(fullstate") || msg.starts_with("(see_global"))
+        {
+            continue;
+        }
+        for tok in msg.split([' ', '(', ')']).filter(|t| !t.is_empty()) {
+            let Ok(x) = tok.parse::<f64>() else { continue };
+            assert_eq!(sim_server::fmt_g(x), tok, "{msg}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 10_000, "{checked}");
+}

@@ -232,13 +232,17 @@ fn param_messages(p: &ServerParams, overrides: &[(String, String)]) -> ParamMess
             *v = new;
         }
     }
-    // Every field the fake server runs is printed, in the server's sorted order.
+    // Every field the fake server runs is printed (the transcript's order, then any
+    // field it lacks).
+    let sort = transcript.is_none();
     for (n, v) in mine.iter().chain(overrides.iter()) {
         if !entries.iter().any(|(e, _)| e == n) {
             entries.push((n.clone(), lookup(n).unwrap_or_else(|| v.clone())));
         }
     }
-    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    if sort {
+        entries.sort_by(|a, b| a.0.cmp(&b.0));
+    }
     let mut server_param = String::from("(server_param ");
     for (n, v) in &entries {
         server_param.push_str(&format!("({n} {v})"));
