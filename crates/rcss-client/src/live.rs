@@ -256,6 +256,17 @@ impl SoccerWorld for LiveWorld {
     fn step(&mut self) -> Result<(), WorldError> {
         self.session.done().map_err(backend)?;
         let cycle = self.session.wait_cycle().map_err(backend)?;
+        // A refused player command would otherwise pass silently: the server answers it
+        // with an `(error …)` that arrives in the next cycle.
+        for (name, pc) in [("left", &cycle.left), ("right", &cycle.right)] {
+            if let Some(code) = pc.errors.first() {
+                return Err(WorldError::Backend(format!(
+                    "the server refused a command of the {name} player in cycle {}: {}",
+                    cycle.time.saturating_sub(1),
+                    code.as_str()
+                )));
+            }
+        }
         let (ball, players) = read_cycle(&cycle, &self.teams).map_err(backend)?;
         self.ball = ball;
         self.players = players;
