@@ -121,7 +121,7 @@ pub struct TrainArgs {
     #[arg(long, default_value = "run")]
     pub out: PathBuf,
     /// A TOML file with any of the keys variant, episodes, seed, alpha, epsilon, gamma,
-    /// lambda, offsets, tilings, checkpoint_every and a [task] table (the task's C-table
+    /// lambda, offsets, tilings, wrap_angles, checkpoint_every and a [task] table (the task's C-table
     /// options); flags override it.
     #[arg(long)]
     pub config: Option<PathBuf>,

@@ -107,6 +107,8 @@ pub struct TrainConfig {
     pub offsets: OffsetsArg,
     /// Tilings per group.
     pub tilings: u32,
+    /// Wrap the three angles with period 360° (spec C22; `false` = keepaway's unwrapped tiles).
+    pub wrap_angles: bool,
     /// Checkpoint every this many episodes (rounded up to a multiple of the stamina
     /// restore period); 0 = only at the end.
     pub checkpoint_every: u64,
@@ -126,6 +128,7 @@ impl Default for TrainConfig {
             lambda: 0.0,
             offsets: OffsetsArg::Uniform,
             tilings: 32,
+            wrap_angles: true,
             checkpoint_every: 5_000,
             task: DribbleConfig::default(),
         }
@@ -166,6 +169,7 @@ impl TrainConfig {
         FeatureConfig {
             layout: self.variant.layout(),
             tilings: self.tilings,
+            wrap_angles: self.wrap_angles,
             offsets: match self.offsets {
                 OffsetsArg::Uniform => Offsets::Uniform,
                 OffsetsArg::Odd => Offsets::OddIntegers,

@@ -470,9 +470,35 @@ fn report_md(s: &Summary, variants: &[Variant], train_secs: f64) -> String {
     r
 }
 
-/// What the report says about the gap to the study's numbers (kept with the code that
-/// produced the measurements it cites; see the repository README).
-const DIFFERENCES: &str = "## Where our numbers differ from the study's\n\nSee the section \"Differences from the study\" of the repository README for the experiments (C-table alternatives toggled, measured with this command) that explain the gaps.\n";
+/// What the report says about the gap to the study's numbers: the measurements of
+/// `docs/differences.md` (each C-table alternative toggled against the default, full
+/// protocol, master seed 2011), summarised.
+const DIFFERENCES: &str = r#"## Where our numbers differ from the study's, and why
+
+With the spec's defaults our numbers are 10–30 points above the study's and the gap between the
+variants is smaller. Toggling every C-table alternative of the task against the default (the full
+protocol for the influential ones; `docs/differences.md` in the repository has every row, its TOML
+file under `docs/experiments/` and the command) shows one choice driving most of it:
+
+| task choice | 5-D train / last bin / test % | 1-D train / last bin / test % | 5-D − 1-D test |
+|---|---|---|---|
+| default (C28 on: while the dribbler holds the ball, the adversary forecasts that the ball moves with the dribbler) | 68.3 / 71.7 / 76.7 | 62.8 / 63.3 / 69.3 | 7.4 |
+| C28 off (keepaway's free-rolling forecast), `[task.skills] holder_rule = false` | 50.7 / 58.2 / 59.4 | 36.6 / 37.2 / 37.1 | 22.4 |
+| the same, master seed 7 | 50.8 / 55.8 / 57.8 | 35.8 / 35.0 / 37.7 | 20.1 |
+| the study | ≈47 / ≈53 / 58 | ≈33 / <30 / 37 | 21 |
+
+* **C28 (the adversary's forecast of a held ball)** moves both variants onto the study's numbers and
+  restores the gap between them: it costs the 1-D learner about twice as much as the 5-D one. With
+  C28 off the adversary, forecasting a free-rolling ball, stalls against HoldBall, and the greedy
+  policies then hold the ball most of the time: 10 % of 5-D and 11–25 % of 1-D test episodes reach
+  the 600-cycle limit. So the default and C28 off bracket the study's adversary rather than
+  reproduce it; the real server's asynchronous, delayed world model of the taker (which this
+  switch only stands in for) cannot be tested on a synchronous simulator.
+* **C27 (stamina regeneration off)** is a distant second (−8.0 / −5.2 test points); **C7** (4 cycles
+  of possession) moves the numbers the wrong way (+4.1 / +2.9); C6, C10 and C21 change nothing
+  measurable; the other alternatives are within the run-to-run noise (about ±3 points at 10,000
+  episodes × 3 runs).
+"#;
 
 /// `dribble plot --from DIR`: redraws the curves of a reproduce folder.
 pub fn plots_from_folder(dir: &Path, bin: usize) -> Result<()> {
