@@ -456,7 +456,9 @@ fn pinned_outcomes_on_the_first_test_configurations() {
     assert_eq!(counts, PINNED);
 }
 
+// Updated when soccer-sim began drawing the noise direction from one 64-bit draw (the
+// same distribution, other random numbers).
 const PINNED: [([u32; 7], u32); 2] = [
-    ([0, 150, 39, 7, 4, 0, 0], 8640),
-    ([42, 151, 0, 0, 0, 7, 0], 2677),
+    ([0, 150, 42, 2, 6, 0, 0], 9024),
+    ([37, 157, 0, 0, 0, 6, 0], 2744),
 ];

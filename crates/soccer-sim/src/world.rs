@@ -51,12 +51,15 @@ fn polar_noise<R: Rng + ?Sized>(rng: &mut R, max: f64) -> Vec2 {
     uniform_direction(rng) * r
 }
 
-/// A uniformly distributed unit vector.
+/// A uniformly distributed unit vector: a point drawn uniformly from the square by one
+/// 64-bit draw (two 32-bit coordinates), kept when it falls inside the unit disc.
 #[inline]
 fn uniform_direction<R: Rng + ?Sized>(rng: &mut R) -> Vec2 {
+    const SCALE: f64 = 2.0 / 4_294_967_296.0; // 2 / 2^32
     loop {
-        let x = 2.0 * rng.random::<f64>() - 1.0;
-        let y = 2.0 * rng.random::<f64>() - 1.0;
+        let bits = rng.next_u64();
+        let x = (bits >> 32) as f64 * SCALE - 1.0;
+        let y = (bits & 0xFFFF_FFFF) as f64 * SCALE - 1.0;
         let s = x * x + y * y;
         if s <= 1.0 && s > 1e-12 {
             let k = 1.0 / s.sqrt();
@@ -791,6 +794,9 @@ impl<R: Rng> World<R> {
     fn resolve_collisions(&mut self) {
         let ball_r = self.params.ball_size;
         let player_r = self.ptype.player_size;
+        if !self.any_overlap(ball_r, player_r) {
+            return;
+        }
         let mut ball_collided = false;
         let mut any_player_collided = false;
         for _pass in 0..10 {
@@ -859,6 +865,21 @@ impl<R: Rng> World<R> {
 /// Largest magnitude accepted for a position or velocity set by the trainer (m, m/cycle):
 /// far beyond any pitch, small enough that squares stay finite.
 pub const MAX_TRAINER_VALUE: f64 = 1.0e6;
+
+impl<R: Rng> World<R> {
+    /// True when some ball–player or player–player pair overlaps (the resolver's first
+    /// test, without its bookkeeping).
+    fn any_overlap(&self, ball_r: f64, player_r: f64) -> bool {
+        let ps = &self.players;
+        ps.iter()
+            .any(|p| overlap(self.ball.pos, p.pos, ball_r + player_r))
+            || ps.iter().enumerate().any(|(i, a)| {
+                ps[i + 1..]
+                    .iter()
+                    .any(|b| overlap(a.pos, b.pos, player_r + player_r))
+            })
+    }
+}
 
 fn check_finite(command: &'static str, args: &[(&'static str, f64)]) -> Result<(), CommandError> {
     for &(argument, value) in args {
