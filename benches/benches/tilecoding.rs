@@ -64,7 +64,13 @@ fn coder_5d(displacement: Displacement) -> TileCoder {
 }
 
 fn one_d_input(s: &State) -> [f64; 5] {
-    [f64::from(s.int), s.floats[0], s.floats[1], s.floats[2], s.floats[3]]
+    [
+        f64::from(s.int),
+        s.floats[0],
+        s.floats[1],
+        s.floats[2],
+        s.floats[3],
+    ]
 }
 
 fn five_d(c: &mut Criterion) {
@@ -76,8 +82,12 @@ fn five_d(c: &mut Criterion) {
     let mut reference = IHT::new(1 << 22);
     let mut active = [0u32; TILINGS as usize];
     for s in &data {
-        tiles3.encode_into(&s.floats, &[s.int], &mut t_tiles3, &mut active).expect("encode");
-        study.encode_into(&s.floats, &[s.int], &mut t_study, &mut active).expect("encode");
+        tiles3
+            .encode_into(&s.floats, &[s.int], &mut t_tiles3, &mut active)
+            .expect("encode");
+        study
+            .encode_into(&s.floats, &[s.int], &mut t_study, &mut active)
+            .expect("encode");
         reference.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int as isize]));
     }
 
@@ -88,16 +98,26 @@ fn five_d(c: &mut Criterion) {
             b.iter(|| {
                 let s = &data[i];
                 i = (i + 1) % n;
-                black_box(reference.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int as isize])))
+                black_box(reference.tiles_wrap(
+                    TILINGS as usize,
+                    &s.floats,
+                    &WRAP,
+                    Some(&[s.int as isize]),
+                ))
             })
         });
-        for (name, coder, table) in [("ours_tiles3", &tiles3, &mut t_tiles3), ("ours_study", &study, &mut t_study)] {
+        for (name, coder, table) in [
+            ("ours_tiles3", &tiles3, &mut t_tiles3),
+            ("ours_study", &study, &mut t_study),
+        ] {
             let mut i = 0;
             g.bench_function(name, |b| {
                 b.iter(|| {
                     let s = &data[i];
                     i = (i + 1) % n;
-                    coder.encode_into(&s.floats, &[s.int], table, &mut active).expect("encode");
+                    coder
+                        .encode_into(&s.floats, &[s.int], table, &mut active)
+                        .expect("encode");
                     black_box(&active);
                 })
             });
@@ -108,13 +128,16 @@ fn five_d(c: &mut Criterion) {
     // Q for 5 actions from each state's 32 active tiles.
     let mut all_active = Vec::with_capacity(STATES * TILINGS as usize);
     for s in &data {
-        study.encode_into(&s.floats, &[s.int], &mut t_study, &mut active).expect("encode");
+        study
+            .encode_into(&s.floats, &[s.int], &mut t_study, &mut active)
+            .expect("encode");
         all_active.extend_from_slice(&active);
     }
     let tiles = t_study.len();
     let mut rng = Pcg64::seed_from_u64(11);
-    let separate: Vec<Vec<f64>> =
-        (0..5).map(|_| (0..tiles).map(|_| rng.random_range(-1.0..1.0)).collect()).collect();
+    let separate: Vec<Vec<f64>> = (0..5)
+        .map(|_| (0..tiles).map(|_| rng.random_range(-1.0..1.0)).collect())
+        .collect();
     let mut side_by_side = ActionWeights::with_tiles(5, tiles).expect("weights");
     for (a, w) in separate.iter().enumerate() {
         for (t, &v) in w.iter().enumerate() {
@@ -160,9 +183,16 @@ fn one_d(c: &mut Criterion) {
     let mut active = vec![0u32; coder.num_active()];
     for s in &data {
         let x = one_d_input(s);
-        coder.encode_into(&x, &[], &mut table, &mut active).expect("encode");
+        coder
+            .encode_into(&x, &[], &mut table, &mut active)
+            .expect("encode");
         for v in 0..5 {
-            reference.tiles_wrap(TILINGS as usize, &x[v..=v], &WRAP_1D[v..=v], Some(&[v as isize]));
+            reference.tiles_wrap(
+                TILINGS as usize,
+                &x[v..=v],
+                &WRAP_1D[v..=v],
+                Some(&[v as isize]),
+            );
         }
     }
     let mut g = c.benchmark_group("tilecoding/1d_set");
@@ -172,7 +202,12 @@ fn one_d(c: &mut Criterion) {
             let x = one_d_input(&data[i]);
             i = (i + 1) % STATES;
             for v in 0..5 {
-                black_box(reference.tiles_wrap(TILINGS as usize, &x[v..=v], &WRAP_1D[v..=v], Some(&[v as isize])));
+                black_box(reference.tiles_wrap(
+                    TILINGS as usize,
+                    &x[v..=v],
+                    &WRAP_1D[v..=v],
+                    Some(&[v as isize]),
+                ));
             }
         })
     });
@@ -181,7 +216,9 @@ fn one_d(c: &mut Criterion) {
         b.iter(|| {
             let x = one_d_input(&data[i]);
             i = (i + 1) % STATES;
-            coder.encode_into(&x, &[], &mut table, &mut active).expect("encode");
+            coder
+                .encode_into(&x, &[], &mut table, &mut active)
+                .expect("encode");
             black_box(&active);
         })
     });
@@ -189,7 +226,10 @@ fn one_d(c: &mut Criterion) {
 }
 
 fn config() -> Criterion {
-    Criterion::default().sample_size(30).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(4))
+    Criterion::default()
+        .sample_size(30)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4))
 }
 
 criterion_group! {

@@ -76,18 +76,23 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     let ours_fresh = t.elapsed().as_nanos() as f64 / STATES as f64;
     let t = Instant::now();
-    let mut reference = Vec::with_capacity(STATES);
     for s in &data {
-        reference.push(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
+        black_box(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
     }
     let theirs_fresh = t.elapsed().as_nanos() as f64 / STATES as f64;
-    for (s, r) in data.iter().zip(&reference) {
+    // Both tables now hold every state's tiles: the indices must agree state by state. (Compared on the fly:
+    // keeping 100,000 result vectors alive would leave the allocator fragmented and slow the reference down.)
+    for s in &data {
+        let reference = theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int]));
         coder.encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)?;
-        if !active.iter().zip(r).all(|(&a, &b)| a as usize == b) {
+        if !active
+            .iter()
+            .zip(&reference)
+            .all(|(&a, &b)| a as usize == b)
+        {
             return Err("the two libraries disagree".into());
         }
     }
-    drop(reference);
     rows.push((
         "5-D joint, fresh table (inserting)",
         theirs_fresh,

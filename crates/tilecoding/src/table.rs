@@ -93,7 +93,7 @@ pub struct TableStats {
 /// The dense scheme stores, per cell (a tile's coordinates, group and integers), one slot holding the cell and a
 /// record of `tilings` indices, so that all tilings of an input that share a cell cost one probe. Memory is one
 /// slot of `1 + cell words + tilings` words (rounded up to whole 64-byte lines) per map entry, the map being kept
-/// at most 3/4 full: about 190 bytes per cell for 32 tilings.
+/// at most 3/4 full (1/2 while small): about 190 bytes per cell for 32 tilings.
 ///
 /// Keys are fixed-width lists of 32-bit words; the table adopts the width of the first key it sees and refuses
 /// other widths with [`TileError::KeyWidthMismatch`]. A [`TileCoder`](crate::TileCoder) produces keys of
@@ -865,10 +865,12 @@ impl Dense {
         }
     }
 
-    /// Adds a record for an unknown cell, growing the map to keep its load at most 3/4; returns its slot.
+    /// Adds a record for an unknown cell, growing the map to keep its load at most 3/4 (1/2 while it has fewer
+    /// than 2^16 slots: short probe runs matter more than memory for small tables); returns its slot.
     fn insert_record(&mut self, h: u64, cell: &[u32], probes: &mut u64) -> u32 {
         let needed = u64::from(self.records) + 1;
-        if needed * 4 > (3u64 << self.bits) {
+        let quarters = if self.bits < 16 { 2 } else { 3 };
+        if needed * 4 > (quarters << self.bits) {
             self.grow();
         }
         let mask = self.mask();
