@@ -720,15 +720,6 @@ impl<R: Rng> World<R> {
     /// own object, so the order changes nothing but which random number goes where, and
     /// this simulator moves them in a fixed order.
     pub fn step(&mut self) {
-        for p in &mut self.players {
-            if !p.command_done {
-                p.last_command = None;
-            }
-            p.command_done = false;
-            p.neck_done = false;
-            p.collided_ball = false;
-            p.collided_player = false;
-        }
         self.ball.collided = false;
 
         let sp = &self.params;
@@ -766,6 +757,15 @@ impl<R: Rng> World<R> {
                 max_speed: self.ptype.player_speed_max * slowness,
                 max_accel: sp.player_accel_max * slowness,
             };
+            // `Player::resetCommandFlags` (reads nothing the moves change, so it can share
+            // this loop).
+            if !p.command_done {
+                p.last_command = None;
+            }
+            p.command_done = false;
+            p.neck_done = false;
+            p.collided_ball = false;
+            p.collided_player = false;
             // `Player::updateAngle`, inside `_inc` after the caps; it reads nothing the
             // caps change, so committing first is the same.
             p.body = p.body_next;
@@ -964,6 +964,7 @@ fn collision_pos<R: Rng + ?Sized>(
 }
 
 /// `MPObject::_inc` for one object (the body commit of players is done by the caller).
+#[inline(always)]
 fn inc<R: Rng + ?Sized>(
     pos: &mut Vec2,
     vel: &mut Vec2,
@@ -1025,14 +1026,28 @@ fn nearest_post(pos: Vec2, size: f64) -> Circle {
 /// (reflecting the velocity component towards the post), then cuts a path that would cross
 /// a post at the contact point and reflects the rest elastically. Returns the new position
 /// (before decay); `vel` gets the new direction. Far from the goals this is `pos + vel`.
+#[inline(always)]
 fn goal_posts<R: Rng + ?Sized>(pos: &mut Vec2, vel: &mut Vec2, size: f64, rng: &mut R) -> Vec2 {
     // Fast path: a step that stays clear of the posts' x band cannot touch a post (every
-    // test below needs a point within the grown post circle). The margin covers rounding.
+    // test of the slow path needs a point within the grown post circle). The margin
+    // covers rounding.
     let band = PITCH_LENGTH * 0.5 - GOAL_POST_RADIUS - (GOAL_POST_RADIUS + size) - 1e-6;
     let end = *pos + *vel;
     if pos.x.abs() < band && end.x.abs() < band {
         return end;
     }
+    goal_posts_near(pos, vel, size, rng)
+}
+
+/// The goal-post handling of a step that comes near a post's x band.
+#[cold]
+#[inline(never)]
+fn goal_posts_near<R: Rng + ?Sized>(
+    pos: &mut Vec2,
+    vel: &mut Vec2,
+    size: f64,
+    rng: &mut R,
+) -> Vec2 {
     // Bounded loops: the server's are unbounded, but each pass moves the object out.
     const MAX_PASSES: usize = 32;
     let mut post = nearest_post(*pos, size);
