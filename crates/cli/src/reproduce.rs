@@ -93,6 +93,9 @@ pub struct Summary {
     pub runs: u32,
     /// Wall-clock seconds of the whole command.
     pub wall_seconds: f64,
+    /// Runs taken over finished from an earlier invocation on the same folder (their
+    /// training time is not in `wall_seconds`).
+    pub reused_runs: u32,
     /// Worker threads.
     pub threads: usize,
     /// The master seed.
@@ -137,6 +140,7 @@ fn train_run(
     dir: &Path,
     cfg: &TrainConfig,
     tick: &(dyn Fn() + Sync),
+    reused: &AtomicU64,
 ) -> Result<(Vec<EpisodeRow>, crate::learn::Model)> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let cfg_text = toml::to_string(cfg)?;
@@ -145,6 +149,7 @@ fn train_run(
         if let Ok(rows) = read_log(&dir.join("log.csv")) {
             if rows.len() as u64 == cfg.episodes {
                 if let Ok(m) = crate::learn::Model::load(&dir.join("weights.bin")) {
+                    reused.fetch_add(1, Ordering::Relaxed);
                     for _ in 0..rows.len() {
                         tick();
                     }
@@ -229,6 +234,7 @@ pub fn reproduce(a: &ReproduceArgs, base: TrainConfig, pool: rayon::ThreadPool) 
         .expect("valid template"),
     );
     let done = AtomicU64::new(0);
+    let reused = AtomicU64::new(0);
     let tick = || {
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
         if n % 256 == 0 || n == total {
@@ -238,7 +244,7 @@ pub fn reproduce(a: &ReproduceArgs, base: TrainConfig, pool: rayon::ThreadPool) 
     let trained: Vec<Result<Trained>> = pool.install(|| {
         jobs.par_iter()
             .map(|(v, r, cfg)| {
-                let (rows, m) = train_run(&run_dir(&a.out, *v, *r), cfg, &tick)?;
+                let (rows, m) = train_run(&run_dir(&a.out, *v, *r), cfg, &tick, &reused)?;
                 Ok((*v, *r, rows, m))
             })
             .collect()
@@ -279,6 +285,7 @@ pub fn reproduce(a: &ReproduceArgs, base: TrainConfig, pool: rayon::ThreadPool) 
         episodes: a.episodes,
         runs: a.runs,
         wall_seconds: 0.0,
+        reused_runs: u32::try_from(reused.load(Ordering::Relaxed)).unwrap_or(u32::MAX),
         threads: pool.current_num_threads(),
         master_seed: a.master_seed,
         config: TrainConfig {
@@ -482,10 +489,11 @@ file under `docs/experiments/` and the command) shows one choice driving most of
 
 | task choice | 5-D train / last bin / test % | 1-D train / last bin / test % | 5-D − 1-D test |
 |---|---|---|---|
-| default (C28 on: while the dribbler holds the ball, the adversary forecasts that the ball moves with the dribbler) | 68.3 / 71.7 / 76.7 | 62.8 / 63.3 / 69.3 | 7.4 |
-| C28 off (keepaway's free-rolling forecast), `[task.skills] holder_rule = false` | 50.7 / 58.2 / 59.4 | 36.6 / 37.2 / 37.1 | 22.4 |
-| the same, master seed 7 | 50.8 / 55.8 / 57.8 | 35.8 / 35.0 / 37.7 | 20.1 |
+| default (C28 on: while the dribbler holds the ball, the adversary forecasts that the ball moves with the dribbler) | 68.7 / 71.2 / 77.7 | 63.0 / 65.1 / 71.0 | 6.7 |
+| C28 off (keepaway's free-rolling forecast): `--config docs/experiments/c28_holder_off.toml`, i.e. `[task.skills] holder_rule = false` | 50.8 / 57.4 / 58.4 | 36.3 / 38.8 / 37.2 | 21.2 |
 | the study | ≈47 / ≈53 / 58 | ≈33 / <30 / 37 | 21 |
+
+(Both rows: `dribble reproduce`, master seed 2011, the full protocol, mean test win % of the runs.)
 
 * **C28 (the adversary's forecast of a held ball)** moves both variants onto the study's numbers and
   restores the gap between them: it costs the 1-D learner about twice as much as the 5-D one. With
@@ -497,7 +505,9 @@ file under `docs/experiments/` and the command) shows one choice driving most of
 * **C27 (stamina regeneration off)** is a distant second (−8.0 / −5.2 test points); **C7** (4 cycles
   of possession) moves the numbers the wrong way (+4.1 / +2.9); C6, C10 and C21 change nothing
   measurable; the other alternatives are within the run-to-run noise (about ±3 points at 10,000
-  episodes × 3 runs).
+  episodes × 3 runs). These screening figures were measured in `docs/differences.md` before a
+  change of which random numbers the simulator's noise uses (same distribution); the two rows of the
+  table above were measured again with this build.
 "#;
 
 /// `dribble plot --from DIR`: redraws the curves of a reproduce folder.
