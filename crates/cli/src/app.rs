@@ -121,7 +121,7 @@ pub struct TrainArgs {
     #[arg(long, default_value = "run")]
     pub out: PathBuf,
     /// A TOML file with any of the keys variant, episodes, seed, alpha, epsilon, gamma,
-    /// lambda, offsets, tilings, wrap_angles, checkpoint_every and a [task] table (the task's C-table
+    /// lambda, offsets, tilings, wrap_angles, checkpoint_every and a `[task]` table (the task's C-table
     /// options); flags override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -235,7 +235,7 @@ pub struct ReproduceArgs {
     /// Variants to run.
     #[arg(long, value_delimiter = ',', default_value = "5d,1d")]
     pub variants: Vec<Variant>,
-    /// A TOML file as for `train` (learner settings and [task] options) applied to every run.
+    /// A TOML file as for `train` (learner settings and `[task]` options) applied to every run.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Learner options.
