@@ -498,8 +498,8 @@ file under `docs/experiments/` and the command) shows one choice driving most of
 * **C28 (the adversary's forecast of a held ball)** moves both variants onto the study's numbers and
   restores the gap between them: it costs the 1-D learner about twice as much as the 5-D one. With
   C28 off the adversary, forecasting a free-rolling ball, stalls against HoldBall, and the greedy
-  policies then hold the ball most of the time: 10 % of 5-D and 11–25 % of 1-D test episodes reach
-  the 600-cycle limit. So the default and C28 off bracket the study's adversary rather than
+  policies then hold the ball most of the time: 9.3 % of 5-D and 12.8 % of 1-D test episodes reach
+  the 600-cycle limit (10–25 % in the runs of `docs/differences.md`). So the default and C28 off bracket the study's adversary rather than
   reproduce it; the real server's asynchronous, delayed world model of the taker (which this
   switch only stands in for) cannot be tested on a synchronous simulator.
 * **C27 (stamina regeneration off)** is a distant second (−8.0 / −5.2 test points); **C7** (4 cycles
