@@ -168,7 +168,8 @@ impl ConfigSet {
         if let Some(f) = &self.configs_file {
             let file =
                 std::fs::File::open(f).with_context(|| format!("cannot open {}", f.display()))?;
-            let c = read_start_configs(file).with_context(|| format!("{}", f.display()))?;
+            let c =
+                read_start_configs(file).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
             if c.is_empty() {
                 bail!("{}: no configurations", f.display());
             }
