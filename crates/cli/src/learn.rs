@@ -593,6 +593,38 @@ impl EvalResult {
     }
 }
 
+/// Greedy episodes of `configs` in order in one environment; `progress` after each.
+fn evaluate_in<W: SoccerWorld>(
+    env: &mut DribbleEnv<W>,
+    model: &Model,
+    configs: &[StartConfig],
+    progress: &dyn Fn(u64),
+) -> Result<EvalResult, String> {
+    let mut m = model.clone();
+    m.agent.set_frozen(true);
+    let mut r = EvalResult::default();
+    for c in configs {
+        let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(c.noise_seed, stream::TIE_BREAK, 0));
+        let s = run_episode(env, &mut m, c, &mut rng)?;
+        r.add(&s);
+        progress(1);
+    }
+    Ok(r)
+}
+
+impl EvalResult {
+    /// Every outcome code present (0 included) and the cycle sum turned into a mean.
+    fn finish(mut self) -> EvalResult {
+        for o in Outcome::ALL {
+            self.outcomes.entry(o.code().to_string()).or_insert(0);
+        }
+        if self.episodes > 0 {
+            self.mean_cycles /= self.episodes as f64;
+        }
+        self
+    }
+}
+
 /// Greedy evaluation of `model` on `configs` in order (spec §6.3). The work is split into
 /// chunks that start at stamina restore points, so the result does not depend on the
 /// number of threads of the current rayon pool. `progress` is called with the number of
@@ -610,30 +642,14 @@ pub fn evaluate(
         .par_chunks(chunk)
         .map(|part| {
             let mut env = DribbleEnv::new(task.clone(), 0).map_err(|e| e.to_string())?;
-            let mut m = model.clone();
-            m.agent.set_frozen(true);
-            let mut r = EvalResult::default();
-            for c in part {
-                let mut rng =
-                    Pcg64Mcg::seed_from_u64(derive_seed(c.noise_seed, stream::TIE_BREAK, 0));
-                let s = run_episode(&mut env, &mut m, c, &mut rng)?;
-                r.add(&s);
-            }
-            progress(part.len() as u64);
-            Ok(r)
+            evaluate_in(&mut env, model, part, progress)
         })
         .collect();
     let mut total = EvalResult::default();
     for p in parts {
         total = total.merge(p?);
     }
-    for o in Outcome::ALL {
-        total.outcomes.entry(o.code().to_string()).or_insert(0);
-    }
-    if total.episodes > 0 {
-        total.mean_cycles /= total.episodes as f64;
-    }
-    Ok(total)
+    Ok(total.finish())
 }
 
 /// Greedy evaluation in one world, episode after episode (for a live server, which runs
@@ -647,22 +663,7 @@ pub fn evaluate_on<W: SoccerWorld>(
 ) -> Result<EvalResult, String> {
     let mut env = DribbleEnv::with_world(task.clone(), world, PlayerId(0), PlayerId(1), 0)
         .map_err(|e| e.to_string())?;
-    let mut m = model.clone();
-    m.agent.set_frozen(true);
-    let mut r = EvalResult::default();
-    for c in configs {
-        let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(c.noise_seed, stream::TIE_BREAK, 0));
-        let s = run_episode(&mut env, &mut m, c, &mut rng)?;
-        r.add(&s);
-        progress(1);
-    }
-    for o in Outcome::ALL {
-        r.outcomes.entry(o.code().to_string()).or_insert(0);
-    }
-    if r.episodes > 0 {
-        r.mean_cycles /= r.episodes as f64;
-    }
-    Ok(r)
+    Ok(evaluate_in(&mut env, model, configs, progress)?.finish())
 }
 
 #[cfg(test)]

@@ -1,7 +1,6 @@
 //! `dribble reproduce`: the study's protocol (spec §6.2, §6.3) and its report.
 
 use anyhow::{bail, Context, Result};
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -226,13 +225,7 @@ pub fn reproduce(a: &ReproduceArgs, base: TrainConfig, pool: rayon::ThreadPool) 
         })
         .collect();
     let total = jobs.len() as u64 * a.episodes;
-    let pb = ProgressBar::new(total);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "train [{elapsed_precise}] {wide_bar} {pos}/{len} episodes (ETA {eta})",
-        )
-        .expect("valid template"),
-    );
+    let pb = crate::app::bar(total, "train");
     let done = AtomicU64::new(0);
     let reused = AtomicU64::new(0);
     let tick = || {
@@ -254,13 +247,7 @@ pub fn reproduce(a: &ReproduceArgs, base: TrainConfig, pool: rayon::ThreadPool) 
     let train_secs = start.elapsed().as_secs_f64();
 
     let configs = dribble_task::test_configs_v1();
-    let pe = ProgressBar::new(configs.len() as u64 * trained.len() as u64);
-    pe.set_style(
-        indicatif::ProgressStyle::with_template(
-            "test  [{elapsed_precise}] {wide_bar} {pos}/{len} episodes (ETA {eta})",
-        )
-        .expect("valid template"),
-    );
+    let pe = crate::app::bar(configs.len() as u64 * trained.len() as u64, "test ");
     let tested: Vec<Result<RunResult>> = pool.install(|| {
         trained
             .into_par_iter()
