@@ -370,6 +370,23 @@ pub fn read_log(path: &Path) -> Result<Vec<EpisodeRow>> {
     Ok(rows)
 }
 
+/// The first `episodes` rows of the run's `log.csv` in `dir` (the episodes a checkpoint
+/// holds; rows written after it are dropped).
+pub fn log_up_to(dir: &Path, episodes: u64) -> Result<Vec<EpisodeRow>> {
+    let path = dir.join("log.csv");
+    let mut rows = read_log(&path)?;
+    if (rows.len() as u64) < episodes {
+        bail!(
+            "{}: has {} episodes, the checkpoint needs {}",
+            path.display(),
+            rows.len(),
+            episodes
+        );
+    }
+    rows.truncate(episodes as usize);
+    Ok(rows)
+}
+
 /// Runs a trainer to `episodes`, checkpointing; returns all rows (the earlier ones from
 /// `rows`). `tick` is called after each episode.
 pub fn train_loop<W: soccer_sim::SoccerWorld>(
@@ -479,16 +496,7 @@ fn resume_and_run<W: soccer_sim::SoccerWorld>(a: &TrainArgs, mut t: Trainer<W>) 
         }
         t.config.episodes = e;
     }
-    let mut rows = read_log(&out.join("log.csv"))?;
-    if (rows.len() as u64) < t.next_episode {
-        bail!(
-            "{}: has {} episodes, the checkpoint needs {}",
-            out.join("log.csv").display(),
-            rows.len(),
-            t.next_episode
-        );
-    }
-    rows.truncate(t.next_episode as usize);
+    let rows = log_up_to(out, t.next_episode)?;
     eprintln!(
         "resuming {} at episode {} of {}",
         out.display(),

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use crate::app::{read_log, train_loop, write_log, ReproduceArgs};
+use crate::app::{log_up_to, read_log, train_loop, write_log, ReproduceArgs};
 use crate::learn::{derive_seed, stream, EpisodeRow, EvalResult, TrainConfig, Trainer, Variant};
 use crate::plot::{bin_win_percent, learning_curves, Curves};
 
@@ -158,18 +158,14 @@ fn train_run(
         }
     }
     let (mut t, rows) = match (same_config, Trainer::resume(&dir.join("checkpoint.bin"))) {
-        (true, Ok(t)) => {
-            let mut rows = read_log(&dir.join("log.csv")).unwrap_or_default();
-            if (rows.len() as u64) < t.next_episode {
-                (
-                    Trainer::new(cfg.clone()).map_err(anyhow::Error::msg)?,
-                    Vec::new(),
-                )
-            } else {
-                rows.truncate(t.next_episode as usize);
-                (t, rows)
-            }
-        }
+        (true, Ok(t)) => match log_up_to(dir, t.next_episode) {
+            Ok(rows) => (t, rows),
+            // A log shorter than its checkpoint: start the run again.
+            Err(_) => (
+                Trainer::new(cfg.clone()).map_err(anyhow::Error::msg)?,
+                Vec::new(),
+            ),
+        },
         _ => {
             crate::store::write_atomic(&dir.join("config.toml"), cfg_text.as_bytes())?;
             (
