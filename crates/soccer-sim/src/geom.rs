@@ -62,10 +62,33 @@ pub fn normalize_deg(mut a: f64) -> f64 {
     a
 }
 
-/// `clip(lo, v, hi) = min(max(lo, v), hi)` (`rcss::bound`).
+/// `clip(lo, v, hi) = min(max(lo, v), hi)` (`rcss::bound`), with C++'s `std::min` and
+/// `std::max` (see [`min`], [`max`]).
 #[inline]
 pub fn clip(lo: f64, v: f64, hi: f64) -> f64 {
-    hi.min(lo.max(v))
+    min(max(lo, v), hi)
+}
+
+/// C++'s `std::min(a, b)`: `b < a ? b : a` (`a` when they compare equal or either is
+/// NaN). Cheaper than [`f64::min`], whose NaN rule costs extra instructions.
+#[inline]
+pub fn min(a: f64, b: f64) -> f64 {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// C++'s `std::max(a, b)`: `a < b ? b : a` (`a` when they compare equal or either is
+/// NaN).
+#[inline]
+pub fn max(a: f64, b: f64) -> f64 {
+    if a < b {
+        b
+    } else {
+        a
+    }
 }
 
 /// A plane vector in metres (positions) or metres per cycle (velocities), in the

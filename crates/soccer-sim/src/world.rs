@@ -3,9 +3,10 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+use std::hint::select_unpredictable;
 
 use crate::error::{CommandError, ParamError};
-use crate::geom::{clip, deg_to_rad, normalize_angle, rad_to_deg, Vec2, EPS};
+use crate::geom::{clip, deg_to_rad, max, min, normalize_angle, rad_to_deg, Vec2, EPS};
 use crate::params::{PlayerType, ServerParams};
 
 /// Pitch length, m (a constant of the server, not a parameter).
@@ -39,32 +40,72 @@ fn drand<R: Rng + ?Sized>(rng: &mut R, a: f64, b: f64) -> f64 {
 /// gives the zero vector without drawing (the server would draw an angle and multiply it
 /// by 0; the result is the same vector).
 ///
-/// The uniform direction is drawn by rejection (a uniform point of the unit disc, scaled
-/// to length 1) rather than through `sin`/`cos` of a uniform angle: the same distribution,
-/// at a third of the cost.
+/// Drawn from one uniform point `p` of the unit disc (see [`disc_point`]) as `max·|p|·p`:
+/// the direction of `p` is uniform, and `|p|²` is uniform on [0, 1] and independent of it,
+/// so the length `max·|p|²` is `U(0, max)`. The same distribution as the server's pair of
+/// draws, from one 64-bit draw (mostly), one square root and no `sin`/`cos`.
 #[inline]
 fn polar_noise<R: Rng + ?Sized>(rng: &mut R, max: f64) -> Vec2 {
     if max == 0.0 {
         return Vec2::ZERO;
     }
-    let r = drand(rng, 0.0, max);
-    uniform_direction(rng) * r
+    if max < EPS {
+        return tiny_noise(rng, max);
+    }
+    let (p, s) = disc_point(rng);
+    p * (max * s.sqrt())
 }
 
-/// A uniformly distributed unit vector: a point drawn uniformly from the square by one
-/// 64-bit draw (two 32-bit coordinates), kept when it falls inside the unit disc.
+/// [`polar_noise`] with `max = k·|v|` given as `k` and `|v|²`, with one square root in all.
 #[inline]
-fn uniform_direction<R: Rng + ?Sized>(rng: &mut R) -> Vec2 {
+fn speed_noise<R: Rng + ?Sized>(rng: &mut R, k: f64, v2: f64) -> Vec2 {
+    let max2 = k * k * v2;
+    if max2 == 0.0 {
+        return Vec2::ZERO;
+    }
+    let (p, s) = disc_point(rng);
+    if max2 < EPS * EPS {
+        // A slowing object spends many cycles here (a rolling ball needs ~300 cycles to
+        // fall below it and thousands more before |v|² underflows), so this is not cold.
+        return p * (0.5 * k * (v2 / max(s, f64::MIN_POSITIVE)).sqrt());
+    }
+    p * (k * (v2 * s).sqrt())
+}
+
+/// The noise for `0 < max < EPS`: the server's `drand(0, max)` returns the midpoint
+/// `max / 2` without drawing, and only the direction is random.
+fn tiny_noise<R: Rng + ?Sized>(rng: &mut R, limit: f64) -> Vec2 {
+    let (p, s) = disc_point(rng);
+    p * (0.5 * limit / max(s, f64::MIN_POSITIVE).sqrt())
+}
+
+/// A uniform point `p` of the closed unit disc and `|p|²`: a point of the square
+/// [−1, 1)² from one 64-bit draw (two 32-bit coordinates), kept when it falls inside the
+/// disc (π/4 of the time).
+#[inline]
+fn disc_point<R: Rng + ?Sized>(rng: &mut R) -> (Vec2, f64) {
     const SCALE: f64 = 2.0 / 4_294_967_296.0; // 2 / 2^32
     loop {
         let bits = rng.next_u64();
         let x = (bits >> 32) as f64 * SCALE - 1.0;
         let y = (bits & 0xFFFF_FFFF) as f64 * SCALE - 1.0;
         let s = x * x + y * y;
-        if s <= 1.0 && s > 1e-12 {
-            let k = 1.0 / s.sqrt();
-            return Vec2::new(x * k, y * k);
+        if s <= 1.0 {
+            return (Vec2::new(x, y), s);
         }
+    }
+}
+
+/// `rint` (round half to even) for the default rounding mode, without a libm call: for
+/// |x| < 2⁵², adding and removing 2⁵² leaves exactly the nearest integer, ties to even.
+#[inline]
+fn round_half_even(x: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let a = x.abs();
+    if a < TWO_52 {
+        ((a + TWO_52) - TWO_52).copysign(x)
+    } else {
+        x
     }
 }
 
@@ -279,7 +320,8 @@ struct Wind {
     rand: f64,
 }
 
-/// Per-object movement constants of `MPObject::_inc`.
+/// Per-object movement constants of `MPObject::_inc`, with the squares and bounds the
+/// step compares against worked out once (the parameters never change in a world).
 #[derive(Debug, Clone, Copy)]
 struct Motion {
     size: f64,
@@ -288,6 +330,77 @@ struct Motion {
     weight: f64,
     max_speed: f64,
     max_accel: f64,
+    max_speed2: f64,
+    max_accel2: f64,
+    /// |x| below which a step cannot come near a goal post (see [`goal_posts`]).
+    post_band: f64,
+}
+
+impl Motion {
+    fn new(size: f64, decay: f64, randp: f64, weight: f64, max_speed: f64, max_accel: f64) -> Self {
+        Motion {
+            size,
+            decay,
+            randp,
+            weight,
+            max_speed,
+            max_accel,
+            max_speed2: max_speed * max_speed,
+            max_accel2: max_accel * max_accel,
+            // The margin covers rounding.
+            post_band: PITCH_LENGTH * 0.5 - GOAL_POST_RADIUS - (GOAL_POST_RADIUS + size) - 1e-6,
+        }
+    }
+}
+
+/// Constants of a world's step, derived once from its parameters.
+#[derive(Debug, Clone, Copy)]
+struct StepConstants {
+    ball: Motion,
+    /// Players' motion by `[side][on the top half]` (the top half may be slower).
+    players: [[Motion; 2]; 2],
+    /// `recover_dec_thr`, `effort_dec_thr`, `effort_inc_thr` times `stamina_max`.
+    recover_dec_stamina: f64,
+    effort_dec_stamina: f64,
+    effort_inc_stamina: f64,
+}
+
+impl StepConstants {
+    fn new(sp: &ServerParams, pt: &PlayerType) -> Self {
+        let ball = Motion::new(
+            sp.ball_size,
+            sp.ball_decay,
+            sp.ball_rand,
+            sp.ball_weight,
+            sp.ball_speed_max,
+            sp.ball_accel_max,
+        );
+        let player = |side: Side, top: bool| {
+            let slowness = match (top, side) {
+                (false, _) => 1.0,
+                (true, Side::Left) => sp.slowness_on_top_for_left_team,
+                (true, Side::Right) => sp.slowness_on_top_for_right_team,
+            };
+            Motion::new(
+                pt.player_size,
+                pt.player_decay,
+                player_randp(sp, side),
+                sp.player_weight,
+                pt.player_speed_max * slowness,
+                sp.player_accel_max * slowness,
+            )
+        };
+        StepConstants {
+            ball,
+            players: [
+                [player(Side::Left, false), player(Side::Left, true)],
+                [player(Side::Right, false), player(Side::Right, true)],
+            ],
+            recover_dec_stamina: sp.recover_dec_thr * sp.stamina_max,
+            effort_dec_stamina: sp.effort_dec_thr * sp.stamina_max,
+            effort_inc_stamina: sp.effort_inc_thr * sp.stamina_max,
+        }
+    }
 }
 
 /// The simulated world: one ball and up to 11 players a side, moving by the physics of
@@ -302,6 +415,7 @@ pub struct World<R> {
     params: ServerParams,
     ptype: PlayerType,
     kickable_area: f64,
+    consts: StepConstants,
     ball: Ball,
     players: Vec<Player>,
     /// Player indices in the server's collision order: left 1…11, then right 1…11.
@@ -339,6 +453,7 @@ impl<R: Rng> World<R> {
         };
         Ok(World {
             kickable_area: ptype.kickable_area(params.ball_size),
+            consts: StepConstants::new(&params, &ptype),
             ptype,
             params,
             ball: Ball {
@@ -498,29 +613,37 @@ impl<R: Rng> World<R> {
         let mut power = clip(sp.min_dash_power, power, sp.max_dash_power);
         let mut dir = clip(sp.min_dash_angle, dir, sp.max_dash_angle);
         if sp.dash_angle_step >= EPS {
-            dir = sp.dash_angle_step * (dir / sp.dash_angle_step).round_ties_even();
+            dir = sp.dash_angle_step * round_half_even(dir / sp.dash_angle_step);
         }
+        // Whether a dash goes backwards and how far off the body it points are as good as
+        // random between commands, so the choices below are selects, not branches; the
+        // values are the server's (scaling by 2 or ½ is exact).
         let back = power < 0.0;
-        let mut need = if back { -2.0 * power } else { power };
-        need = need.min(p.stamina + pt.extra_stamina);
-        p.stamina = (p.stamina - need).max(0.0);
-        power = if back { -need / 2.0 } else { need };
+        let mut need = power * select_unpredictable(back, -2.0, 1.0);
+        need = min(need, p.stamina + pt.extra_stamina);
+        p.stamina = max(p.stamina - need, 0.0);
+        power = need * select_unpredictable(back, -0.5, 1.0);
         let side = sp.side_dash_rate;
         let back_r = sp.back_dash_rate;
-        let rate = if dir.abs() <= 90.0 {
-            side + (1.0 - side) * (1.0 - dir.abs() / 90.0)
-        } else {
-            back_r - (back_r - side) * (1.0 - (dir.abs() - 90.0) / 90.0)
-        };
+        let off = dir.abs();
+        let rate = select_unpredictable(
+            off <= 90.0,
+            side + (1.0 - side) * (1.0 - off / 90.0),
+            back_r - (back_r - side) * (1.0 - (off - 90.0) / 90.0),
+        );
         let rate = clip(0.0, rate, 1.0);
         let mut mag = (p.effort * power * rate * pt.dash_power_rate).abs();
         if p.pos.y < 0.0 {
-            mag /= match p.side {
+            let slowness = match p.side {
                 Side::Left => sp.slowness_on_top_for_left_team,
                 Side::Right => sp.slowness_on_top_for_right_team,
             };
+            // Dividing by the default 1 changes nothing: skip it (a well-predicted test).
+            if slowness != 1.0 {
+                mag /= slowness;
+            }
         }
-        let dir_a = dir + if back { 180.0 } else { 0.0 };
+        let dir_a = dir + select_unpredictable(back, 180.0, 0.0);
         p.accel += Vec2::polar(mag, normalize_angle(p.body + deg_to_rad(dir_a)));
         Ok(())
     }
@@ -722,41 +845,18 @@ impl<R: Rng> World<R> {
     pub fn step(&mut self) {
         self.ball.collided = false;
 
-        let sp = &self.params;
-        let ball_motion = Motion {
-            size: sp.ball_size,
-            decay: sp.ball_decay,
-            randp: sp.ball_rand,
-            weight: sp.ball_weight,
-            max_speed: sp.ball_speed_max,
-            max_accel: sp.ball_accel_max,
-        };
+        let consts = &self.consts;
         let ball = &mut self.ball;
         inc(
             &mut ball.pos,
             &mut ball.vel,
             &mut ball.accel,
-            &ball_motion,
+            &consts.ball,
             &self.wind,
             &mut self.rng,
         );
         for p in &mut self.players {
-            let slowness = if p.pos.y < 0.0 {
-                match p.side {
-                    Side::Left => sp.slowness_on_top_for_left_team,
-                    Side::Right => sp.slowness_on_top_for_right_team,
-                }
-            } else {
-                1.0
-            };
-            let motion = Motion {
-                size: self.ptype.player_size,
-                decay: self.ptype.player_decay,
-                randp: player_randp(sp, p.side),
-                weight: sp.player_weight,
-                max_speed: self.ptype.player_speed_max * slowness,
-                max_accel: sp.player_accel_max * slowness,
-            };
+            let motion = &consts.players[p.side as usize][usize::from(p.pos.y < 0.0)];
             // `Player::resetCommandFlags` (reads nothing the moves change, so it can share
             // this loop).
             if !p.command_done {
@@ -774,14 +874,14 @@ impl<R: Rng> World<R> {
                 &mut p.pos,
                 &mut p.vel,
                 &mut p.accel,
-                &motion,
+                motion,
                 &self.wind,
                 &mut self.rng,
             );
         }
         self.resolve_collisions();
         for p in &mut self.players {
-            update_stamina(p, &self.params, &self.ptype);
+            update_stamina(p, &self.params, &self.ptype, &self.consts);
         }
         self.time += 1;
     }
@@ -791,12 +891,18 @@ impl<R: Rng> World<R> {
     /// overlapping player pair proposes positions for both objects, and each object moves
     /// to the mean of its proposals. Afterwards every object that collided has its velocity
     /// multiplied by −0.1 once.
+    #[inline]
     fn resolve_collisions(&mut self) {
+        if self.any_overlap() {
+            self.separate();
+        }
+    }
+
+    /// [`World::resolve_collisions`] once some pair overlaps.
+    #[inline(never)]
+    fn separate(&mut self) {
         let ball_r = self.params.ball_size;
         let player_r = self.ptype.player_size;
-        if !self.any_overlap(ball_r, player_r) {
-            return;
-        }
         let mut ball_collided = false;
         let mut any_player_collided = false;
         for _pass in 0..10 {
@@ -869,15 +975,23 @@ pub const MAX_TRAINER_VALUE: f64 = 1.0e6;
 impl<R: Rng> World<R> {
     /// True when some ball–player or player–player pair overlaps (the resolver's first
     /// test, without its bookkeeping).
-    fn any_overlap(&self, ball_r: f64, player_r: f64) -> bool {
+    #[inline]
+    fn any_overlap(&self) -> bool {
+        let ball_reach = self.params.ball_size + self.ptype.player_size;
+        let player_reach = self.ptype.player_size + self.ptype.player_size;
         let ps = &self.players;
-        ps.iter()
-            .any(|p| overlap(self.ball.pos, p.pos, ball_r + player_r))
-            || ps.iter().enumerate().any(|(i, a)| {
-                ps[i + 1..]
-                    .iter()
-                    .any(|b| overlap(a.pos, b.pos, player_r + player_r))
-            })
+        for (i, a) in ps.iter().enumerate() {
+            if overlap(self.ball.pos, a.pos, ball_reach) {
+                return true;
+            }
+            if ps[i + 1..]
+                .iter()
+                .any(|b| overlap(a.pos, b.pos, player_reach))
+            {
+                return true;
+            }
+        }
+        false
     }
 }
 
@@ -973,21 +1087,25 @@ fn inc<R: Rng + ?Sized>(
     wind: &Wind,
     rng: &mut R,
 ) {
-    if !accel.is_zero() {
-        // `|a| > max` tested on squares: the two tests can only disagree within an ulp of
-        // the cap, where the scale factor is 1 to within an ulp as well.
-        let a2 = accel.r2();
-        if a2 > m.max_accel * m.max_accel {
-            *accel *= m.max_accel / a2.sqrt();
-        }
-        *vel += *accel;
-        let s2 = vel.r2();
-        if s2 > m.max_speed * m.max_speed {
-            *vel *= m.max_speed / s2.sqrt();
-        }
+    // The server caps and adds only a non-zero acceleration. Adding a zero one changes
+    // nothing (at most the sign of a zero component), so only the speed cap, which must
+    // not clip a speed that earlier noise pushed over the cap, depends on the test; written
+    // this way, the unpredictable "did this player dash?" costs no branch.
+    let accelerated = !accel.is_zero();
+    // `|a| > max` tested on squares: the two tests can only disagree within an ulp of the
+    // cap, where the scale factor is 1 to within an ulp as well.
+    let a2 = accel.r2();
+    if a2 > m.max_accel2 {
+        *accel *= m.max_accel / a2.sqrt();
+    }
+    *vel += *accel;
+    let mut s2 = vel.r2();
+    if accelerated && s2 > m.max_speed2 {
+        *vel *= m.max_speed / s2.sqrt();
+        s2 = vel.r2();
     }
     if m.randp > 0.0 {
-        *vel += polar_noise(rng, m.randp * vel.r());
+        *vel += speed_noise(rng, m.randp, s2);
     }
     if wind.rand >= EPS {
         let speed = vel.r();
@@ -996,7 +1114,7 @@ fn inc<R: Rng + ?Sized>(
         let wy = speed * (wind.vector.y + drand(rng, -wind.rand, wind.rand)) / w;
         *vel += Vec2::new(wx, wy);
     }
-    let new_pos = goal_posts(pos, vel, m.size, rng);
+    let new_pos = goal_posts(pos, vel, m, rng);
     *pos = new_pos;
     *vel *= m.decay;
     *accel = Vec2::ZERO;
@@ -1027,16 +1145,14 @@ fn nearest_post(pos: Vec2, size: f64) -> Circle {
 /// a post at the contact point and reflects the rest elastically. Returns the new position
 /// (before decay); `vel` gets the new direction. Far from the goals this is `pos + vel`.
 #[inline(always)]
-fn goal_posts<R: Rng + ?Sized>(pos: &mut Vec2, vel: &mut Vec2, size: f64, rng: &mut R) -> Vec2 {
+fn goal_posts<R: Rng + ?Sized>(pos: &mut Vec2, vel: &mut Vec2, m: &Motion, rng: &mut R) -> Vec2 {
     // Fast path: a step that stays clear of the posts' x band cannot touch a post (every
-    // test of the slow path needs a point within the grown post circle). The margin
-    // covers rounding.
-    let band = PITCH_LENGTH * 0.5 - GOAL_POST_RADIUS - (GOAL_POST_RADIUS + size) - 1e-6;
+    // test of the slow path needs a point within the grown post circle).
     let end = *pos + *vel;
-    if pos.x.abs() < band && end.x.abs() < band {
+    if pos.x.abs() < m.post_band && end.x.abs() < m.post_band {
         return end;
     }
-    goal_posts_near(pos, vel, size, rng)
+    goal_posts_near(pos, vel, m.size, rng)
 }
 
 /// The goal-post handling of a step that comes near a post's x band.
@@ -1171,9 +1287,10 @@ fn intersect(begin: Vec2, end: Vec2, circle: Circle) -> Option<Vec2> {
 }
 
 /// `Player::updateStamina` (recovery, effort, stamina, capacity), once per step.
-fn update_stamina(p: &mut Player, sp: &ServerParams, pt: &PlayerType) {
+#[inline]
+fn update_stamina(p: &mut Player, sp: &ServerParams, pt: &PlayerType, c: &StepConstants) {
     let s = p.stamina;
-    if s <= sp.recover_dec_thr * sp.stamina_max {
+    if s <= c.recover_dec_stamina {
         if p.recovery > sp.recover_min {
             p.recovery -= sp.recover_dec;
         }
@@ -1181,7 +1298,7 @@ fn update_stamina(p: &mut Player, sp: &ServerParams, pt: &PlayerType) {
             p.recovery = sp.recover_min;
         }
     }
-    if s <= sp.effort_dec_thr * sp.stamina_max {
+    if s <= c.effort_dec_stamina {
         if p.effort > pt.effort_min {
             p.effort -= sp.effort_dec;
         }
@@ -1189,16 +1306,16 @@ fn update_stamina(p: &mut Player, sp: &ServerParams, pt: &PlayerType) {
             p.effort = pt.effort_min;
         }
     }
-    if s >= sp.effort_inc_thr * sp.stamina_max && p.effort < pt.effort_max {
-        p.effort = (p.effort + sp.effort_inc).min(pt.effort_max);
+    if s >= c.effort_inc_stamina && p.effort < pt.effort_max {
+        p.effort = min(p.effort + sp.effort_inc, pt.effort_max);
     }
-    let mut inc = (p.recovery * pt.stamina_inc_max).min(sp.stamina_max - s);
+    let mut inc = min(p.recovery * pt.stamina_inc_max, sp.stamina_max - s);
     if sp.stamina_capacity >= 0.0 {
-        inc = inc.min(p.capacity);
+        inc = min(inc, p.capacity);
     }
-    p.stamina = (s + inc).min(sp.stamina_max);
+    p.stamina = min(s + inc, sp.stamina_max);
     if sp.stamina_capacity >= 0.0 {
-        p.capacity = (p.capacity - inc).max(0.0);
+        p.capacity = max(p.capacity - inc, 0.0);
     }
 }
 
@@ -1513,5 +1630,63 @@ mod tests {
         let p = w.ball().pos();
         assert!(p != Vec2::new(2.0, 0.0));
         assert!(p.distance(Vec2::new(2.0, 0.0)) <= 0.05 * 2.0 + 1e-12);
+    }
+
+    #[test]
+    fn round_half_even_is_rint() {
+        let mut rng = Pcg64Mcg::seed_from_u64(5);
+        let ties = [
+            -4.5, -3.5, -2.5, -1.5, -0.5, 0.5, 1.5, 2.5, 3.5, 4.5, 4.0, -4.0,
+        ];
+        let specials = [
+            0.0,
+            -0.0,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1e300,
+            -1e300,
+        ];
+        let random = (0..10_000).map(|_| rng.random_range(-1e6..1e6));
+        for x in ties.into_iter().chain(specials).chain(random) {
+            let (got, want) = (round_half_even(x), x.round_ties_even());
+            assert_eq!(got.to_bits(), want.to_bits(), "{x}");
+        }
+    }
+
+    #[test]
+    fn noise_has_uniform_length_and_direction() {
+        // polar(U(0, max), U(−π, π)): the length is uniform on [0, max] and the direction
+        // uniform; checked on the moments of 40,000 draws (standard errors ≈ 0.0015–0.004).
+        let mut rng = Pcg64Mcg::seed_from_u64(9);
+        let n = 40_000;
+        let (mut len, mut len2, mut c, mut s, mut c2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 0..n {
+            let v = if i % 2 == 0 {
+                polar_noise(&mut rng, 2.0)
+            } else {
+                speed_noise(&mut rng, 0.5, 16.0) // max = 0.5 · 4
+            };
+            let (r, a) = (v.r() / 2.0, v.th());
+            assert!(r <= 1.0 + 1e-12);
+            len += r;
+            len2 += r * r;
+            c += a.cos();
+            s += a.sin();
+            c2 += (2.0 * a).cos();
+        }
+        let n = f64::from(n);
+        assert!((len / n - 0.5).abs() < 0.01, "mean length {}", len / n);
+        assert!(
+            (len2 / n - 1.0 / 3.0).abs() < 0.01,
+            "mean square {}",
+            len2 / n
+        );
+        for m in [c / n, s / n, c2 / n] {
+            assert!(m.abs() < 0.02, "direction moment {m}");
+        }
+        // Below EPS the server's drand returns the midpoint: the length is exactly max / 2.
+        let tiny = polar_noise(&mut rng, 1e-11);
+        assert!((tiny.r() - 0.5e-11).abs() < 1e-24);
+        assert_eq!(speed_noise(&mut rng, 0.1, 0.0), Vec2::ZERO);
     }
 }
