@@ -456,9 +456,9 @@ fn pinned_outcomes_on_the_first_test_configurations() {
     assert_eq!(counts, PINNED);
 }
 
-// Updated when soccer-sim began drawing the noise direction from one 64-bit draw (the
-// same distribution, other random numbers).
+// Updated when soccer-sim began drawing the whole polar noise (length and direction) from
+// one point of the unit disc (the same distribution, other random numbers).
 const PINNED: [([u32; 7], u32); 2] = [
-    ([0, 150, 42, 2, 6, 0, 0], 9024),
-    ([37, 157, 0, 0, 0, 6, 0], 2744),
+    ([0, 148, 43, 4, 4, 1, 0], 8267),
+    ([39, 156, 0, 0, 0, 5, 0], 2641),
 ];
