@@ -6,7 +6,14 @@
 //! ```text
 //! cargo run --release -p dribble-task --example fixed_policies            # all 10,000
 //! cargo run --release -p dribble-task --example fixed_policies -- 1000    # the first 1,000
+//! cargo run --release -p dribble-task --example fixed_policies -- --c18    # keepaway hysteresis
+//! cargo run --release -p dribble-task --example fixed_policies -- --c2     # quantised vision
+//! cargo run --release -p dribble-task --example fixed_policies -- --c28-off
 //! ```
+//! The flags combine (`-- 2000 --c2 --c18`): `--c18` sets
+//! `skills.intercept_choice = KeepawayHysteresis`, `--c2` sets
+//! `observation_noise = ServerQuantisation`, `--c28-off` sets `skills.holder_rule = false`;
+//! everything else is the default configuration.
 //! The configurations run in file order in one environment per policy, so the stamina
 //! schedule (restore before every 5th episode) applies as in the test protocol (§6.3).
 //! The random policy draws from a stream seeded by each configuration's noise seed.
@@ -14,7 +21,10 @@
 use std::error::Error;
 use std::time::Instant;
 
-use dribble_task::{test_configs_v1, DribbleAction, DribbleConfig, DribbleEnv, Outcome};
+use dribble_task::{
+    test_configs_v1, DribbleAction, DribbleConfig, DribbleEnv, InterceptChoice, ObservationNoise,
+    Outcome,
+};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
@@ -22,10 +32,16 @@ use rand_pcg::Pcg64Mcg;
 const RANDOM_POLICY_STREAM: u64 = 0x0AC7_0000_0000_00A5;
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let n: usize = match std::env::args().nth(1) {
-        Some(s) => s.parse()?,
-        None => 10_000,
-    };
+    let mut n = 10_000usize;
+    let mut config = DribbleConfig::default();
+    for arg in std::env::args().skip(1) {
+        match arg.as_str() {
+            "--c18" => config.skills.intercept_choice = InterceptChoice::KeepawayHysteresis,
+            "--c2" => config.observation_noise = ObservationNoise::ServerQuantisation,
+            "--c28-off" => config.skills.holder_rule = false,
+            s => n = s.parse()?,
+        }
+    }
     let configs = test_configs_v1();
     let configs = &configs[..n.min(configs.len())];
     let mut policies: Vec<(String, Option<DribbleAction>)> = DribbleAction::ALL
@@ -45,7 +61,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     println!("---|---|---|");
     for (name, action) in policies {
-        let mut env = DribbleEnv::new(DribbleConfig::default(), 0)?;
+        let mut env = DribbleEnv::new(config.clone(), 0)?;
         let mut counts = [0u32; 7];
         let mut cycles = 0u64;
         let mut decisions = 0u64;

@@ -148,6 +148,43 @@ pub enum AngleFrame {
     BodyRelative,
 }
 
+/// How the iterative interception scheme chooses among the reachable cycles (C18, spec §4.2
+/// step 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum InterceptChoice {
+    /// The first reachable cycle; the loop stops there (default).
+    #[default]
+    FirstReachable,
+    /// Keepaway's hysteresis (UvA Trilearn's `WorldModel::predictCommandToInterceptBall`):
+    /// the loop runs on to `i_first + 20`, tracks a "safer" chain of reachable cycles and
+    /// keeps the previous cycle's interception point unless that chain ends more than 2
+    /// cycles after it. Each player remembers its last interception point; the memory
+    /// is forgotten when the player has not intercepted for more than 2 cycles and at
+    /// every episode start. See the crate README (C18) for the exact rule.
+    KeepawayHysteresis,
+}
+
+/// What the two agents observe (C2, spec §1.3 step 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ObservationNoise {
+    /// The exact full state, the paper's set-up (default).
+    #[default]
+    Exact,
+    /// rcssserver 14's player-vision quantisation, deterministic (no random draws): each
+    /// agent sees the ball and the other player at a quantised distance
+    /// (`quantize(exp(quantize(ln(d + 1e-10), q)), 0.1)`, `q` =
+    /// [`DribbleConfig::vision_quantize_step`]) and an integer direction relative to its
+    /// face, their velocities through the server's quantised `dist_chg` / `dir_chg`, the
+    /// other player's body as an integer degree relative to its face, and its own velocity
+    /// as `sense_body` reports it (speed to 0.01, direction truncated to a degree); its own
+    /// position, body angle and effort stay exact. The dribbler's state features and both
+    /// players' skills use these observations, and a player uses its with-the-ball skill
+    /// (HoldBall, Dribble) only while it *sees* the ball within K (else it intercepts);
+    /// the coach, the decision points and the macro-action bookkeeping use the true
+    /// state. See [`crate::vision`].
+    ServerQuantisation,
+}
+
 /// Options of the two players' skills (spec §3, §4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -169,6 +206,8 @@ pub struct SkillConfig {
     pub holder_rule: bool,
     /// Largest interception cycle tried by the iterative scheme (§4.2; keepaway's 40).
     pub intercept_max_cycles: u32,
+    /// C18: which reachable cycle the interception scheme aims at. Default: the first.
+    pub intercept_choice: InterceptChoice,
 }
 
 impl Default for SkillConfig {
@@ -182,6 +221,7 @@ impl Default for SkillConfig {
             move_turn_test: MoveTurnTest::default(),
             holder_rule: true,
             intercept_max_cycles: 40,
+            intercept_choice: InterceptChoice::FirstReachable,
         }
     }
 }
@@ -229,6 +269,13 @@ pub struct DribbleConfig {
     pub command_order: CommandOrder,
     /// C20. Default: global directions.
     pub angle_frame: AngleFrame,
+    /// C2: what the agents observe. Default: the exact state.
+    pub observation_noise: ObservationNoise,
+    /// The server's `quantize_step` for moving objects used by
+    /// [`ObservationNoise::ServerQuantisation`] (rcssserver default 0.1; its landmark step
+    /// `quantize_step_l` is 0.01). Must be finite and in (0, 1]; ignored with exact
+    /// observations.
+    pub vision_quantize_step: f64,
     /// Skill options.
     pub skills: SkillConfig,
     /// Keep a per-cycle record of every episode (for rendering). Default off.
@@ -255,6 +302,8 @@ impl Default for DribbleConfig {
             dribble_cap_cycles: 20,
             command_order: CommandOrder::DribblerFirst,
             angle_frame: AngleFrame::Global,
+            observation_noise: ObservationNoise::Exact,
+            vision_quantize_step: crate::vision::QUANTIZE_STEP,
             skills: SkillConfig::default(),
             record: false,
         }
@@ -278,6 +327,9 @@ pub enum ConfigError {
     /// place the adversary on the field.
     #[error("`adversary_min_distance_m` = {0} must be finite and in [0, 8]")]
     MinDistance(f64),
+    /// The vision quantisation step is not finite or outside (0, 1].
+    #[error("`vision_quantize_step` = {0} must be finite and in (0, 1]")]
+    QuantizeStep(f64),
 }
 
 impl DribbleConfig {
@@ -304,6 +356,10 @@ impl DribbleConfig {
         let d = self.adversary_min_distance_m;
         if !d.is_finite() || !(0.0..=8.0).contains(&d) {
             return Err(ConfigError::MinDistance(d));
+        }
+        let q = self.vision_quantize_step;
+        if !q.is_finite() || q <= 0.0 || q > 1.0 {
+            return Err(ConfigError::QuantizeStep(q));
         }
         Ok(())
     }
@@ -350,6 +406,20 @@ mod tests {
                 },
                 ConfigError::MinDistance(f64::NAN),
             ),
+            (
+                DribbleConfig {
+                    vision_quantize_step: 0.0,
+                    ..Default::default()
+                },
+                ConfigError::QuantizeStep(0.0),
+            ),
+            (
+                DribbleConfig {
+                    vision_quantize_step: f64::INFINITY,
+                    ..Default::default()
+                },
+                ConfigError::QuantizeStep(f64::INFINITY),
+            ),
         ];
         for (cfg, want) in cases {
             let got = cfg.validate().unwrap_err();
@@ -373,5 +443,38 @@ mod tests {
         let partial: DribbleConfig = serde_json::from_str(r#"{"max_cycles": 100}"#).unwrap();
         assert_eq!(partial.max_cycles, 100);
         assert_eq!(partial.stamina_restore_period, 5);
+    }
+
+    #[test]
+    fn c2_and_c18_default_off_and_parse_from_partial_configs() {
+        let d = DribbleConfig::default();
+        assert_eq!(d.observation_noise, ObservationNoise::Exact);
+        assert_eq!(d.vision_quantize_step, 0.1);
+        assert_eq!(d.skills.intercept_choice, InterceptChoice::FirstReachable);
+        // Configurations written before the options existed still load, with the defaults.
+        let old: DribbleConfig =
+            serde_json::from_str(r#"{"skills": {"holder_rule": false}}"#).unwrap();
+        assert_eq!(old.skills.intercept_choice, InterceptChoice::FirstReachable);
+        assert_eq!(old.observation_noise, ObservationNoise::Exact);
+        let on: DribbleConfig = serde_json::from_str(
+            r#"{"observation_noise": "ServerQuantisation", "vision_quantize_step": 0.01,
+                "skills": {"intercept_choice": "KeepawayHysteresis"}}"#,
+        )
+        .unwrap();
+        assert_eq!(on.observation_noise, ObservationNoise::ServerQuantisation);
+        assert_eq!(on.vision_quantize_step, 0.01);
+        assert_eq!(
+            on.skills.intercept_choice,
+            InterceptChoice::KeepawayHysteresis
+        );
+        assert!(on.validate().is_ok());
+        // Unknown variants are refused.
+        assert!(serde_json::from_str::<DribbleConfig>(
+            r#"{"skills": {"intercept_choice": "Hysteresis"}}"#
+        )
+        .is_err());
+        assert!(
+            serde_json::from_str::<DribbleConfig>(r#"{"observation_noise": "Noisy"}"#).is_err()
+        );
     }
 }

@@ -1,5 +1,7 @@
 //! The Gymnasium-style environment: coach, dribbler macro-actions and adversary.
 
+use std::cell::Cell;
+
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -7,13 +9,15 @@ use soccer_sim::{Command, PlayerId, Side, SoccerWorld, Vec2, World, WorldError};
 
 use crate::coach::{Outcome, Referee};
 use crate::config::{
-    CommandOrder, ConfigError, DribbleConfig, DribbleEnd, HoldTurnTarget, TimeoutMode,
+    CommandOrder, ConfigError, DribbleConfig, DribbleEnd, HoldTurnTarget, ObservationNoise,
+    TimeoutMode,
 };
 use crate::observation::Observation;
 use crate::physics::{BallKin, Kin, Phys};
 use crate::record::{EpisodeRecord, Frame, PlayerFrame};
 use crate::skills::Ctx;
 use crate::start::{Placement, StartConfig};
+use crate::vision::{perceive, Percept};
 
 /// XOR-ed into the seed for the coach's placement stream.
 pub const STREAM_COACH: u64 = 0xC0AC_4000_0000_0001;
@@ -164,6 +168,33 @@ enum Running {
     },
 }
 
+/// One player's memory of its last interception point, for the C18 hysteresis.
+///
+/// Keepaway's `predictCommandToInterceptBall` keeps the point in a static variable and
+/// forgets it when the player has not intercepted in the last two cycles (more than 2
+/// cycles since its last call); this environment also forgets it at every episode start.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct InterceptMemory {
+    point: Option<Vec2>,
+    last_cycle: Option<u32>,
+}
+
+impl InterceptMemory {
+    /// The remembered point as seen from cycle `cycle`, if still fresh.
+    fn recall(&self, cycle: u32) -> Option<Vec2> {
+        match self.last_cycle {
+            Some(l) if cycle >= l && cycle - l <= 2 => self.point,
+            _ => None,
+        }
+    }
+
+    /// Remembers the point chosen in cycle `cycle`.
+    fn store(&mut self, cycle: u32, point: Vec2) {
+        self.point = Some(point);
+        self.last_cycle = Some(cycle);
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
     NeedsReset,
@@ -225,6 +256,8 @@ pub struct DribbleEnv<W = World<Pcg64Mcg>> {
     action_counts: [u32; 5],
     start: Option<(StartConfig, f64, f64)>,
     record: Option<EpisodeRecord>,
+    /// C18: the dribbler's (0) and the adversary's (1) last interception points.
+    intercept_memory: [InterceptMemory; 2],
 }
 
 fn view<W: SoccerWorld>(w: &W, id: PlayerId) -> soccer_sim::PlayerView {
@@ -362,6 +395,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             action_counts: [0; 5],
             start: None,
             record: None,
+            intercept_memory: [InterceptMemory::default(); 2],
         })
     }
 
@@ -459,7 +493,10 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     fn begin(&mut self, cfg: StartConfig) -> Result<(Observation, StepInfo), WorldError> {
         self.episode = self.next_episode;
         self.next_episode += 1;
-        if self.episode % u64::from(self.config.stamina_restore_period) == 0 {
+        if self
+            .episode
+            .is_multiple_of(u64::from(self.config.stamina_restore_period))
+        {
             self.world.recover()?;
         }
         self.place(&cfg)?;
@@ -467,6 +504,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         let as_ = view(&self.world, self.adv).stamina;
         self.start = Some((cfg, ds, as_));
         self.referee.reset();
+        self.intercept_memory = [InterceptMemory::default(); 2];
         self.phase = Phase::Decision;
         self.running = None;
         self.cycles = 0;
@@ -500,15 +538,44 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         Ok(())
     }
 
+    /// The dribbler's observation (§5.1) of the current state: exact, or as its quantised
+    /// vision sees it (C2).
     fn observe(&self) -> Observation {
         let d = view(&self.world, self.drib);
         let a = view(&self.world, self.adv);
-        Observation::from_state(
-            d.pos,
-            d.body_deg,
-            self.world.ball().pos,
-            a.pos,
-            self.config.angle_frame,
+        match self.config.observation_noise {
+            ObservationNoise::Exact => Observation::from_state(
+                d.pos,
+                d.body_deg,
+                self.world.ball().pos,
+                a.pos,
+                self.config.angle_frame,
+            ),
+            ObservationNoise::ServerQuantisation => {
+                let p = self.percept(self.drib, self.adv);
+                Observation::from_state(
+                    p.me.pos,
+                    p.me.body,
+                    p.ball.pos,
+                    p.opp.pos,
+                    self.config.angle_frame,
+                )
+            }
+        }
+    }
+
+    /// What player `me` sees of itself, `opp` and the ball under the quantised vision (C2).
+    fn percept(&self, me: PlayerId, opp: PlayerId) -> Percept {
+        let ball = self.world.ball();
+        let ball = BallKin {
+            pos: ball.pos,
+            vel: ball.vel,
+        };
+        perceive(
+            &kin(&self.world, me),
+            &kin(&self.world, opp),
+            &ball,
+            self.config.vision_quantize_step,
         )
     }
 
@@ -523,24 +590,50 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     }
 
     fn ctx(&self, me: PlayerId, opp: PlayerId, dribbler: bool) -> Ctx<'_> {
-        let ball = self.world.ball();
-        let ball = BallKin {
-            pos: ball.pos,
-            vel: ball.vel,
+        let (me_kin, opp_kin, ball, forecast_vel) = match self.config.observation_noise {
+            ObservationNoise::Exact => {
+                let ball = self.world.ball();
+                let ball = BallKin {
+                    pos: ball.pos,
+                    vel: ball.vel,
+                };
+                let mut forecast_vel = ball.vel;
+                if !dribbler && self.config.skills.holder_rule && self.world.is_kickable(self.drib)
+                {
+                    forecast_vel = view(&self.world, self.drib).vel;
+                }
+                (
+                    kin(&self.world, me),
+                    kin(&self.world, opp),
+                    ball,
+                    forecast_vel,
+                )
+            }
+            ObservationNoise::ServerQuantisation => {
+                // C28 as the adversary sees it: the dribbler seems to hold the ball.
+                let p = self.percept(me, opp);
+                let mut forecast_vel = p.ball.vel;
+                if !dribbler
+                    && self.config.skills.holder_rule
+                    && (p.ball.pos - p.opp.pos).r2() <= self.phys.k * self.phys.k
+                {
+                    forecast_vel = p.opp.vel;
+                }
+                (p.me, p.opp, p.ball, forecast_vel)
+            }
         };
-        let mut forecast_vel = ball.vel;
-        if !dribbler && self.config.skills.holder_rule && self.world.is_kickable(self.drib) {
-            forecast_vel = view(&self.world, self.drib).vel;
-        }
+        let slot = usize::from(!dribbler);
         Ctx {
             phys: &self.phys,
             opts: &self.config.skills,
-            me: kin(&self.world, me),
-            opp: kin(&self.world, opp),
+            me: me_kin,
+            opp: opp_kin,
             ball,
             base_heading: if dribbler { 0.0 } else { 180.0 },
             forward: if dribbler { 1.0 } else { -1.0 },
             forecast_vel,
+            old_intercept: self.intercept_memory[slot].recall(self.cycles),
+            chosen_intercept: Cell::new(None),
         }
     }
 
@@ -552,13 +645,25 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         Vec2::new(if dribbler { x } else { -x }, 0.0)
     }
 
+    /// Whether the acting player of `ctx` (`id`) has the ball as it sees it: the truth
+    /// with exact observations; its quantised view of the ball otherwise (C2), so that a
+    /// player never kicks a ball it sees out of reach (nor intercepts one it sees in reach).
+    fn sees_kickable(&self, ctx: &Ctx<'_>, id: PlayerId) -> bool {
+        match self.config.observation_noise {
+            ObservationNoise::Exact => self.world.is_kickable(id),
+            ObservationNoise::ServerQuantisation => {
+                (ctx.ball.pos - ctx.me.pos).r2() <= self.phys.k * self.phys.k
+            }
+        }
+    }
+
     fn dribbler_command(&mut self) -> Command {
-        let has = self.world.is_kickable(self.drib);
         let goal = self.hold_goal(true);
         let running = self.running;
         let ctx = self.ctx(self.drib, self.adv, true);
-        match running {
-            Some(Running::Hold) if has => ctx.hold_ball(DRIBBLER_HOLD_RATIO, goal),
+        let has = self.sees_kickable(&ctx, self.drib);
+        let (cmd, next) = match running {
+            Some(Running::Hold) if has => (ctx.hold_ball(DRIBBLER_HOLD_RATIO, goal), None),
             Some(Running::Dribble {
                 theta,
                 k_m,
@@ -567,26 +672,38 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                 kicked,
             }) if has => {
                 let (cmd, ahead) = ctx.dribble(theta, k_m);
-                self.running = Some(Running::Dribble {
+                let next = Running::Dribble {
                     theta,
                     k_m,
                     released: false,
                     kickable_cycles: kickable_cycles + 1,
                     kicked: kicked || ahead,
-                });
-                cmd
+                };
+                (cmd, Some(next))
             }
-            _ => ctx.intercept(),
+            _ => (ctx.intercept(), None),
+        };
+        let chosen = ctx.chosen_intercept.get();
+        if let Some(next) = next {
+            self.running = Some(next);
         }
+        if let Some(p) = chosen {
+            self.intercept_memory[0].store(self.cycles, p);
+        }
+        cmd
     }
 
-    fn adversary_command(&self) -> Command {
+    fn adversary_command(&mut self) -> Command {
         let ctx = self.ctx(self.adv, self.drib, false);
-        if self.world.is_kickable(self.adv) {
+        let cmd = if self.sees_kickable(&ctx, self.adv) {
             ctx.hold_ball(ADVERSARY_HOLD_RATIO, self.hold_goal(false))
         } else {
             ctx.intercept()
+        };
+        if let Some(p) = ctx.chosen_intercept.get() {
+            self.intercept_memory[1].store(self.cycles, p);
         }
+        cmd
     }
 
     /// Start-of-cycle macro-action bookkeeping (§3.1). Returns true at a decision point.
@@ -746,6 +863,71 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             truncated: truncate,
             duration_cycles: duration,
             info: self.info(Some(summary)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{InterceptChoice, SkillConfig};
+
+    #[test]
+    fn intercept_memory_is_forgotten_after_two_cycles_without_intercepting() {
+        let mut m = InterceptMemory::default();
+        assert_eq!(m.recall(0), None);
+        let p = Vec2::new(1.0, 2.0);
+        m.store(10, p);
+        assert_eq!(m.recall(10), Some(p));
+        assert_eq!(m.recall(11), Some(p));
+        assert_eq!(m.recall(12), Some(p));
+        // keepaway: (now - timeLastIntercepted) > 2 resets the point.
+        assert_eq!(m.recall(13), None);
+        // A counter that went back (a new episode) never recalls an old point.
+        assert_eq!(m.recall(9), None);
+    }
+
+    #[test]
+    fn intercept_memory_is_used_and_reset_at_every_episode_start() {
+        let cfg = DribbleConfig {
+            skills: SkillConfig {
+                intercept_choice: InterceptChoice::KeepawayHysteresis,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut env = DribbleEnv::new(cfg, 5).unwrap();
+        let mut remembered = 0;
+        for _ in 0..20 {
+            env.reset(None);
+            assert_eq!(env.intercept_memory, [InterceptMemory::default(); 2]);
+            loop {
+                let s = env.step(DribbleAction::Dribble0Deg10m);
+                remembered += env
+                    .intercept_memory
+                    .iter()
+                    .filter(|m| m.point.is_some())
+                    .count();
+                if s.terminated || s.truncated {
+                    break;
+                }
+            }
+        }
+        assert!(
+            remembered > 0,
+            "the adversary intercepts, so it remembers points"
+        );
+        // The default choice never remembers anything.
+        let mut env = DribbleEnv::new(DribbleConfig::default(), 5).unwrap();
+        for _ in 0..5 {
+            env.reset(None);
+            loop {
+                let s = env.step(DribbleAction::Dribble0Deg10m);
+                assert_eq!(env.intercept_memory, [InterceptMemory::default(); 2]);
+                if s.terminated || s.truncated {
+                    break;
+                }
+            }
         }
     }
 }

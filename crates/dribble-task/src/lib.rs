@@ -10,7 +10,9 @@
 //!   for the paper's two CMAC layouts.
 //! * [`StartConfig`]: start configurations; [`test_configs_v1`] is the committed set of
 //!   10,000 fixed test configurations, [`generate_start_configs`] makes others.
-//! * [`DribbleConfig`]: every choice of the spec's C-table, defaults as marked there.
+//! * [`DribbleConfig`]: every choice of the spec's C-table, defaults as marked there;
+//!   among the alternatives, keepaway's interception hysteresis ([`InterceptChoice`], C18)
+//!   and the server's vision quantisation ([`ObservationNoise`], C2, see [`vision`]).
 //!
 //! Frame: metres, cycles of 100 ms, +x toward the right line (the one to cross), +y
 //! toward the bottom line, angles from +x toward +y (clockwise on screen) in degrees.
@@ -44,9 +46,12 @@ pub mod physics;
 pub mod record;
 mod skills;
 pub mod start;
+pub mod vision;
 
 pub use coach::{Outcome, Referee};
-pub use config::{ConfigError, DribbleConfig, SkillConfig, TimeoutMode};
+pub use config::{
+    ConfigError, DribbleConfig, InterceptChoice, ObservationNoise, SkillConfig, TimeoutMode,
+};
 pub use env::{DribbleAction, DribbleEnv, EpisodeSummary, Step, StepInfo};
 pub use observation::Observation;
 pub use record::{EpisodeRecord, Frame, PlayerFrame};

@@ -7,7 +7,9 @@ use crate::config::AngleFrame;
 use crate::physics::{deg_0_360, dir_deg};
 
 /// What the dribbler's learner sees at a decision point (spec §5.1), computed from the
-/// exact start-of-cycle state.
+/// exact start-of-cycle state (by default), or from the dribbler's quantised view of it
+/// with [`crate::config::ObservationNoise::ServerQuantisation`] (C2: its own position and
+/// body exact, the ball and the adversary as its vision sees them).
 ///
 /// | index | field | unit | range |
 /// |---|---|---|---|

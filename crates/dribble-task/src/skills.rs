@@ -1,13 +1,19 @@
-//! The UvA Trilearn skills of spec §3 and §4 as pure functions of the exact state: each
-//! maps the start-of-cycle state to one primary command (turn, dash or kick).
+//! The UvA Trilearn skills of spec §3 and §4 as pure functions of the observed state (the
+//! exact state by default, the quantised view of C2 as an option): each maps the
+//! start-of-cycle state to one primary command (turn, dash or kick). The only state a
+//! skill carries from cycle to cycle is the C18 hysteresis's last interception point,
+//! which the caller keeps and passes in ([`Ctx::old_intercept`]).
 //!
 //! Both players use the same code; a [`Ctx`] says who "me" is, who the opponent is, the
 //! preferred heading and which way "forward" points.
 
+use std::cell::Cell;
+
 use soccer_sim::{Command, Vec2};
 
 use crate::config::{
-    DribbleKickDir, HoldPlacedTest, MoveTurnTest, PreferredHeading, SkillConfig, TurnForm,
+    DribbleKickDir, HoldPlacedTest, InterceptChoice, MoveTurnTest, PreferredHeading, SkillConfig,
+    TurnForm,
 };
 use crate::physics::{clip, cross, dir_deg, dot, norm_deg, polar_deg, BallKin, Kin, Phys};
 
@@ -29,7 +35,7 @@ pub(crate) fn kick(power: f64, dir: f64) -> Command {
 }
 
 /// Who is acting, in which state.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct Ctx<'a> {
     pub phys: &'a Phys,
     pub opts: &'a SkillConfig,
@@ -43,6 +49,129 @@ pub(crate) struct Ctx<'a> {
     /// The velocity used by the interception forecast (§4.2 step 1; C28 may replace the
     /// ball's velocity by the holder's).
     pub forecast_vel: Vec2,
+    /// C18 hysteresis: the player's interception point of a recent cycle (keepaway's
+    /// `posOldIntercept`), if it still remembers one. Unused by the default choice.
+    pub old_intercept: Option<Vec2>,
+    /// C18 hysteresis: the interception point chosen in this cycle, written by
+    /// [`Ctx::intercept_point`] so that the caller can remember it.
+    pub chosen_intercept: Cell<Option<Vec2>>,
+}
+
+/// A cycle the interception loop found reachable (§4.2 step 4), as the C18 hysteresis
+/// reads it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Reachable {
+    /// The cycle `i`.
+    pub i: u32,
+    /// The forecast ball position `ball(i)`.
+    pub ball: Vec2,
+    /// The ball's forecast speed at that cycle, `|ball(i) - ball(i - 1)|` (the forecast
+    /// velocity for `i = 0`).
+    pub ball_speed: f64,
+    /// The simulated player's final distance to `ball(i)` (at most K).
+    pub final_dist: f64,
+}
+
+/// Keepaway's choice among the reachable cycles (C18; UvA Trilearn's
+/// `WorldModel::predictCommandToInterceptBall`), fed the reachable cycles in increasing
+/// order.
+///
+/// * `first`: the first reachable cycle (`iFirstBall`).
+/// * The *old* point (`iOldIntercept`): a reachable cycle whose ball position is within
+///   `min(1 m, best so far)` of last cycle's interception point, with the final distance
+///   below 0.7 K and the ball's forecast speed above 0.6 m/cycle; later such cycles
+///   replace it only if they are nearer to that point.
+/// * The *safer* chain (`iMinCyclesBall`): it starts at `first`; a later reachable cycle
+///   (not taken as the old point) extends it if its final distance is below the chain's
+///   current one, the chain's current one is still above 0.5 K, it lies within 3 cycles of
+///   the chain's end or of the old point, and its ball is inside |x| < 50, |y| < 32. When
+///   the chain reaches the cycle right after the old point, the old point moves with it.
+/// * The choice: the old point, unless there is none or the chain ends more than 2 cycles
+///   after it; then the first reachable cycle. (The safer point itself is never the aim:
+///   it only decides whether the old point is kept.)
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Hysteresis {
+    k: f64,
+    old_point: Option<Vec2>,
+    first: Option<u32>,
+    chain: Option<u32>,
+    chain_dist: f64,
+    old: Option<u32>,
+    old_gap: f64,
+}
+
+impl Hysteresis {
+    /// A new choice for kickable distance `k` and last cycle's interception point.
+    pub fn new(k: f64, old_point: Option<Vec2>) -> Self {
+        Hysteresis {
+            k,
+            old_point,
+            first: None,
+            chain: None,
+            // keepaway's initial dDistanceOfIntercept and dMinOldIntercept.
+            chain_dist: 10.0,
+            old: None,
+            old_gap: 100.0,
+        }
+    }
+
+    /// The first reachable cycle seen so far.
+    pub fn first(&self) -> Option<u32> {
+        self.first
+    }
+
+    /// Whether a reachable cycle `i` with this ball could change anything, whatever its
+    /// final distance: false once the first reachable cycle is known and neither the old
+    /// point's nor the chain's tests (all but their distance parts) can pass. The loop
+    /// skips the costly reachability simulation of such cycles; the choice is the same.
+    pub fn could_use(&self, i: u32, ball: Vec2, ball_speed: f64) -> bool {
+        if self.first.is_none() {
+            return true;
+        }
+        let near_old = self
+            .old_point
+            .is_some_and(|o| (ball - o).r() < self.old_gap.min(1.0))
+            && ball_speed > 0.6;
+        let chain = self.chain_dist > 0.5 * self.k
+            && (self.chain.is_some_and(|m| i <= m + 3) || self.old.is_some_and(|o| i <= o + 3))
+            && ball.y.abs() < 32.0
+            && ball.x.abs() < 50.0;
+        near_old || chain
+    }
+
+    /// Takes the next reachable cycle into account.
+    pub fn visit(&mut self, c: &Reachable) {
+        let k = self.k;
+        if self.first.is_none() {
+            self.first = Some(c.i);
+            self.chain = Some(c.i);
+        }
+        let gap = self.old_point.map_or(f64::INFINITY, |o| (c.ball - o).r());
+        if gap < self.old_gap.min(1.0) && c.final_dist < 0.7 * k && c.ball_speed > 0.6 {
+            self.old = Some(c.i);
+            self.chain_dist = c.final_dist;
+            self.old_gap = gap;
+        } else if c.final_dist < self.chain_dist
+            && self.chain_dist > 0.5 * k
+            && (self.chain.is_some_and(|m| c.i <= m + 3) || self.old.is_some_and(|o| c.i <= o + 3))
+            && c.ball.y.abs() < 32.0
+            && c.ball.x.abs() < 50.0
+        {
+            self.chain = Some(c.i);
+            self.chain_dist = c.final_dist;
+            if self.old.is_some_and(|o| o + 1 == c.i) {
+                self.old = Some(c.i);
+            }
+        }
+    }
+
+    /// The chosen cycle, `None` if nothing was reachable.
+    pub fn choice(&self) -> Option<u32> {
+        match (self.old, self.chain) {
+            (Some(o), Some(m)) if m <= o + 2 => Some(o),
+            _ => self.first,
+        }
+    }
 }
 
 impl Ctx<'_> {
@@ -342,9 +471,85 @@ impl Ctx<'_> {
         self.ball.pos + self.forecast_vel * ((1.0 - r.powi(i as i32)) / (1.0 - r))
     }
 
-    /// The interception cycle and point of §4.2 (first reachable cycle, C18), or
+    /// The interception cycle and point of §4.2 (by default the first reachable cycle;
+    /// keepaway's hysteresis with [`InterceptChoice::KeepawayHysteresis`], C18), or
     /// `(100, resting point)` when none is reachable.
     pub fn intercept_point(&self) -> (u32, Vec2) {
+        match self.opts.intercept_choice {
+            InterceptChoice::FirstReachable => self.intercept_point_first(),
+            InterceptChoice::KeepawayHysteresis => {
+                let (i, p) = self.intercept_point_hysteresis();
+                self.chosen_intercept.set(Some(p));
+                (i, p)
+            }
+        }
+    }
+
+    /// The player's position after `i` cycles of the move-to-point controller aimed at
+    /// `target` (§4.2 step 4).
+    fn simulate_approach(&self, target: Vec2, i: u32) -> Vec2 {
+        let mut s = self.me;
+        for step in 0..i {
+            let c = self.move_to_point(&s, target, i - step);
+            s = self.phys.after(&s, Some(c));
+        }
+        s.pos
+    }
+
+    /// §4.2 with keepaway's hysteresis (C18): the loop runs while `i <= 40` (the option
+    /// `intercept_max_cycles`), `i <= i_first + 20` and the previous forecast is inside
+    /// the pitch; a forecast outside the pitch is skipped (as keepaway's `isInField`
+    /// test); [`Hysteresis`] chooses.
+    fn intercept_point_hysteresis(&self) -> (u32, Vec2) {
+        self.intercept_point_hysteresis_pruned(true)
+    }
+
+    /// [`Self::intercept_point_hysteresis`]; `prune` skips the simulation of cycles that
+    /// cannot change the choice ([`Hysteresis::could_use`]); the tests check that the
+    /// result is the same without it.
+    fn intercept_point_hysteresis_pruned(&self, prune: bool) -> (u32, Vec2) {
+        let ph = self.phys;
+        let k = self.k();
+        let mut choice = Hysteresis::new(k, self.old_intercept);
+        let outside = |p: Vec2| p.x.abs() > PITCH_HALF_LENGTH || p.y.abs() > PITCH_HALF_WIDTH;
+        let mut prev = self.forecast(0);
+        for i in 0..=self.opts.intercept_max_cycles {
+            if choice.first().is_some_and(|f| i > f + 20) {
+                break;
+            }
+            if i > 0 && outside(prev) {
+                break;
+            }
+            let bi = self.forecast(i);
+            let ball_speed = if i == 0 {
+                self.forecast_vel.r()
+            } else {
+                (bi - prev).r()
+            };
+            prev = bi;
+            let ci = ph.coast_pos(&self.me, i.min(4));
+            if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k || outside(bi) {
+                continue;
+            }
+            if prune && !choice.could_use(i, bi, ball_speed) {
+                continue;
+            }
+            let final_dist = (self.simulate_approach(bi, i) - bi).r();
+            if final_dist <= k {
+                choice.visit(&Reachable {
+                    i,
+                    ball: bi,
+                    ball_speed,
+                    final_dist,
+                });
+            }
+        }
+        let i = choice.choice().unwrap_or(100);
+        (i, self.forecast(i))
+    }
+
+    /// §4.2 with the first reachable cycle (C18 default).
+    fn intercept_point_first(&self) -> (u32, Vec2) {
         let ph = self.phys;
         let k = self.k();
         for i in 0..=self.opts.intercept_max_cycles {
@@ -555,6 +760,8 @@ mod tests {
             base_heading: if me == 0 { 0.0 } else { 180.0 },
             forward: if me == 0 { 1.0 } else { -1.0 },
             forecast_vel: ball.vel,
+            old_intercept: None,
+            chosen_intercept: Cell::new(None),
         }
     }
 
@@ -852,5 +1059,185 @@ mod tests {
             assert!((v - want).abs() < 1e-3, "D = {d}: {v} vs {want}");
         }
         assert!((speed_for_distance(2.0, 0.0, 0.94) - 0.12).abs() < 1e-12);
+    }
+
+    // ----- C18: keepaway's interception hysteresis ----------------------------------
+
+    const K: f64 = 1.085;
+
+    /// A reachable cycle `i` with the ball at (i, 0) (1 m apart, so only one cycle is
+    /// near any old point), speed 1.0 m/cycle and final distance `f * K`.
+    fn cand(i: u32, f: f64) -> Reachable {
+        Reachable {
+            i,
+            ball: Vec2::new(f64::from(i), 0.0),
+            ball_speed: 1.0,
+            final_dist: f * K,
+        }
+    }
+
+    fn choose(old: Option<Vec2>, cands: &[Reachable]) -> Option<u32> {
+        let mut h = Hysteresis::new(K, old);
+        for c in cands {
+            h.visit(c);
+        }
+        h.choice()
+    }
+
+    #[test]
+    fn hysteresis_without_an_old_point_takes_the_first_reachable_cycle() {
+        let cands = [cand(3, 0.9), cand(4, 0.6), cand(5, 0.0), cand(9, 0.1)];
+        assert_eq!(choose(None, &cands), Some(3));
+        assert_eq!(choose(None, &[]), None);
+        // An old point far from every forecast changes nothing.
+        assert_eq!(choose(Some(Vec2::new(30.0, 30.0)), &cands), Some(3));
+    }
+
+    #[test]
+    fn hysteresis_keeps_the_previous_point() {
+        // The old point lies at cycle 5's ball; 5 is reachable with a small final
+        // distance and a fast ball, so it is kept although 3 is reachable earlier.
+        let cands = [cand(3, 0.9), cand(4, 0.8), cand(5, 0.3), cand(6, 0.2)];
+        assert_eq!(choose(Some(Vec2::new(5.0, 0.0)), &cands), Some(5));
+        // Near but not on a forecast: the nearest qualifying cycle (within 1 m) is kept.
+        assert_eq!(choose(Some(Vec2::new(5.4, 0.0)), &cands), Some(5));
+        // The safer chain ends at 6, within 2 cycles of the old point: still kept.
+        let cands = [cand(3, 0.9), cand(4, 0.6), cand(5, 0.65), cand(6, 0.1)];
+        assert_eq!(choose(Some(Vec2::new(4.0, 0.0)), &cands), Some(4));
+        // When the chain reaches the cycle right after the old point, the old point moves
+        // with it.
+        let cands = [cand(3, 0.9), cand(4, 0.6), cand(5, 0.1)];
+        assert_eq!(choose(Some(Vec2::new(4.0, 0.0)), &cands), Some(5));
+    }
+
+    #[test]
+    fn hysteresis_drops_the_previous_point_when_the_safer_one_is_more_than_2_cycles_later() {
+        // Old point at cycle 4 (final distance 0.6 K); cycles 5 and 6 are no safer; 7 is
+        // (0.1 K) and within 3 cycles of the old point, so the chain ends at 7 > 4 + 2 and
+        // the choice falls back to the first reachable cycle, 3.
+        let cands = [
+            cand(3, 0.9),
+            cand(4, 0.6),
+            cand(5, 0.65),
+            cand(6, 0.65),
+            cand(7, 0.1),
+        ];
+        assert_eq!(choose(Some(Vec2::new(4.0, 0.0)), &cands), Some(3));
+    }
+
+    #[test]
+    fn hysteresis_takes_an_old_point_only_with_a_fast_ball_and_a_safe_final_distance() {
+        let old = Some(Vec2::new(5.0, 0.0));
+        // Final distance 0.75 K is not below 0.7 K.
+        let cands = [cand(3, 0.9), cand(4, 0.8), cand(5, 0.75)];
+        assert_eq!(choose(old, &cands), Some(3));
+        // Forecast speed 0.6 m/cycle is not above 0.6.
+        let mut slow = [cand(3, 0.9), cand(4, 0.8), cand(5, 0.3)];
+        slow[2].ball_speed = 0.6;
+        assert_eq!(choose(old, &slow), Some(3));
+        slow[2].ball_speed = 0.61;
+        assert_eq!(choose(old, &slow), Some(5));
+    }
+
+    /// The adversary's context in the rolling-ball situation used below: the ball at the
+    /// origin rolling at 1 m/cycle along +x, the adversary at (4, 3) facing +90 deg.
+    /// Reachable cycles (noise-free): 4 (final distance 0.64 m), then 5, 6, ... (0 m).
+    fn rolling<'a>(phys: &'a Phys, opts: &'a SkillConfig, old: Option<Vec2>) -> Ctx<'a> {
+        let me = Kin {
+            pos: Vec2::new(4.0, 3.0),
+            vel: Vec2::ZERO,
+            body: 90.0,
+            effort: 1.0,
+        };
+        let ball = BallKin {
+            pos: Vec2::ZERO,
+            vel: Vec2::new(1.0, 0.0),
+        };
+        Ctx {
+            phys,
+            opts,
+            me,
+            opp: Kin {
+                pos: Vec2::new(-9.0, -9.0),
+                ..me
+            },
+            ball,
+            base_heading: 180.0,
+            forward: -1.0,
+            forecast_vel: ball.vel,
+            old_intercept: old,
+            chosen_intercept: Cell::new(None),
+        }
+    }
+
+    #[test]
+    fn hysteresis_in_the_interception_scheme() {
+        let w = world(
+            ServerParams::noiseless(),
+            Vec2::new(-9.0, -9.0),
+            Vec2::new(4.0, 3.0),
+            90.0,
+        );
+        let phys = Phys::from_world(&w);
+        let first = SkillConfig::default();
+        let hyst = SkillConfig {
+            intercept_choice: InterceptChoice::KeepawayHysteresis,
+            ..Default::default()
+        };
+        let c = rolling(&phys, &first, None);
+        assert_eq!(c.intercept_point().0, 4);
+        // The default never records a point.
+        assert_eq!(c.chosen_intercept.get(), None);
+        // Hysteresis without memory: the first reachable cycle, which it records.
+        let c = rolling(&phys, &hyst, None);
+        let (i, p) = c.intercept_point();
+        assert_eq!(i, 4);
+        assert_eq!(c.chosen_intercept.get(), Some(p));
+        // Remembering cycle 5's point, the player keeps aiming there.
+        let old = rolling(&phys, &hyst, None).forecast(5);
+        let c = rolling(&phys, &hyst, Some(old));
+        assert_eq!(c.intercept_point(), (5, old));
+        assert_eq!(c.chosen_intercept.get(), Some(old));
+        // The default ignores the memory.
+        assert_eq!(rolling(&phys, &first, Some(old)).intercept_point().0, 4);
+    }
+
+    #[test]
+    fn hysteresis_pruning_does_not_change_the_choice() {
+        let w = world(
+            ServerParams::noiseless(),
+            Vec2::new(-9.0, -9.0),
+            Vec2::new(4.0, 3.0),
+            90.0,
+        );
+        let phys = Phys::from_world(&w);
+        let opts = SkillConfig {
+            intercept_choice: InterceptChoice::KeepawayHysteresis,
+            ..Default::default()
+        };
+        let mut rng = Pcg64Mcg::seed_from_u64(18);
+        use rand::Rng;
+        let mut kept = 0;
+        for _ in 0..400 {
+            let mut c = rolling(&phys, &opts, None);
+            c.me.pos = Vec2::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0));
+            c.me.vel = polar_deg(rng.random_range(0.0..0.4), rng.random_range(-180.0..180.0));
+            c.me.body = rng.random_range(-180.0..180.0);
+            c.ball.pos = Vec2::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0));
+            c.ball.vel = polar_deg(rng.random_range(0.0..2.0), rng.random_range(-180.0..180.0));
+            c.forecast_vel = c.ball.vel;
+            // Remember the point of a random cycle, moved by up to 0.5 m.
+            let j = rng.random_range(0..30);
+            let jitter = polar_deg(rng.random_range(0.0..0.5), rng.random_range(-180.0..180.0));
+            c.old_intercept = Some(c.forecast(j) + jitter);
+            let a = c.intercept_point_hysteresis_pruned(true);
+            let b = c.intercept_point_hysteresis_pruned(false);
+            assert_eq!(a, b);
+            if a.0 != c.intercept_point_first().0 {
+                kept += 1;
+            }
+        }
+        // The situations do exercise the hysteresis.
+        assert!(kept > 10, "{kept}");
     }
 }

@@ -381,12 +381,188 @@ fn alternatives_run() {
     }
 }
 
+/// Both players' true state as the observation would see it without noise.
+fn exact_observation(env: &DribbleEnv) -> dribble_task::Observation {
+    let (d, a) = env.player_ids();
+    let w = env.world();
+    let (d, a) = (&w.players()[d.0], &w.players()[a.0]);
+    dribble_task::Observation::from_state(
+        d.pos(),
+        d.body_deg(),
+        w.ball().pos(),
+        a.pos(),
+        env.config().angle_frame,
+    )
+}
+
+fn c2() -> DribbleConfig {
+    DribbleConfig {
+        observation_noise: dribble_task::ObservationNoise::ServerQuantisation,
+        ..Default::default()
+    }
+}
+
+fn c18() -> DribbleConfig {
+    let mut cfg = DribbleConfig::default();
+    cfg.skills.intercept_choice = dribble_task::InterceptChoice::KeepawayHysteresis;
+    cfg
+}
+
+/// Every observation of `episodes` random-policy episodes, with the exact one of the same
+/// state.
+fn observed_and_exact(
+    cfg: DribbleConfig,
+    seed: u64,
+    episodes: usize,
+) -> Vec<(dribble_task::Observation, dribble_task::Observation)> {
+    let mut env = DribbleEnv::new(cfg, seed).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let mut out = Vec::new();
+    for _ in 0..episodes {
+        let (o, _) = env.reset(None);
+        out.push((o, exact_observation(&env)));
+        loop {
+            let s = env.step(random_action(&mut rng));
+            out.push((s.observation, exact_observation(&env)));
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn exact_observations_by_default() {
+    for (seen, exact) in observed_and_exact(DribbleConfig::default(), 8, 20) {
+        assert_eq!(seen, exact);
+    }
+}
+
+#[test]
+fn quantised_observations_differ_but_stay_close() {
+    let pairs = observed_and_exact(c2(), 8, 20);
+    let differ = pairs.iter().filter(|(s, e)| s != e).count();
+    assert!(differ * 2 > pairs.len(), "{differ} of {}", pairs.len());
+    for (seen, exact) in &pairs {
+        // Own state is exact.
+        assert_eq!(seen.pos_y, exact.pos_y);
+        assert_eq!(seen.ang_dribbler, exact.ang_dribbler);
+        // The adversary's direction is an integer degree off the dribbler's body.
+        let rel = (seen.ang_dribbler_adversary - seen.ang_dribbler).rem_euclid(360.0);
+        assert!((rel - rel.round()).abs() < 1e-6, "{rel}");
+    }
+}
+
+#[test]
+fn options_c2_and_c18_are_deterministic_and_end_properly() {
+    for cfg in [c2(), c18(), {
+        let mut both = c2();
+        both.skills.intercept_choice = dribble_task::InterceptChoice::KeepawayHysteresis;
+        both
+    }] {
+        let run = |cfg: &DribbleConfig| {
+            let mut env = DribbleEnv::new(cfg.clone(), 21).unwrap();
+            let mut rng = Pcg64Mcg::seed_from_u64(21);
+            let mut all = Vec::new();
+            for _ in 0..15 {
+                all.push(format!("{:?}", env.reset(None)));
+                let steps = play(&mut env, &mut rng);
+                assert!(steps.last().unwrap().info.outcome.is_some());
+                all.extend(steps.iter().map(|s| format!("{s:?}")));
+            }
+            all
+        };
+        assert_eq!(run(&cfg), run(&cfg));
+    }
+}
+
+#[test]
+fn hysteresis_memory_does_not_leak_into_the_next_episode() {
+    // With restores before every episode, an episode on configuration B plays the same
+    // after another episode as in a fresh environment: nothing of the previous episode's
+    // interception points survives the reset.
+    let configs = test_configs_v1();
+    let cfg = DribbleConfig {
+        stamina_restore_period: 1,
+        ..c18()
+    };
+    for pair in configs[..40].chunks(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let mut after = DribbleEnv::new(cfg.clone(), 0).unwrap();
+        after.reset_to(a);
+        play(&mut after, &mut Pcg64Mcg::seed_from_u64(a.noise_seed));
+        let mut fresh = DribbleEnv::new(cfg.clone(), 0).unwrap();
+        let mut steps = Vec::new();
+        for env in [&mut after, &mut fresh] {
+            let (o, _) = env.reset_to(b);
+            let mut rng = Pcg64Mcg::seed_from_u64(b.noise_seed);
+            let s: Vec<_> = play(env, &mut rng)
+                .into_iter()
+                .map(|s| (s.observation, s.reward, s.duration_cycles, s.info.outcome))
+                .collect();
+            steps.push((o, s));
+        }
+        assert_eq!(steps[0], steps[1], "configuration {}", b.index);
+    }
+}
+
 mod properties {
     use super::*;
     use proptest::prelude::*;
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(12))]
+
+        /// With the quantised vision (C2) every observation is finite and within the
+        /// quantisation error of the exact one: each seen position is off by at most the
+        /// distance error plus 0.5 deg of direction at that distance, so the ball–adversary
+        /// distance by at most the two errors' sum and its direction by their sum over the
+        /// distance; the direction to the adversary by 0.5 deg.
+        #[test]
+        fn quantised_observations_are_finite_and_within_the_error_bound(seed in any::<u64>()) {
+            use dribble_task::vision::{dist_error_bound, QUANTIZE_STEP};
+            let mut env = DribbleEnv::new(c2(), seed).unwrap();
+            let mut rng = Pcg64Mcg::seed_from_u64(seed);
+            let angle = |a: f64, b: f64| {
+                let d = (a - b).rem_euclid(360.0);
+                d.min(360.0 - d)
+            };
+            for _ in 0..3 {
+                env.reset(None);
+                loop {
+                    let s = env.step(random_action(&mut rng));
+                    let o = s.observation;
+                    let e = exact_observation(&env);
+                    prop_assert!(o.to_array().iter().all(|v| v.is_finite()));
+                    for v in &o.to_array()[1..4] {
+                        prop_assert!((0.0..360.0).contains(v));
+                    }
+                    let (d, a) = env.player_ids();
+                    let w = env.world();
+                    let p = w.players()[d.0].pos();
+                    let bound = |q: soccer_sim::Vec2| {
+                        let r = (q - p).r();
+                        let seen = r + dist_error_bound(r, QUANTIZE_STEP);
+                        dist_error_bound(r, QUANTIZE_STEP) + seen * 0.5f64.to_radians()
+                    };
+                    let err = bound(w.ball().pos()) + bound(w.players()[a.0].pos());
+                    prop_assert!((o.dist_ball_adversary - e.dist_ball_adversary).abs() <= err + 1e-9);
+                    if e.dist_ball_adversary > 2.0 * err {
+                        let da = (err / e.dist_ball_adversary).asin().to_degrees();
+                        prop_assert!(angle(o.ang_ball_adversary, e.ang_ball_adversary) <= da + 1e-6);
+                    }
+                    if (w.players()[a.0].pos() - p).r() > 0.1 {
+                        prop_assert!(
+                            angle(o.ang_dribbler_adversary, e.ang_dribbler_adversary) <= 0.5 + 1e-6
+                        );
+                    }
+                    if s.terminated || s.truncated {
+                        break;
+                    }
+                }
+            }
+        }
 
         /// Gymnasium's determinism checks: the same seed gives the same reset and the same
         /// step sequence under the same actions.
