@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ConfigError, TileError};
-use crate::hash::{hash_words, multiplier, MAX_KEY_WORDS};
-use crate::table::{Batch, ClaimLog, IndexTable};
+use crate::hash::{hash_words, multiplier, widen, HASH_SEED, MAX_KEY_WORDS};
+use crate::table::{Batch, Cells, ClaimLog, Dense, IndexTable};
 
 /// The largest number of tilings a coder accepts.
 pub const MAX_TILINGS: u32 = 4096;
@@ -136,6 +136,14 @@ struct GroupPlan {
     /// `key_width × tilings` offsets in quanta (one column per key word), each in `0..tilings`, at the key words
     /// of the coordinates (0 at the other words).
     offsets: Vec<u32>,
+    /// The same columns for the coordinates only (`dims.len() × tilings`), for the fast path.
+    coord_offsets: Vec<u32>,
+    /// For the fast path, per coordinate `j`, chunk `c` of 32 tilings and threshold `thr` in `0..=tilings`: the
+    /// bit set of the chunk's tilings whose offset reaches `thr`, at `(j * chunks + c) * (tilings + 1) + thr`.
+    /// Empty when `tilings > MAX_MOVED_TILINGS` (the sets are then computed per call).
+    moved: Vec<u32>,
+    /// Per coordinate: input position, `tilings / width`, wrap period in tiles (0: no wrap).
+    coords: Vec<(usize, f64, i64)>,
 }
 
 /// A tile coder (CMAC): maps a point to one tile per tiling and group, and tiles to indices through an
@@ -185,7 +193,37 @@ pub struct TileCoder {
     shift: Option<u32>,
     plans: Vec<GroupPlan>,
     key_width: usize,
+    /// Whether dense lookups take the fast path (cell width and coordinates per group within its limits).
+    fast: bool,
 }
+
+/// Most tilings for which a coder precomputes its [`GroupPlan::moved`] sets (33 KB per coordinate at this limit).
+const MAX_MOVED_TILINGS: usize = 256;
+
+/// The [`GroupPlan::moved`] table of `offsets` (`dims` columns of `n`).
+fn moved_sets(offsets: &[u32], n: usize) -> Vec<u32> {
+    if n > MAX_MOVED_TILINGS || n == 0 {
+        return Vec::new();
+    }
+    let chunks = n.div_ceil(32);
+    let mut moved = Vec::with_capacity(offsets.len() / n * chunks * (n + 1));
+    for col in offsets.chunks_exact(n) {
+        for chunk in col.chunks(32) {
+            moved.extend((0..=n as u32).map(|thr| {
+                chunk
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |b, (i, &o)| b | (u32::from(o >= thr) << i))
+            }));
+        }
+    }
+    moved
+}
+
+/// Widest cell (key words after the tiling number) of the fast path.
+const MAX_FAST_CELL: usize = 8;
+/// Most coordinates per group of the fast path.
+const MAX_FAST_DIMS: usize = 6;
 
 /// # Construction
 impl TileCoder {
@@ -326,6 +364,9 @@ impl TryFrom<CoderConfig> for TileCoder {
                 group_word: multi.then_some(gi as u32),
                 first_dim: 1 + usize::from(multi),
                 offsets: Vec::new(),
+                coord_offsets: Vec::new(),
+                moved: Vec::new(),
+                coords: Vec::new(),
             });
         }
         for plan in &mut plans {
@@ -341,9 +382,22 @@ impl TryFrom<CoderConfig> for TileCoder {
                     *o = (t as i64 * d).rem_euclid(i64::from(n)) as u32;
                 }
             }
+            plan.coord_offsets =
+                offsets[plan.first_dim * n as usize..][..plan.dims.len() * n as usize].to_vec();
+            plan.moved = moved_sets(&plan.coord_offsets, n as usize);
             plan.offsets = offsets;
+            plan.coords = plan
+                .dims
+                .iter()
+                .map(|&d| {
+                    let d = d as usize;
+                    (d, scale[d], config.wrap[d].map_or(0, i64::from))
+                })
+                .collect();
         }
+        let max_dims = plans.iter().map(|p| p.dims.len()).max().unwrap_or(0);
         Ok(Self {
+            fast: key_width <= 1 + MAX_FAST_CELL && max_dims <= MAX_FAST_DIMS,
             limit: f64::from(n) * f64::from(1u32 << 30),
             shift: n.is_power_of_two().then(|| n.trailing_zeros()),
             config,
@@ -480,11 +534,24 @@ impl TileCoder {
     ) -> Result<(), TileError> {
         self.check_out(out.len())?;
         let n = self.config.tilings as usize;
-        let mut misses = 0;
-        self.for_each_batch(input, ints, |g, b| {
-            misses += table.lookup_batch_mut(b, &mut out[g * n..(g + 1) * n])?;
-            Ok(())
-        })?;
+        self.validate(input, ints)?;
+        let fast = table
+            .dense_for(n, self.key_width - 1)
+            .and_then(|d| self.fast_lookup(input, ints, d, out));
+        let misses = match fast {
+            Some((misses, probes)) => {
+                table.count_lookups_mut(out.len() as u64, probes);
+                misses
+            }
+            None => {
+                let mut misses = 0;
+                self.for_each_batch(input, ints, |g, b| {
+                    misses += table.lookup_batch_mut(b, &mut out[g * n..(g + 1) * n])?;
+                    Ok(())
+                })?;
+                misses
+            }
+        };
         if misses == 0 {
             return Ok(());
         }
@@ -518,6 +585,14 @@ impl TileCoder {
     ) -> Result<usize, TileError> {
         self.check_out(out.len())?;
         let n = self.config.tilings as usize;
+        self.validate(input, ints)?;
+        if let Some((misses, probes)) = table
+            .dense_for(n, self.key_width - 1)
+            .and_then(|d| self.fast_lookup(input, ints, d, out))
+        {
+            table.count_lookups(out.len() as u64, probes);
+            return Ok(misses as usize);
+        }
         let mut misses = 0;
         self.for_each_batch(input, ints, |g, b| {
             misses += table.lookup_batch(b, &mut out[g * n..(g + 1) * n])? as usize;
@@ -571,14 +646,125 @@ impl TileCoder {
         Ok(())
     }
 
-    /// Validates the input, then describes each group's keys as a [`Batch`] and hands it to `visit`.
+    /// The fast path of a lookup in a dense table `d` of this coder's shape: writes every group's indices (or
+    /// [`UNSEEN`]) into `out` and returns the number of unseen tiles and the probes made. `None` if the coder is
+    /// outside the fast path's limits. The input must have been validated.
     #[inline]
-    fn for_each_batch(
+    fn fast_lookup(
         &self,
         input: &[f64],
         ints: &[i32],
-        mut visit: impl FnMut(usize, &Batch<'_>) -> Result<(), TileError>,
-    ) -> Result<(), TileError> {
+        d: &Dense,
+        out: &mut [u32],
+    ) -> Option<(u32, u64)> {
+        if !self.fast {
+            return None;
+        }
+        Some(match self.key_width - 1 {
+            1 => self.fast_lookup_c::<1>(input, ints, d, out),
+            2 => self.fast_lookup_c::<2>(input, ints, d, out),
+            3 => self.fast_lookup_c::<3>(input, ints, d, out),
+            4 => self.fast_lookup_c::<4>(input, ints, d, out),
+            5 => self.fast_lookup_c::<5>(input, ints, d, out),
+            6 => self.fast_lookup_c::<6>(input, ints, d, out),
+            7 => self.fast_lookup_c::<7>(input, ints, d, out),
+            8 => self.fast_lookup_c::<8>(input, ints, d, out),
+            _ => return None,
+        })
+    }
+
+    /// [`fast_lookup`](Self::fast_lookup) for cells of `C` words.
+    #[inline(never)]
+    fn fast_lookup_c<const C: usize>(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        d: &Dense,
+        out: &mut [u32],
+    ) -> (u32, u64) {
+        let n = self.config.tilings as usize;
+        let mut misses = 0;
+        let mut probes = 0;
+        for (plan, out) in self.plans.iter().zip(out.chunks_exact_mut(n)) {
+            let cells = self.cells::<C>(plan, input, ints);
+            misses += d.lookup_cells(&cells, out, &mut probes);
+        }
+        (misses, probes)
+    }
+
+    /// Tile coordinate of `x` for coordinate `(input, scale, period)`: `(c, thr, delta)` where tilings whose offset
+    /// reaches `thr` have coordinate `c + delta` (wrapped), the others `c`.
+    #[inline(always)]
+    fn coordinate(&self, scale: f64, period: i64, x: f64) -> (u32, u32, u32) {
+        let n = i64::from(self.config.tilings);
+        let q = floor_i64(x * scale);
+        let (a, r) = match self.shift {
+            Some(s) => (q >> s, q & (n - 1)),
+            None => (q.div_euclid(n), q.rem_euclid(n)),
+        };
+        let (c, delta) = if period > 0 {
+            let c = if (0..period).contains(&a) {
+                a
+            } else {
+                a.rem_euclid(period)
+            };
+            (c, if c == period - 1 { 1 - period } else { 1 })
+        } else {
+            (a, 1)
+        };
+        (c as i32 as u32, (n - r) as u32, delta as i32 as u32)
+    }
+
+    /// One group's cells for the fast path (cell width `C`, at least the group's words).
+    #[inline(always)]
+    fn cells<'a, const C: usize>(
+        &self,
+        plan: &'a GroupPlan,
+        input: &[f64],
+        ints: &[i32],
+    ) -> Cells<'a, C> {
+        let mut base = [0u32; C];
+        let mut thr = [u32::MAX; C];
+        let mut sel = [0u32; C];
+        let mut dw = [0u32; C];
+        let mut dh = [0u64; C];
+        let first = plan.first_dim - 1;
+        if let Some(gw) = plan.group_word {
+            base[0] = gw;
+        }
+        for (j, &(i, scale, period)) in plan.coords.iter().enumerate().take(C) {
+            let (c, t, delta) = self.coordinate(scale, period, input[i]);
+            let w = first + j;
+            base[w] = c;
+            thr[j] = t;
+            sel[w] = 1 << j;
+            dw[w] = delta;
+            dh[j] = multiplier(w + 1).wrapping_mul(widen(delta));
+        }
+        let nd = plan.coords.len();
+        for (k, &i) in plan.ints.iter().enumerate() {
+            base[first + nd + k] = ints[i as usize] as u32;
+        }
+        let mut h = HASH_SEED;
+        for (w, &b) in base.iter().enumerate() {
+            h = h.wrapping_add(multiplier(w + 1).wrapping_mul(widen(b)));
+        }
+        Cells {
+            base,
+            h,
+            dims: nd,
+            sel,
+            dw,
+            dh,
+            thr,
+            offsets: &plan.coord_offsets,
+            moved: &plan.moved,
+        }
+    }
+
+    /// Checks the lengths and values of an input.
+    #[inline]
+    fn validate(&self, input: &[f64], ints: &[i32]) -> Result<(), TileError> {
         if input.len() != self.scale.len() {
             return Err(TileError::DimensionMismatch {
                 expected: self.scale.len(),
@@ -600,6 +786,18 @@ impl TileCoder {
                 return Err(TileError::OutOfRange { index });
             }
         }
+        Ok(())
+    }
+
+    /// Validates the input, then describes each group's keys as a [`Batch`] and hands it to `visit`.
+    #[inline]
+    fn for_each_batch(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        mut visit: impl FnMut(usize, &Batch<'_>) -> Result<(), TileError>,
+    ) -> Result<(), TileError> {
+        self.validate(input, ints)?;
         let n = i64::from(self.config.tilings);
         let kw = self.key_width;
         for (g, plan) in self.plans.iter().enumerate() {
@@ -824,5 +1022,118 @@ mod tests {
         );
         assert!(t.is_empty());
         assert_eq!(e(&[-1e8, 1e8], &[i32::MIN], &mut t, &mut out), Ok(()));
+    }
+
+    /// The fast path of dense lookups gives the same indices and miss counts as the general path, over tables
+    /// large enough to probe, for every shape it handles and some it leaves to the general path.
+    #[test]
+    fn fast_path_matches_general_path() {
+        use rand::{Rng, SeedableRng};
+        let configs: Vec<(TileCoderBuilder, usize)> = vec![
+            (TileCoder::builder(&[1.0], 32), 0),
+            (TileCoder::builder(&[0.5; 4], 32).ints(1).wrap(1, 5), 1),
+            (
+                TileCoder::builder(&[1.0; 4], 32)
+                    .displacement(Displacement::OddIntegers)
+                    .ints(1)
+                    .wrap(0, 4),
+                1,
+            ),
+            (
+                TileCoder::builder(&[1.0; 3], 48).displacement(Displacement::OddIntegers),
+                0,
+            ),
+            (TileCoder::builder(&[1.0; 2], 7), 0),
+            (TileCoder::builder(&[2.0; 2], 1).ints(2), 2),
+            (
+                TileCoder::builder(&[1.0; 2], 300).displacement(Displacement::OddIntegers),
+                0,
+            ),
+            (
+                TileCoder::builder(&[1.0; 6], 16).displacement(Displacement::OddIntegers),
+                0,
+            ),
+            (TileCoder::builder(&[1.0; 7], 8), 0),
+            (TileCoder::builder(&[1.0; 8], 8).ints(2), 2),
+            (
+                TileCoder::builder(&[1.0; 5], 32)
+                    .wrap(1, 3)
+                    .layout(Layout::PerVariable),
+                0,
+            ),
+            (
+                TileCoder::builder(&[1.0; 3], 40)
+                    .ints(1)
+                    .layout(Layout::Groups(vec![
+                        Group::new(&[0, 1], &[]),
+                        Group::new(&[2], &[0]),
+                        Group::new(&[], &[0]),
+                    ])),
+                1,
+            ),
+        ];
+        for (k, (builder, ints)) in configs.into_iter().enumerate() {
+            let fast = builder.build().unwrap();
+            let mut slow = fast.clone();
+            slow.fast = false;
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(k as u64);
+            let point = |rng: &mut rand_pcg::Pcg64| {
+                let x: Vec<f64> = (0..fast.dims())
+                    .map(|_| rng.random_range(-6.0..6.0))
+                    .collect();
+                let i: Vec<i32> = (0..ints).map(|_| rng.random_range(-2..3)).collect();
+                (x, i)
+            };
+            let (mut tf, mut ts) = (IndexTable::growable(), IndexTable::growable());
+            let na = fast.num_active();
+            let (mut of, mut os) = (vec![0; na], vec![0; na]);
+            for _ in 0..600 {
+                let (x, i) = point(&mut rng);
+                fast.encode_into(&x, &i, &mut tf, &mut of).unwrap();
+                slow.encode_into(&x, &i, &mut ts, &mut os).unwrap();
+                assert_eq!(of, os, "config {k}");
+            }
+            assert_eq!(tf.entries(), ts.entries(), "config {k}");
+            for _ in 0..600 {
+                let (x, i) = point(&mut rng);
+                let mf = fast.lookup_into(&x, &i, &tf, &mut of).unwrap();
+                let ms = slow.lookup_into(&x, &i, &ts, &mut os).unwrap();
+                assert_eq!((mf, &of), (ms, &os), "config {k}");
+                assert_eq!(mf, of.iter().filter(|&&o| o == UNSEEN).count());
+            }
+            assert_eq!(tf.stats().lookups, ts.stats().lookups);
+        }
+    }
+
+    /// The same at the highest load the dense table allows (its control-byte windows then often hold no free slot
+    /// and tags are shared).
+    #[test]
+    fn fast_path_matches_general_path_under_load() {
+        use rand::{Rng, SeedableRng};
+        let fast = TileCoder::builder(&[1.0; 2], 32)
+            .displacement(Displacement::OddIntegers)
+            .build()
+            .unwrap();
+        let mut slow = fast.clone();
+        slow.fast = false;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(99);
+        let (mut tf, mut ts) = (IndexTable::growable(), IndexTable::growable());
+        let (mut of, mut os) = ([0; 32], [0; 32]);
+        let mut points = Vec::new();
+        while tf.stats().keys < 1_400_000 {
+            let x = [rng.random_range(-1e5..1e5), rng.random_range(-1e5..1e5)];
+            fast.encode_into(&x, &[], &mut tf, &mut of).unwrap();
+            slow.encode_into(&x, &[], &mut ts, &mut os).unwrap();
+            assert_eq!(of, os);
+            points.push(x);
+        }
+        for (k, x) in points.iter().enumerate() {
+            let y = [x[0] + 0.5, x[1] - 0.25 * (k % 3) as f64];
+            for p in [x, &y] {
+                let mf = fast.lookup_into(p, &[], &tf, &mut of).unwrap();
+                let ms = slow.lookup_into(p, &[], &ts, &mut os).unwrap();
+                assert_eq!((mf, of), (ms, os));
+            }
+        }
     }
 }

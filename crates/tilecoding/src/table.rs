@@ -92,8 +92,10 @@ pub struct TableStats {
 ///
 /// The dense scheme stores, per cell (a tile's coordinates, group and integers), one slot holding the cell and a
 /// record of `tilings` indices, so that all tilings of an input that share a cell cost one probe. Memory is one
-/// slot of `1 + cell words + tilings` words (rounded up to whole 64-byte lines) per map entry, the map being kept
-/// at most 3/4 full (1/2 while small): about 190 bytes per cell for 32 tilings.
+/// slot of `1 + cell words + tilings` words (rounded up to whole 64-byte lines) plus one control byte per map
+/// entry, the map being kept at most 3/4 full (1/2 while small): about 190 bytes per cell for 32 tilings. The
+/// control bytes (7 bits of each slot's hash, or "free") let a lookup find the slot of every cell of an input, or
+/// know it absent, before it reads any slot; the full key is then still compared.
 ///
 /// Keys are fixed-width lists of 32-bit words; the table adopts the width of the first key it sees and refuses
 /// other widths with [`TileError::KeyWidthMismatch`]. A [`TileCoder`](crate::TileCoder) produces keys of
@@ -382,76 +384,65 @@ pub(crate) struct Batch<'a> {
     pub dh: &'a [u64],
 }
 
-/// A [`Batch`] whose slices have been converted to arrays of the key width `K`, so that the per-tiling work is
-/// straight-line code on registers.
-struct FixedBatch<'a, const K: usize> {
-    base: &'a [u32; K],
-    h_base: u64,
-    offsets: &'a [u32],
-    thr: &'a [u32; K],
-    dw: &'a [u32; K],
-    dh: &'a [u64; K],
-    /// The key word of the only coordinate, if there is exactly one (a 1-D group): then masks are 0 or one bit and
-    /// the lookup takes a shorter path.
-    single: Option<usize>,
+/// One group's cells for one input, in the form the dense table's fast path reads ([`Dense::lookup_cells`]):
+/// cell width `C` (the key width minus the tiling word) as arrays indexed by cell word, so that the per-cell work
+/// is straight-line code on registers.
+///
+/// `base` is the cell of a tiling none of whose coordinates moved up. Coordinate `j` (`j < dims`) is cell word
+/// `first + j`; in tiling `t` it moves up by `dw[first + j]` if `offsets[j * tilings + t] >= thr[j]`. A cell is
+/// named by the bit mask of the coordinates that moved; `sel[w]` is the bit of word `w` (0 for a word that is not
+/// a coordinate). The cell hash ([`cell_hash`]) of `base` is `h`; moving coordinate `j` adds `dh[j]` to it.
+pub(crate) struct Cells<'a, const C: usize> {
+    pub base: [u32; C],
+    pub h: u64,
+    pub dims: usize,
+    pub sel: [u32; C],
+    pub dw: [u32; C],
+    pub dh: [u64; C],
+    /// Threshold of each coordinate.
+    pub thr: [u32; C],
+    /// `dims` columns of `tilings` offsets.
+    pub offsets: &'a [u32],
+    /// Bit sets of the tilings that move, per coordinate, chunk and threshold (see the coder's `GroupPlan`), or
+    /// empty.
+    pub moved: &'a [u32],
 }
 
-impl<'a, const K: usize> FixedBatch<'a, K> {
+impl<const C: usize> Cells<'_, C> {
+    /// The tilings `t0..t0 + len` (a chunk) in which coordinate `j` moves, as bits `t - t0`.
     #[inline(always)]
-    fn new(b: &Batch<'a>) -> Self {
-        let thr: &[u32; K] = b.thr.try_into().expect("key width");
-        let mut coords = (1..K).filter(|&w| thr[w] != u32::MAX);
-        let single = match (coords.next(), coords.next()) {
-            (Some(w), None) => Some(w),
-            _ => None,
-        };
-        Self {
-            base: b.base.try_into().expect("key width"),
-            h_base: b.h_base,
-            offsets: b.offsets,
-            thr,
-            dw: b.dw.try_into().expect("key width"),
-            dh: b.dh.try_into().expect("key width"),
-            single,
+    fn moved(&self, j: usize, t0: usize, len: usize, n: usize) -> u32 {
+        let thr = self.thr[j];
+        if !self.moved.is_empty() {
+            let chunks = n.div_ceil(CHUNK);
+            return self.moved[(j * chunks + t0 / CHUNK) * (n + 1) + thr as usize];
         }
+        self.offsets[j * n + t0..j * n + t0 + len]
+            .iter()
+            .enumerate()
+            .fold(0, |b, (i, &o)| b | (u32::from(o >= thr) << i))
     }
 
-    /// For the tilings `t0..t0 + masks.len()`: bit `w - 1` of a mask is set if key word `w` of that tiling is
-    /// its base word plus `dw[w]`. Column-wise, so that it runs on vector instructions.
+    /// The cell whose moved coordinates are the set bits of `bits`.
     #[inline(always)]
-    fn masks(&self, t0: usize, masks: &mut [u8]) {
-        let n = self.offsets.len() / K;
-        for w in 1..K {
-            let thr = self.thr[w];
-            if thr == u32::MAX {
-                continue;
-            }
-            let col = &self.offsets[w * n + t0..w * n + t0 + masks.len()];
-            for (m, &o) in masks.iter_mut().zip(col) {
-                *m |= u8::from(o >= thr) << (w - 1);
-            }
-        }
-    }
-
-    #[inline(always)]
-    fn cell_hash(&self, bits: u8) -> u64 {
-        let mut h = self.h_base;
-        for w in 1..K {
-            let m = u64::from((bits >> (w - 1)) & 1).wrapping_neg();
-            h = h.wrapping_add(self.dh[w] & m);
-        }
-        h
-    }
-
-    /// The cell (key words 1..K) in the first `K - 1` entries; the last entry is 0.
-    #[inline(always)]
-    fn cell(&self, bits: u8) -> [u32; K] {
-        let mut cell = [0u32; K];
-        for w in 1..K {
-            let m = u32::from((bits >> (w - 1)) & 1).wrapping_neg();
-            cell[w - 1] = self.base[w].wrapping_add(self.dw[w] & m);
+    fn cell(&self, bits: usize) -> [u32; C] {
+        let mut cell = self.base;
+        for ((c, &sel), &dw) in cell.iter_mut().zip(&self.sel).zip(&self.dw) {
+            let m = u32::from(bits as u32 & sel != 0).wrapping_neg();
+            *c = c.wrapping_add(dw & m);
         }
         cell
+    }
+
+    /// The hash of [`cell`](Self::cell)`(bits)`.
+    #[inline(always)]
+    fn hash(&self, bits: usize) -> u64 {
+        let mut h = self.h;
+        for j in 0..self.dims.min(C) {
+            let m = ((bits as u64 >> j) & 1).wrapping_neg();
+            h = h.wrapping_add(self.dh[j] & m);
+        }
+        h
     }
 }
 
@@ -471,7 +462,7 @@ impl Batch<'_> {
         self.offsets[w * n + t]
     }
 
-    /// As [`FixedBatch::masks`], for one tiling.
+    /// Bit `w - 1` is set if key word `w` of tiling `t` is its base word plus `dw[w]`.
     #[inline]
     pub(crate) fn mask(&self, t: usize) -> u32 {
         (1..self.base.len()).fold(0, |bits, w| {
@@ -604,6 +595,30 @@ impl IndexTable {
         Ok(misses)
     }
 
+    /// The dense table behind `self` if it holds coder keys of `tilings` tilings and `cell` cell words, for the
+    /// coder's fast path ([`Dense::lookup_cells`]); `None` otherwise (another scheme, shape or an unused table: the
+    /// general path then decides).
+    #[inline]
+    pub(crate) fn dense_for(&self, tilings: usize, cell: usize) -> Option<&Dense> {
+        match &self.inner {
+            Inner::Dense(d) if d.shape == (Shape::Tiled { tilings, cell }) => Some(d),
+            _ => None,
+        }
+    }
+
+    /// Counts `lookups` lookups and `probes` probes made through [`dense_for`](Self::dense_for).
+    #[inline]
+    pub(crate) fn count_lookups(&self, lookups: u64, probes: u64) {
+        self.count_shared(lookups, probes);
+    }
+
+    /// Mutable twin of [`count_lookups`](Self::count_lookups) (without atomics).
+    #[inline]
+    pub(crate) fn count_lookups_mut(&mut self, lookups: u64, probes: u64) {
+        *self.lookups.get_mut() += lookups;
+        *self.probes.get_mut() += probes;
+    }
+
     /// Prepares the insertion of `new_keys` keys by one call: fails (inserting nothing) if a dense table cannot
     /// take them all, else makes room.
     pub(crate) fn reserve_new(&mut self, new_keys: u32) -> Result<(), TileError> {
@@ -709,7 +724,7 @@ impl Shape {
 }
 
 #[derive(Debug, Clone)]
-struct Dense {
+pub(crate) struct Dense {
     capacity: Capacity,
     shape: Shape,
     /// Record length (tilings, or 1 for raw keys).
@@ -725,10 +740,67 @@ struct Dense {
     slots: Vec<u32>,
     off: usize,
     records: u32,
-    /// `rec_len` times `EMPTY`: the row of an unknown cell.
-    empty_row: Vec<u32>,
+    /// One control byte per slot (then [`TAG_WINDOW`] bytes of [`TAG_PAD`]): [`TAG_EMPTY`] for a free slot, else
+    /// 7 bits of the slot's cell hash. Only a hint for the fast path, which still compares every key in full; kept
+    /// exact about which slots are free.
+    tags: Vec<u8>,
     len: u32,
 }
+
+/// Control byte of a free slot.
+const TAG_EMPTY: u8 = 0x80;
+/// Control bytes past the last slot: neither free nor equal to any tag.
+const TAG_PAD: u8 = 0xFF;
+/// Slots whose control bytes the fast path reads at once.
+const TAG_WINDOW: usize = 16;
+/// `0x01` in every byte of a word.
+const BYTES_LO: u64 = u64::MAX / 0xFF;
+/// `0x80` in every byte of a word.
+const BYTES_HI: u64 = BYTES_LO * 0x80;
+
+/// The control byte of a cell whose finalised hash is `f`: its low 7 bits (the home slot uses the top bits).
+#[inline(always)]
+fn tag_of(f: u64) -> u8 {
+    (f & 0x7F) as u8
+}
+
+/// Bit 7 of every zero byte of `v` is set, and of no byte below the lowest zero byte (bytes above it may be
+/// flagged wrongly): the classic zero-byte test. So the lowest flag is always exact.
+#[inline(always)]
+fn zero_bytes(v: u64) -> u64 {
+    v.wrapping_sub(BYTES_LO) & !v & BYTES_HI
+}
+
+/// A fresh control-byte array for `slots` slots.
+fn fresh_tags(slots: usize) -> Vec<u8> {
+    let mut t = vec![TAG_EMPTY; slots + TAG_WINDOW];
+    t[slots..].fill(TAG_PAD);
+    t
+}
+
+/// What the control bytes say about a cell (see [`Dense::predict`]), as a bit set so that a batch of them is a
+/// few masks: a slot with the cell's tag, before any free slot, probably holds the cell (the key is still
+/// compared).
+const CANDIDATE: u8 = 1;
+/// A free slot before any slot with the cell's tag: the cell is absent for sure.
+const ABSENT: u8 = 2;
+/// The window says nothing: probe the slots.
+const UNKNOWN: u8 = 4;
+
+/// `SPREAD[b]` has bit `i` of `b` at bit `8 i`.
+static SPREAD: [u64; 256] = {
+    let mut t = [0u64; 256];
+    let mut b = 0;
+    while b < 256 {
+        let mut i = 0;
+        while i < 8 {
+            t[b] |= ((b as u64 >> i) & 1) << (8 * i);
+            i += 1;
+        }
+        b += 1;
+    }
+    t
+};
 
 /// A vector of `words + 16` words set to `fill`, plus the offset at which a 64-byte-aligned region of at least
 /// `words + 1` words starts (the extra word lets the fixed-width key compare read one word past the last slot).
@@ -747,8 +819,32 @@ fn cell_hash(cell: &[u32]) -> u64 {
     })
 }
 
-/// Marks "no record" in the per-call record lists.
-const NO_RECORD: u32 = u32::MAX;
+/// All ones if offset `o >= thr`, else 0. Offsets and thresholds are at most `MAX_TILINGS`, so `thr - 1 - o` does not
+/// overflow and its sign says it: plain arithmetic, which vectorises where a compare-and-select may not.
+#[inline(always)]
+fn reaches(o: u32, thr: i32) -> u32 {
+    ((thr - 1 - o as i32) >> 31) as u32
+}
+
+/// `out[i] = if offsets[i] >= thr { upper[i] } else { lower[i] }`, branch-free (vectorised for whole chunks).
+#[inline(always)]
+fn blend(out: &mut [u32], offsets: &[u32], thr: u32, lower: &[u32], upper: &[u32]) {
+    if let (Ok(o), Ok(col), Ok(r0), Ok(r1)) = (
+        <&mut [u32; CHUNK]>::try_from(&mut *out),
+        <&[u32; CHUNK]>::try_from(offsets),
+        <&[u32; CHUNK]>::try_from(lower),
+        <&[u32; CHUNK]>::try_from(upper),
+    ) {
+        let thr = thr as i32;
+        for i in 0..CHUNK {
+            o[i] = r0[i] ^ ((r0[i] ^ r1[i]) & reaches(col[i], thr));
+        }
+    } else {
+        for (((o, &off), &a), &b) in out.iter_mut().zip(offsets).zip(lower).zip(upper) {
+            *o = if off >= thr { b } else { a };
+        }
+    }
+}
 
 impl Dense {
     fn new(capacity: Capacity) -> Self {
@@ -762,7 +858,7 @@ impl Dense {
             slots: Vec::new(),
             off: 0,
             records: 0,
-            empty_row: Vec::new(),
+            tags: Vec::new(),
             len: 0,
         }
     }
@@ -807,7 +903,6 @@ impl Dense {
         };
         self.shape = shape;
         self.rec_len = rec_len;
-        self.empty_row = vec![EMPTY; rec_len];
         self.cell = cell;
         let words = 1 + cell + rec_len;
         self.stride = if words <= 16 {
@@ -817,6 +912,7 @@ impl Dense {
         };
         self.bits = MIN_BITS;
         (self.slots, self.off) = aligned_words(self.stride << self.bits, EMPTY);
+        self.tags = fresh_tags(1 << self.bits);
         Ok(())
     }
 
@@ -841,6 +937,37 @@ impl Dense {
     #[inline(always)]
     fn home(&self, h: u64) -> usize {
         (crate::hash::finalize(h) >> (64 - self.bits)) as usize
+    }
+
+    /// Where the control bytes place the cell of hash `h`, without reading any slot: `(home, slot, guess)`. For
+    /// [`CANDIDATE`], `slot` is the first slot from home carrying the cell's tag with no free slot before it; for
+    /// [`ABSENT`], the first free slot (whose row is all `EMPTY`); for [`UNKNOWN`], `home`.
+    #[inline(always)]
+    fn predict(&self, h: u64) -> (usize, usize, u8) {
+        let f = crate::hash::finalize(h);
+        let home = (f >> (64 - self.bits)) as usize;
+        let window: &[u8; TAG_WINDOW] = self.tags[home..home + TAG_WINDOW]
+            .try_into()
+            .expect("window");
+        let [l0, l1, l2, l3, l4, l5, l6, l7, h0, h1, h2, h3, h4, h5, h6, h7] = *window;
+        let lo = u64::from_le_bytes([l0, l1, l2, l3, l4, l5, l6, l7]);
+        let hi = u64::from_le_bytes([h0, h1, h2, h3, h4, h5, h6, h7]);
+        // The first byte that is the cell's tag or free (the lowest flag of either test is exact, so is the
+        // lowest of both), then which of the two it is.
+        let tag = BYTES_LO * u64::from(tag_of(f));
+        let free = BYTES_LO * u64::from(TAG_EMPTY);
+        let fl = zero_bytes(lo ^ tag) | zero_bytes(lo ^ free);
+        let fh = zero_bytes(hi ^ tag) | zero_bytes(hi ^ free);
+        let k = if fl != 0 {
+            fl.trailing_zeros() as usize / 8
+        } else {
+            8 + fh.trailing_zeros() as usize / 8
+        };
+        match window.get(k) {
+            Some(&TAG_EMPTY) => (home, home + k, ABSENT),
+            Some(_) => (home, home + k, CANDIDATE),
+            None => (home, home, UNKNOWN),
+        }
     }
 
     /// `Ok(slot)` if the cell is known, else `Err(free slot)`.
@@ -882,6 +1009,7 @@ impl Dense {
         let s = self.off + pos * self.stride;
         self.slots[s] = 0;
         self.slots[s + 1..s + 1 + cell.len()].copy_from_slice(cell);
+        self.tags[pos] = tag_of(crate::hash::finalize(h));
         self.records += 1;
         pos as u32
     }
@@ -893,17 +1021,20 @@ impl Dense {
         let old_off = std::mem::replace(&mut self.off, off);
         let old_words = self.stride << self.bits;
         self.bits = bits;
+        self.tags = fresh_tags(1 << bits);
         let mask = self.mask();
         for slot in old[old_off..old_off + old_words].chunks_exact(self.stride) {
             if slot[0] == EMPTY {
                 continue;
             }
-            let mut pos = self.home(cell_hash(&slot[1..1 + self.cell]));
+            let h = cell_hash(&slot[1..1 + self.cell]);
+            let mut pos = self.home(h);
             while self.slots[self.off + pos * self.stride] != EMPTY {
                 pos = (pos + 1) & mask;
             }
             let s = self.off + pos * self.stride;
             self.slots[s..s + self.stride].copy_from_slice(slot);
+            self.tags[pos] = tag_of(crate::hash::finalize(h));
         }
     }
 
@@ -924,12 +1055,6 @@ impl Dense {
         self.slots[s] += 1;
         self.len += 1;
         idx
-    }
-
-    /// Whether every tiling of the record at `slot` has an index.
-    #[inline(always)]
-    fn is_complete(&self, slot: u32) -> bool {
-        slot != NO_RECORD && self.region()[slot as usize * self.stride] as usize == self.rec_len
     }
 
     fn get_raw(&self, key: &[u32], probes: &mut u64) -> Option<u32> {
@@ -982,182 +1107,276 @@ impl Dense {
         out
     }
 
-    /// Looks up the tiles of one group of a coder; `out` gets an index or `EMPTY` per tiling. Returns the number of
-    /// `EMPTY` entries.
-    #[inline]
+    /// Looks up the tiles of one group of a coder (general path: any key width, one tiling at a time); `out` gets
+    /// an index or `EMPTY` per tiling. Returns the number of `EMPTY` entries.
     fn lookup_batch(&self, batch: &Batch<'_>, out: &mut [u32], probes: &mut u64) -> u32 {
-        match self.cell + 1 {
-            1 => self.lookup_batch_k(&FixedBatch::<1>::new(batch), out, probes),
-            2 => self.lookup_batch_k(&FixedBatch::<2>::new(batch), out, probes),
-            3 => self.lookup_batch_k(&FixedBatch::<3>::new(batch), out, probes),
-            4 => self.lookup_batch_k(&FixedBatch::<4>::new(batch), out, probes),
-            5 => self.lookup_batch_k(&FixedBatch::<5>::new(batch), out, probes),
-            6 => self.lookup_batch_k(&FixedBatch::<6>::new(batch), out, probes),
-            7 => self.lookup_batch_k(&FixedBatch::<7>::new(batch), out, probes),
-            8 => self.lookup_batch_k(&FixedBatch::<8>::new(batch), out, probes),
-            _ => self.lookup_batch_any(batch, out, probes),
+        self.lookup_batch_any(batch, out, probes)
+    }
+
+    /// Whether the slot at `pos` holds `cell`.
+    #[inline(always)]
+    fn holds<const C: usize>(&self, pos: usize, cell: &[u32; C]) -> bool {
+        let s = pos * self.stride + 1;
+        let stored: &[u32; C] = self.region()[s..s + C].try_into().expect("cell width");
+        stored.iter().zip(cell).fold(0, |acc, (a, b)| acc | (a ^ b)) == 0
+    }
+
+    /// The slot to read `cell`'s indices from, given its home slot `home` and that slot's first word `head`: the
+    /// cell's own slot, or the free slot that ends its probe run if it is absent (a free slot's row is all
+    /// `EMPTY`), and whether it was found.
+    #[inline(always)]
+    fn resolve<const C: usize>(
+        &self,
+        home: usize,
+        head: u32,
+        cell: &[u32; C],
+        probes: &mut u64,
+    ) -> (usize, bool) {
+        if head == EMPTY {
+            return (home, false);
+        }
+        let mask = self.mask();
+        let mut pos = home;
+        loop {
+            if self.holds(pos, cell) {
+                return (pos, true);
+            }
+            *probes += 1;
+            pos = (pos + 1) & mask;
+            if self.region()[pos * self.stride] == EMPTY {
+                return (pos, false);
+            }
         }
     }
 
-    /// For key width `K <= 8`, per chunk of tilings: the cell of each tiling is named by a bit mask of which
-    /// coordinates moved up by one; the distinct masks are resolved to records (their home slots computed and
-    /// loaded first, so that cache misses overlap), then every tiling's index is read from its record.
+    /// Whether the record at `slot` has an index for every tiling.
     #[inline(always)]
-    fn lookup_batch_k<const K: usize>(
+    fn complete_at(&self, slot: usize) -> bool {
+        self.region()[slot * self.stride] as usize == self.rec_len
+    }
+
+    /// The slot to read a cell's indices from and whether the cell is there, from its [`predict`](Self::predict)ion:
+    /// a candidate is checked by comparing the full key; a wrong or missing guess falls back to probing the slots
+    /// from home. Counts the probes (slots examined beyond home), whichever way the slot is found.
+    #[inline(always)]
+    fn confirm<const C: usize>(
         &self,
-        batch: &FixedBatch<'_, K>,
+        (home, slot, guess): (usize, usize, u8),
+        cell: &[u32; C],
+        probes: &mut u64,
+    ) -> (usize, bool) {
+        match guess {
+            CANDIDATE if self.holds(slot, cell) => {
+                *probes += (slot - home) as u64;
+                (slot, true)
+            }
+            ABSENT => {
+                *probes += (slot - home) as u64;
+                (slot, false)
+            }
+            _ => self.resolve(home, self.region()[home * self.stride], cell, probes),
+        }
+    }
+
+    /// The coder's fast path: looks up the `out.len()` tilings of one group (cell width `C`, at most 6
+    /// coordinates); `out` gets an index or `EMPTY` per tiling. Returns the number of `EMPTY` entries.
+    ///
+    /// Per chunk of up to 32 tilings, the cell of each tiling is named by the mask of the coordinates that moved
+    /// up. For every distinct cell, the control bytes (a small array, usually cached) give the slot that holds it
+    /// or the free slot that proves it absent; every tiling's index is read from that slot, and only then are the
+    /// keys compared. So no load of the big slot array waits for another: the cache and TLB misses of one input
+    /// overlap. A guess that the key comparison rejects (a tag shared by two cells) is redone by probing.
+    #[inline(always)]
+    pub(crate) fn lookup_cells<const C: usize>(
+        &self,
+        cells: &Cells<'_, C>,
         out: &mut [u32],
         probes: &mut u64,
     ) -> u32 {
-        let stride = self.stride;
-        let mask = self.mask();
-        let shift = 64 - self.bits;
-        let slots = self.region();
-        let io = self.idx_off();
+        let n = out.len();
+        debug_assert!(n == self.rec_len && C == self.cell && cells.dims <= 6);
         let mut misses = 0;
-        let mut distinct = [0u8; CHUNK];
-        let mut record = [NO_RECORD; CHUNK];
-        let mut home = [0u32; CHUNK];
-        let mut first = [0u32; CHUNK];
         for (c, out) in out.chunks_mut(CHUNK).enumerate() {
             let t0 = c * CHUNK;
-            // 1. masks (bit w - 1 for key word w; word 0 never moves, so masks are below 2^7) and the set of
-            // distinct ones.
-            let mut masks = [0u8; CHUNK];
-            let mut nd = 0;
-            if let Some(w) = batch.single {
-                // One coordinate: the cell of tiling t moves up iff its offset reaches the threshold. Offsets
-                // cover 0..tilings, so both cells occur unless the threshold is out of reach.
-                let n = batch.offsets.len() / K;
-                distinct[0] = 0;
-                nd = 1;
-                if (batch.thr[w] as usize) < n {
-                    distinct[1] = 1 << (w - 1);
-                    nd = 2;
-                }
-            } else if K <= 7 {
-                batch.masks(t0, &mut masks[..out.len()]);
-                let mut present = masks[..out.len()]
-                    .iter()
-                    .fold(0u64, |p, &m| p | (1u64 << (m & 63)));
-                while present != 0 {
-                    distinct[nd] = present.trailing_zeros() as u8;
-                    present &= present - 1;
-                    nd += 1;
-                }
-            } else {
-                batch.masks(t0, &mut masks[..out.len()]);
-                let mut present = masks[..out.len()]
-                    .iter()
-                    .fold(0u128, |p, &m| p | (1u128 << (m & 127)));
-                while present != 0 {
-                    distinct[nd] = present.trailing_zeros() as u8;
-                    present &= present - 1;
-                    nd += 1;
-                }
-            }
-            // 2. home slots of the distinct cells, first word loaded.
-            for j in 0..nd {
-                let pos = (crate::hash::finalize(batch.cell_hash(distinct[j])) >> shift) as usize;
-                home[j] = pos as u32;
-                first[j] = slots[pos * stride];
-            }
-            // 3. resolve the cells to records.
-            for j in 0..nd {
-                let cell = batch.cell(distinct[j]);
-                let mut pos = home[j] as usize;
-                let mut rec = first[j];
-                record[j] = loop {
-                    if rec == EMPTY {
-                        break NO_RECORD;
-                    }
-                    let s = pos * stride + 1;
-                    let stored: &[u32; K] = slots[s..s + K].try_into().expect("key width");
-                    // K - 1 cell words; the K-th stored word is padding (or the next slot's record id) and ignored.
-                    if stored
-                        .iter()
-                        .zip(&cell)
-                        .take(K - 1)
-                        .fold(0, |acc, (a, b)| acc | (a ^ b))
-                        == 0
-                    {
-                        break pos as u32;
-                    }
-                    *probes += 1;
-                    pos = (pos + 1) & mask;
-                    rec = slots[pos * stride];
-                };
-            }
-            // 4. read the indices from the records' rows (an all-unseen row for an unknown cell).
-            let len = out.len();
-            let row = |rec: u32| -> &[u32] {
-                if rec == NO_RECORD {
-                    &self.empty_row[t0..t0 + len]
-                } else {
-                    &slots[rec as usize * stride + io + t0..][..len]
-                }
+            misses += match cells.dims {
+                1 => self.chunk_1d(cells, t0, n, out, probes),
+                0..=4 => self.chunk_nd::<C, 16>(cells, t0, n, out, probes),
+                _ => self.chunk_nd::<C, 64>(cells, t0, n, out, probes),
             };
-            if let Some(w) = batch.single {
-                let n = batch.offsets.len() / K;
-                let (thr, r0, r1) = (batch.thr[w], row(record[0]), row(record[nd - 1]));
-                let col = &batch.offsets[w * n + t0..w * n + t0 + len];
-                if let (Ok(o), Ok(col), Ok(r0), Ok(r1)) = (
-                    <&mut [u32; CHUNK]>::try_from(&mut *out),
-                    <&[u32; CHUNK]>::try_from(col),
-                    <&[u32; CHUNK]>::try_from(r0),
-                    <&[u32; CHUNK]>::try_from(r1),
-                ) {
-                    // Fixed length: branch-free and vectorised.
-                    // Offsets and thresholds are at most MAX_TILINGS, so a signed compare is exact (and SSE2 has
-                    // one).
-                    // The mask goes through memory so that the blend stays bitwise (as a select of loads it
-                    // would not vectorise).
-                    let thr = thr as i32;
-                    let mut up = [0u32; CHUNK];
-                    for (u, &c) in up.iter_mut().zip(col) {
-                        *u = -i32::from(c as i32 >= thr) as u32;
-                    }
-                    let up = std::hint::black_box(up);
-                    for i in 0..CHUNK {
-                        o[i] = r0[i] ^ ((r0[i] ^ r1[i]) & up[i]);
-                    }
-                } else {
-                    for (((o, &off), &a), &b) in out.iter_mut().zip(col).zip(r0).zip(r1) {
-                        *o = if off >= thr { b } else { a };
-                    }
-                }
-            } else if nd <= 2 {
-                // A blend of two rows.
-                let (m0, r0, r1) = (distinct[0], row(record[0]), row(record[nd - 1]));
-                if let (Ok(o), Ok(r0), Ok(r1)) = (
-                    <&mut [u32; CHUNK]>::try_from(&mut *out),
-                    <&[u32; CHUNK]>::try_from(r0),
-                    <&[u32; CHUNK]>::try_from(r1),
-                ) {
-                    // Fixed length: branch-free and vectorised.
-                    for i in 0..CHUNK {
-                        let pick0 = u32::from(masks[i] == m0).wrapping_neg();
-                        o[i] = (r0[i] & pick0) | (r1[i] & !pick0);
-                    }
-                } else {
-                    for (((o, &mk), &a), &b) in out.iter_mut().zip(&masks).zip(r0).zip(r1) {
-                        *o = if mk == m0 { a } else { b };
-                    }
-                }
-            } else {
-                let mut slot_of = [0u8; 128];
-                for j in 0..nd {
-                    slot_of[distinct[j] as usize] = j as u8;
-                }
-                for (i, (o, &mk)) in out.iter_mut().zip(&masks).enumerate() {
-                    *o = row(record[slot_of[mk as usize] as usize])[i];
-                }
-            }
-            if !record[..nd].iter().all(|&r| self.is_complete(r)) {
-                misses += out.iter().map(|&o| u32::from(o == EMPTY)).sum::<u32>();
-            }
         }
         misses
+    }
+
+    /// [`lookup_cells`](Self::lookup_cells) for one coordinate: two cells, the output a blend of two rows.
+    #[inline(always)]
+    fn chunk_1d<const C: usize>(
+        &self,
+        cells: &Cells<'_, C>,
+        t0: usize,
+        n: usize,
+        out: &mut [u32],
+        probes: &mut u64,
+    ) -> u32 {
+        let len = out.len();
+        let stride = self.stride;
+        let io = 1 + C;
+        let region = self.region();
+        let col = &cells.offsets[t0..t0 + len];
+        let thr = cells.thr[0];
+        // Offsets cover 0..n, so the upper cell is used unless the threshold is out of reach.
+        let upper = (thr as usize) < n;
+        let g0 = self.predict(cells.h);
+        let g1 = self.predict(cells.hash(1));
+        let row = |p: usize| &region[p * stride + io + t0..][..len];
+        blend(out, col, thr, row(g0.1), row(g1.1));
+        let (p0, found0) = self.confirm(g0, &cells.cell(0), probes);
+        let (p1, found1) = if upper {
+            self.confirm(g1, &cells.cell(1), probes)
+        } else {
+            (g1.1, true)
+        };
+        if p0 != g0.1 || p1 != g1.1 {
+            blend(out, col, thr, row(p0), row(p1));
+        }
+        if found0 && found1 && self.complete_at(p0) && (!upper || self.complete_at(p1)) {
+            0
+        } else {
+            out.iter().map(|&o| u32::from(o == EMPTY)).sum()
+        }
+    }
+
+    /// [`lookup_cells`](Self::lookup_cells) for 0 to 6 coordinates (`M` = 2^coordinates, rounded up to 16 or 64).
+    #[inline(always)]
+    fn chunk_nd<const C: usize, const M: usize>(
+        &self,
+        cells: &Cells<'_, C>,
+        t0: usize,
+        n: usize,
+        out: &mut [u32],
+        probes: &mut u64,
+    ) -> u32 {
+        let len = out.len();
+        let stride = self.stride;
+        let io = 1 + C;
+        let region = self.region();
+        // 1. The tilings of each cell as bit sets (splitting the chunk by each coordinate in turn) with the cells'
+        // hashes, and each tiling's cell (the mask of its moved coordinates) as bytes.
+        let mut sets = [0u32; M];
+        let mut hashes = [0u64; M];
+        let mut mask_words = [0u64; CHUNK / 8];
+        sets[0] = u32::MAX >> (CHUNK - len);
+        hashes[0] = cells.h;
+        for j in 0..cells.dims {
+            let b = cells.moved(j, t0, len, n);
+            let dh = cells.dh[j % C];
+            let bit = 1usize << j;
+            for m in 0..bit {
+                let s = sets[m & (M - 1)];
+                sets[(m | bit) & (M - 1)] = s & b;
+                sets[m & (M - 1)] = s & !b;
+                hashes[(m | bit) & (M - 1)] = hashes[m & (M - 1)].wrapping_add(dh);
+            }
+            for (k, w) in mask_words.iter_mut().enumerate() {
+                *w |= SPREAD[(b >> (8 * k)) as usize & 0xFF] << j;
+            }
+        }
+        let mut masks = [0u8; CHUNK];
+        for (m, w) in masks.chunks_exact_mut(8).zip(mask_words) {
+            m.copy_from_slice(&w.to_le_bytes());
+        }
+        let present = sets
+            .iter()
+            .enumerate()
+            .fold(0u64, |p, (m, &s)| p | (u64::from(s != 0) << m));
+        // 2. Where every cell is, from the control bytes only.
+        let mut slot = [0usize; M];
+        let mut check = 0u64;
+        let mut unknown = 0u64;
+        let mut absent = 0u64;
+        let mut bits = present;
+        while bits != 0 {
+            let m = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let (home, s, g) = self.predict(hashes[m]);
+            slot[m] = s;
+            *probes += (s - home) as u64;
+            check |= u64::from(g == CANDIDATE) << m;
+            absent |= u64::from(g == ABSENT) << m;
+            unknown |= u64::from(g == UNKNOWN) << m;
+        }
+        let mut complete = absent == 0;
+        // 3. Every tiling's index, read from its cell's slot (a free slot's row is all `EMPTY`).
+        self.gather::<C, M>(out, &masks, &slot, present & !absent, t0);
+        // 4. The keys of the candidates.
+        let mut bits = check;
+        while bits != 0 {
+            let m = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let s = slot[m];
+            if self.holds(s, &cells.cell(m)) {
+                complete &= self.complete_at(s);
+            } else {
+                unknown |= 1 << m;
+            }
+        }
+        // 5. Rare: the cells the control bytes did not place, by probing.
+        if unknown != 0 {
+            let mut bits = unknown;
+            while bits != 0 {
+                let m = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let home = self.home(hashes[m]);
+                *probes -= (slot[m] - home) as u64;
+                let (p, found) = self.resolve(home, region[home * stride], &cells.cell(m), probes);
+                complete &= found && self.complete_at(p);
+                let row = &region[p * stride + io + t0..][..len];
+                let mut set = sets[m];
+                while set != 0 {
+                    let i = set.trailing_zeros() as usize;
+                    set &= set - 1;
+                    out[i] = row[i];
+                }
+            }
+        }
+        if complete {
+            0
+        } else {
+            out.iter().map(|&o| u32::from(o == EMPTY)).sum()
+        }
+    }
+
+    /// `out[i]` = entry `t0 + i` of the row of the slot `slot[masks[i]]`, for the cells in `present`; `EMPTY` for
+    /// the other cells of a whole chunk (the caller leaves out the absent ones, whose slot is free).
+    #[inline(always)]
+    fn gather<const C: usize, const M: usize>(
+        &self,
+        out: &mut [u32],
+        masks: &[u8; CHUNK],
+        slot: &[usize; M],
+        present: u64,
+        t0: usize,
+    ) {
+        let stride = self.stride;
+        let io = 1 + C;
+        let region = self.region();
+        if let Ok(out) = <&mut [u32; CHUNK]>::try_from(&mut *out) {
+            // A whole chunk: one bounds check per row, none per tiling, and no branch on the data.
+            let mut rows: [&[u32; CHUNK]; M] = [&[EMPTY; CHUNK]; M];
+            let mut bits = present;
+            while bits != 0 {
+                let m = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let r = slot[m] * stride + io + t0;
+                rows[m] = region[r..r + CHUNK].try_into().expect("chunk");
+            }
+            for i in 0..CHUNK {
+                out[i] = rows[masks[i] as usize & (M - 1)][i];
+            }
+        } else {
+            for (i, (o, &m)) in out.iter_mut().zip(masks).enumerate() {
+                *o = region[slot[m as usize & (M - 1)] * stride + io + t0 + i];
+            }
+        }
     }
 
     /// Any key width: one tiling at a time.
@@ -1410,6 +1629,8 @@ impl TryFrom<SavedTable> for IndexTable {
         if kw > MAX_KEY_WORDS || (kw == 0 && !s.keys.is_empty()) {
             return Err(ConfigError::Corrupt("bad key width"));
         }
+        #[allow(clippy::manual_is_multiple_of)]
+        // `is_multiple_of` needs Rust 1.87; the MSRV is 1.85
         if kw > 0 && s.keys.len() % kw != 0 {
             return Err(ConfigError::Corrupt(
                 "key data is not a whole number of keys",
