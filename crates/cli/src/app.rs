@@ -401,7 +401,10 @@ pub fn train_loop<W: soccer_sim::SoccerWorld>(
         tick(&row);
         rows.push(row);
         if let Some(dir) = out {
-            if period > 0 && t.next_episode % period == 0 && t.next_episode < t.config.episodes {
+            if period > 0
+                && t.next_episode.is_multiple_of(period)
+                && t.next_episode < t.config.episodes
+            {
                 write_log(&dir.join("log.csv"), &rows)?;
                 let cp = t.checkpoint_bytes().map_err(anyhow::Error::msg)?;
                 crate::store::write_atomic(&dir.join("checkpoint.bin"), &cp)?;

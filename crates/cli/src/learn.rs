@@ -481,7 +481,7 @@ impl<W: SoccerWorld> Trainer<W> {
         self.model = Model::from_saved(model).map_err(|e| format!("{}: {e}", path.display()))?;
         self.next_episode = next;
         let p = u64::from(self.config.task.stamina_restore_period.max(1));
-        if next % p != 0 {
+        if !next.is_multiple_of(p) {
             return Err(format!(
                 "{}: checkpoint is not at a stamina restore point",
                 path.display()
@@ -530,7 +530,7 @@ impl<W: SoccerWorld> Trainer<W> {
     /// True when a checkpoint may be taken now (a stamina restore point).
     pub fn at_restore_point(&self) -> bool {
         let p = u64::from(self.config.task.stamina_restore_period.max(1));
-        self.next_episode % p == 0
+        self.next_episode.is_multiple_of(p)
     }
 
     /// The checkpoint bytes of the current state (only at a restore point).

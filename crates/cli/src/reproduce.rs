@@ -226,7 +226,7 @@ pub fn reproduce(a: &ReproduceArgs, base: TrainConfig, pool: rayon::ThreadPool) 
     let reused = AtomicU64::new(0);
     let tick = || {
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        if n % 256 == 0 || n == total {
+        if n.is_multiple_of(256) || n == total {
             pb.set_position(n);
         }
     };

@@ -272,7 +272,7 @@ fn episode<W: SoccerWorld>(
 
 /// Dribble(0,10), HoldBall, Dribble(0,10), …
 fn dribble_then_hold(k: u32) -> DribbleAction {
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         DribbleAction::Dribble0Deg10m
     } else {
         DribbleAction::HoldBall
