@@ -686,7 +686,19 @@ impl TileCoder {
         let mut misses = 0;
         let mut probes = 0;
         for (plan, out) in self.plans.iter().zip(out.chunks_exact_mut(n)) {
-            let cells = self.cells::<C>(plan, input, ints);
+            // Filled in place: filling local arrays and moving them in costs store-forwarding stalls.
+            let mut cells = Cells {
+                base: [0u32; C],
+                h: HASH_SEED,
+                dims: plan.coords.len(),
+                sel: [0u32; C],
+                dw: [0u32; C],
+                dh: [0u64; C],
+                thr: [u32::MAX; C],
+                offsets: &plan.coord_offsets,
+                moved: &plan.moved,
+            };
+            self.fill_cells(plan, input, ints, &mut cells);
             misses += d.lookup_cells(&cells, out, &mut probes);
         }
         (misses, probes)
@@ -715,50 +727,36 @@ impl TileCoder {
         (c as i32 as u32, (n - r) as u32, delta as i32 as u32)
     }
 
-    /// One group's cells for the fast path (cell width `C`, at least the group's words).
+    /// Fills `cells` (fresh) with one group's cells for the fast path (cell width `C`, at least the group's words).
     #[inline(always)]
-    fn cells<'a, const C: usize>(
+    fn fill_cells<const C: usize>(
         &self,
-        plan: &'a GroupPlan,
+        plan: &GroupPlan,
         input: &[f64],
         ints: &[i32],
-    ) -> Cells<'a, C> {
-        let mut base = [0u32; C];
-        let mut thr = [u32::MAX; C];
-        let mut sel = [0u32; C];
-        let mut dw = [0u32; C];
-        let mut dh = [0u64; C];
+        cells: &mut Cells<'_, C>,
+    ) {
         let first = plan.first_dim - 1;
         if let Some(gw) = plan.group_word {
-            base[0] = gw;
+            cells.base[0] = gw;
         }
         for (j, &(i, scale, period)) in plan.coords.iter().enumerate().take(C) {
             let (c, t, delta) = self.coordinate(scale, period, input[i]);
             let w = first + j;
-            base[w] = c;
-            thr[j] = t;
-            sel[w] = 1 << j;
-            dw[w] = delta;
-            dh[j] = multiplier(w + 1).wrapping_mul(widen(delta));
+            cells.base[w] = c;
+            cells.thr[j] = t;
+            cells.sel[w] = 1 << j;
+            cells.dw[w] = delta;
+            cells.dh[j] = multiplier(w + 1).wrapping_mul(widen(delta));
         }
         let nd = plan.coords.len();
         for (k, &i) in plan.ints.iter().enumerate() {
-            base[first + nd + k] = ints[i as usize] as u32;
+            cells.base[first + nd + k] = ints[i as usize] as u32;
         }
-        let mut h = HASH_SEED;
-        for (w, &b) in base.iter().enumerate() {
-            h = h.wrapping_add(multiplier(w + 1).wrapping_mul(widen(b)));
-        }
-        Cells {
-            base,
-            h,
-            dims: nd,
-            sel,
-            dw,
-            dh,
-            thr,
-            offsets: &plan.coord_offsets,
-            moved: &plan.moved,
+        for (w, &b) in cells.base.iter().enumerate() {
+            cells.h = cells
+                .h
+                .wrapping_add(multiplier(w + 1).wrapping_mul(widen(b)));
         }
     }
 

@@ -836,8 +836,14 @@ fn blend(out: &mut [u32], offsets: &[u32], thr: u32, lower: &[u32], upper: &[u32
         <&[u32; CHUNK]>::try_from(upper),
     ) {
         let thr = thr as i32;
+        let mut up = [0u32; CHUNK];
+        for (u, &c) in up.iter_mut().zip(col) {
+            *u = reaches(c, thr);
+        }
+        // Through memory, so that the blend stays bitwise (as a select of loads it would not vectorise).
+        let up = std::hint::black_box(up);
         for i in 0..CHUNK {
-            o[i] = r0[i] ^ ((r0[i] ^ r1[i]) & reaches(col[i], thr));
+            o[i] = r0[i] ^ ((r0[i] ^ r1[i]) & up[i]);
         }
     } else {
         for (((o, &off), &a), &b) in out.iter_mut().zip(offsets).zip(lower).zip(upper) {
