@@ -1635,9 +1635,7 @@ impl TryFrom<SavedTable> for IndexTable {
         if kw > MAX_KEY_WORDS || (kw == 0 && !s.keys.is_empty()) {
             return Err(ConfigError::Corrupt("bad key width"));
         }
-        #[allow(clippy::manual_is_multiple_of)]
-        // `is_multiple_of` needs Rust 1.87; the MSRV is 1.85
-        if kw > 0 && s.keys.len() % kw != 0 {
+        if kw > 0 && !s.keys.len().is_multiple_of(kw) {
             return Err(ConfigError::Corrupt(
                 "key data is not a whole number of keys",
             ));

@@ -230,9 +230,7 @@ impl TryFrom<SavedWeights> for ActionWeights {
 
     fn try_from(s: SavedWeights) -> Result<Self, ConfigError> {
         let a = s.actions as usize;
-        #[allow(clippy::manual_is_multiple_of)]
-        // `is_multiple_of` needs Rust 1.87; the MSRV is 1.85
-        if a == 0 || s.weights.len() % a != 0 || s.weights.len() / a > u32::MAX as usize {
+        if a == 0 || !s.weights.len().is_multiple_of(a) || s.weights.len() / a > u32::MAX as usize {
             return Err(ConfigError::Corrupt(
                 "weights are not a whole number of tiles",
             ));
