@@ -144,6 +144,8 @@ struct GroupPlan {
     moved: Vec<u32>,
     /// Per coordinate: input position, `tilings / width`, wrap period in tiles (0: no wrap).
     coords: Vec<(usize, f64, i64)>,
+    /// Whether the first coordinate's offsets are `0, 1, 2, …` (displacement 1).
+    identity: bool,
 }
 
 /// A tile coder (CMAC): maps a point to one tile per tiling and group, and tiles to indices through an
@@ -367,6 +369,7 @@ impl TryFrom<CoderConfig> for TileCoder {
                 coord_offsets: Vec::new(),
                 moved: Vec::new(),
                 coords: Vec::new(),
+                identity: false,
             });
         }
         for plan in &mut plans {
@@ -385,6 +388,10 @@ impl TryFrom<CoderConfig> for TileCoder {
             plan.coord_offsets =
                 offsets[plan.first_dim * n as usize..][..plan.dims.len() * n as usize].to_vec();
             plan.moved = moved_sets(&plan.coord_offsets, n as usize);
+            plan.identity = plan
+                .coord_offsets
+                .get(..n as usize)
+                .is_some_and(|col| col.iter().enumerate().all(|(t, &o)| o as usize == t));
             plan.offsets = offsets;
             plan.coords = plan
                 .dims
@@ -697,6 +704,7 @@ impl TileCoder {
                 thr: [u32::MAX; C],
                 offsets: &plan.coord_offsets,
                 moved: &plan.moved,
+                identity: plan.identity,
             };
             self.fill_cells(plan, input, ints, &mut cells);
             misses += d.lookup_cells(&cells, out, &mut probes);
@@ -1029,6 +1037,14 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let configs: Vec<(TileCoderBuilder, usize)> = vec![
             (TileCoder::builder(&[1.0], 32), 0),
+            (TileCoder::builder(&[1.0], 64).wrap(0, 7), 0),
+            (TileCoder::builder(&[1.0], 48), 0),
+            (
+                TileCoder::builder(&[1.0; 2], 64)
+                    .displacement(Displacement::Explicit(vec![3, 5]))
+                    .layout(Layout::PerVariable),
+                0,
+            ),
             (TileCoder::builder(&[0.5; 4], 32).ints(1).wrap(1, 5), 1),
             (
                 TileCoder::builder(&[1.0; 4], 32)

@@ -406,6 +406,8 @@ pub(crate) struct Cells<'a, const C: usize> {
     /// Bit sets of the tilings that move, per coordinate, chunk and threshold (see the coder's `GroupPlan`), or
     /// empty.
     pub moved: &'a [u32],
+    /// Whether the offsets of the first coordinate are `0, 1, 2, …` (a displacement of 1).
+    pub identity: bool,
 }
 
 impl<const C: usize> Cells<'_, C> {
@@ -826,19 +828,44 @@ fn reaches(o: u32, thr: i32) -> u32 {
     ((thr - 1 - o as i32) >> 31) as u32
 }
 
+/// 32 zeros then 32 ones words: `RAMP[32 - k..64 - k]` has lanes `k..32` set.
+static RAMP: [u32; 2 * CHUNK] = {
+    let mut r = [0u32; 2 * CHUNK];
+    let mut i = CHUNK;
+    while i < 2 * CHUNK {
+        r[i] = u32::MAX;
+        i += 1;
+    }
+    r
+};
+
 /// `out[i] = if offsets[i] >= thr { upper[i] } else { lower[i] }`, branch-free (vectorised for whole chunks).
+/// `identity`: the offsets are `t0, t0 + 1, …` (a displacement of 1), so that the lanes that move are a suffix.
 #[inline(always)]
-fn blend(out: &mut [u32], offsets: &[u32], thr: u32, lower: &[u32], upper: &[u32]) {
+fn blend(
+    out: &mut [u32],
+    offsets: &[u32],
+    thr: u32,
+    t0: usize,
+    identity: bool,
+    lower: &[u32],
+    upper: &[u32],
+) {
     if let (Ok(o), Ok(col), Ok(r0), Ok(r1)) = (
         <&mut [u32; CHUNK]>::try_from(&mut *out),
         <&[u32; CHUNK]>::try_from(offsets),
         <&[u32; CHUNK]>::try_from(lower),
         <&[u32; CHUNK]>::try_from(upper),
     ) {
-        let thr = thr as i32;
         let mut up = [0u32; CHUNK];
-        for (u, &c) in up.iter_mut().zip(col) {
-            *u = reaches(c, thr);
+        if identity {
+            let k = (thr as usize).saturating_sub(t0).min(CHUNK);
+            up.copy_from_slice(&RAMP[CHUNK - k..2 * CHUNK - k]);
+        } else {
+            let thr = thr as i32;
+            for (u, &c) in up.iter_mut().zip(col) {
+                *u = reaches(c, thr);
+            }
         }
         // Through memory, so that the blend stays bitwise (as a select of loads it would not vectorise).
         let up = std::hint::black_box(up);
@@ -1234,7 +1261,8 @@ impl Dense {
         let g0 = self.predict(cells.h);
         let g1 = self.predict(cells.hash(1));
         let row = |p: usize| &region[p * stride + io + t0..][..len];
-        blend(out, col, thr, row(g0.1), row(g1.1));
+        let identity = cells.identity;
+        blend(out, col, thr, t0, identity, row(g0.1), row(g1.1));
         let (p0, found0) = self.confirm(g0, &cells.cell(0), probes);
         let (p1, found1) = if upper {
             self.confirm(g1, &cells.cell(1), probes)
@@ -1242,7 +1270,7 @@ impl Dense {
             (g1.1, true)
         };
         if p0 != g0.1 || p1 != g1.1 {
-            blend(out, col, thr, row(p0), row(p1));
+            blend(out, col, thr, t0, identity, row(p0), row(p1));
         }
         if found0 && found1 && self.complete_at(p0) && (!upper || self.complete_at(p1)) {
             0
