@@ -37,6 +37,17 @@ struct State {
     int: i32,
 }
 
+/// `i + 1`, or 0 at `n`: the next state of a cycle, without the division of `(i + 1) % n` (tens of cycles when
+/// `n` is not a constant), the same for every library timed.
+#[inline(always)]
+fn next(i: usize, n: usize) -> usize {
+    if i + 1 == n {
+        0
+    } else {
+        i + 1
+    }
+}
+
 fn states() -> Vec<State> {
     let mut rng = Pcg64::seed_from_u64(7);
     (0..STATES)
@@ -97,7 +108,7 @@ fn five_d(c: &mut Criterion) {
         g.bench_function("tiles3_ref", |b| {
             b.iter(|| {
                 let s = &data[i];
-                i = (i + 1) % n;
+                i = next(i, n);
                 black_box(reference.tiles_wrap(
                     TILINGS as usize,
                     &s.floats,
@@ -114,7 +125,7 @@ fn five_d(c: &mut Criterion) {
             g.bench_function(name, |b| {
                 b.iter(|| {
                     let s = &data[i];
-                    i = (i + 1) % n;
+                    i = next(i, n);
                     coder
                         .encode_into(&s.floats, &[s.int], table, &mut active)
                         .expect("encode");
@@ -149,7 +160,7 @@ fn five_d(c: &mut Criterion) {
     g.bench_function("separate_vectors", |b| {
         b.iter(|| {
             let act = &all_active[i * 32..i * 32 + 32];
-            i = (i + 1) % STATES;
+            i = next(i, STATES);
             let mut q = [0.0; 5];
             for (q, w) in q.iter_mut().zip(&separate) {
                 *q = act.iter().map(|&j| w[j as usize]).sum();
@@ -162,7 +173,7 @@ fn five_d(c: &mut Criterion) {
         b.iter(|| {
             let mut q = [0.0; 5];
             side_by_side.values(&all_active[i * 32..i * 32 + 32], &mut q);
-            i = (i + 1) % STATES;
+            i = next(i, STATES);
             black_box(q)
         })
     });
@@ -200,7 +211,7 @@ fn one_d(c: &mut Criterion) {
     g.bench_function("tiles3_ref", |b| {
         b.iter(|| {
             let x = one_d_input(&data[i]);
-            i = (i + 1) % STATES;
+            i = next(i, STATES);
             for v in 0..5 {
                 black_box(reference.tiles_wrap(
                     TILINGS as usize,
@@ -215,7 +226,7 @@ fn one_d(c: &mut Criterion) {
     g.bench_function("ours", |b| {
         b.iter(|| {
             let x = one_d_input(&data[i]);
-            i = (i + 1) % STATES;
+            i = next(i, STATES);
             coder
                 .encode_into(&x, &[], &mut table, &mut active)
                 .expect("encode");
