@@ -7,8 +7,8 @@
 //! * `5d_random/*`: one lookup per iteration, cycling through the 100,000 states (warm tables, cache-cold);
 //! * `5d_hot/*`: the same, cycling through 64 states (cache-hot);
 //! * `1d_set/*`: the five variables as five 1-D groups of 32 tilings (160 indices);
-//! * `q5/*`: Q of 5 actions from a state's 32 active tiles (weights of the 5 actions side by side per tile, against
-//!   5 separate weight vectors as a user of the reference crate would keep them).
+//! * `q5/*`: Q of 5 actions from a state's 32 active tiles (weights of the 5 actions side by side per tile, in f64
+//!   and in f32, against 5 separate f64 weight vectors as a user of the reference crate would keep them).
 //!
 //! `ours_tiles3` uses the reference's coding (odd displacements) and returns its indices; `ours_study` uses
 //! uniform displacements (every dimension of tiling t offset by t/32 of a tile), the coding of the study.
@@ -155,6 +155,19 @@ fn five_d(c: &mut Criterion) {
             side_by_side.add(&[t as u32], a, v);
         }
     }
+    // The same weights stored as f32 (half the memory).
+    let mut side_by_side_f32 = ActionWeights::<f32>::zeroed(5, tiles).expect("weights");
+    for t in 0..tiles {
+        let w = side_by_side.tile(t).expect("tile");
+        for (o, &v) in side_by_side_f32
+            .tile_mut(t)
+            .expect("tile")
+            .iter_mut()
+            .zip(w)
+        {
+            *o = v as f32;
+        }
+    }
     let mut g = c.benchmark_group("tilecoding/q5");
     let mut i = 0;
     g.bench_function("separate_vectors", |b| {
@@ -173,6 +186,15 @@ fn five_d(c: &mut Criterion) {
         b.iter(|| {
             let mut q = [0.0; 5];
             side_by_side.values(&all_active[i * 32..i * 32 + 32], &mut q);
+            i = next(i, STATES);
+            black_box(q)
+        })
+    });
+    let mut i = 0;
+    g.bench_function("ours_side_by_side_f32", |b| {
+        b.iter(|| {
+            let mut q = [0.0f32; 5];
+            side_by_side_f32.values(&all_active[i * 32..i * 32 + 32], &mut q);
             i = next(i, STATES);
             black_box(q)
         })

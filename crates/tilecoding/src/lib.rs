@@ -105,4 +105,4 @@ pub use coder::{Displacement, Group, Layout, TileCoder, TileCoderBuilder, MAX_TI
 pub use error::{ConfigError, TileError};
 pub use hash::MAX_KEY_WORDS;
 pub use table::{Capacity, IndexTable, OnCollision, Scheme, TableStats, UnhConfig, MAX_KEYS};
-pub use weights::ActionWeights;
+pub use weights::{ActionWeights, Weight};
