@@ -2,9 +2,17 @@
 //! a table of medians. Run with `cargo run --release -p tilecoding --example versus_tiles3`.
 //!
 //! The input is a 5-D point: one integer in {-1, 0, 1}, three angles in [0, 360) with 20° tiles that wrap (18
-//! tiles per turn), one distance in [0, 28.3] with 3 tiles; 32 tilings; 100,000 uniform random states. Both
+//! tiles per turn), one distance in [0, 28.3] with 3 m tiles; 32 tilings; 100,000 uniform random states. Both
 //! libraries get the same coding (tiles3's odd displacements, wrapped angles, the integer shifted to {0, 1, 2}),
-//! and the example checks that they return the same indices before timing anything.
+//! and the example checks that they return the same indices before timing anything. This crate is also timed
+//! with the study's coding (uniform displacements: every dimension of tiling t offset by t/32 of a tile), which
+//! the reference cannot do; its row compares with the reference's own (odd-displacement) lookup of the same states.
+//!
+//! Timings that are compared alternate pass by pass (for the 5-D lookups, medians of 3 passes of the reference
+//! and 9 of this crate), so that both sides see the same load on a shared machine. The last line,
+//! `speedup_5d_random`, is the 5-D lookup in the study's configuration (uniform displacements) on random states
+//! against the reference; the line before it is the same with the tiles3 coding, which returns the reference's
+//! exact indices.
 
 use std::error::Error;
 use std::hint::black_box;
@@ -40,19 +48,31 @@ fn states(seed: u64, n: usize) -> Vec<State> {
         .collect()
 }
 
-/// Median over `reps` passes of the nanoseconds per call of `f` over `0..calls`.
-fn median_ns(reps: usize, calls: usize, mut f: impl FnMut(usize)) -> f64 {
-    let mut v: Vec<f64> = (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            for i in 0..calls {
-                f(i);
+/// For each of `fs`: the median of the nanoseconds per call of whole passes over `0..calls`, in `rounds` rounds
+/// of one pass of each function, `fs[0]` once per round and the others three times (they are much faster), so
+/// that a change of load on a shared machine hits them alike. (Passes, not interleaved blocks: a block of the
+/// reference, which walks some 400 MB, would leave the next block of this crate with cold page tables that no
+/// steady loop has.)
+fn alternating(rounds: usize, calls: usize, fs: &mut [&mut dyn FnMut(usize)]) -> Vec<f64> {
+    let mut passes = vec![Vec::new(); fs.len()];
+    for _ in 0..rounds {
+        for (k, (f, p)) in fs.iter_mut().zip(&mut passes).enumerate() {
+            for _ in 0..if k == 0 { 1 } else { 3 } {
+                let t = Instant::now();
+                for i in 0..calls {
+                    f(i);
+                }
+                p.push(t.elapsed().as_nanos() as f64 / calls as f64);
             }
-            t.elapsed().as_nanos() as f64 / calls as f64
+        }
+    }
+    passes
+        .into_iter()
+        .map(|mut v| {
+            v.sort_by(|a, b| a.total_cmp(b));
+            v[v.len() / 2]
         })
-        .collect();
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
+        .collect()
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -64,7 +84,15 @@ fn main() -> Result<(), Box<dyn Error>> {
         .wrap(2, 18)
         .ints(1)
         .build()?;
+    let study = TileCoder::builder(&[1.0; 4], TILINGS)
+        .displacement(Displacement::Uniform)
+        .wrap(0, 18)
+        .wrap(1, 18)
+        .wrap(2, 18)
+        .ints(1)
+        .build()?;
     let mut ours = IndexTable::growable();
+    let mut ours_study = IndexTable::growable();
     let mut theirs = IHT::new(1 << 22);
     let mut active = [0u32; TILINGS as usize];
     let mut rows: Vec<(&str, f64, f64)> = Vec::new();
@@ -99,40 +127,74 @@ fn main() -> Result<(), Box<dyn Error>> {
         ours_fresh,
     ));
 
-    let theirs_rand = median_ns(3, STATES, |i| {
-        let s = &data[i];
-        black_box(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
-    });
-    let ours_rand = median_ns(7, STATES, |i| {
-        let s = &data[i];
-        coder
-            .encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)
-            .unwrap();
-        black_box(&active);
-    });
+    for s in &data {
+        study.encode_into(&s.floats, &[s.int as i32], &mut ours_study, &mut active)?;
+    }
+    let mut active_study = [0u32; TILINGS as usize];
+    let rand = alternating(
+        3,
+        STATES,
+        &mut [
+            &mut |i| {
+                let s = &data[i];
+                black_box(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
+            },
+            &mut |i| {
+                let s = &data[i];
+                coder
+                    .encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)
+                    .unwrap();
+                black_box(&active);
+            },
+            &mut |i| {
+                let s = &data[i];
+                study
+                    .encode_into(
+                        &s.floats,
+                        &[s.int as i32],
+                        &mut ours_study,
+                        &mut active_study,
+                    )
+                    .unwrap();
+                black_box(&active_study);
+            },
+        ],
+    );
+    let (theirs_rand, ours_rand, study_rand) = (rand[0], rand[1], rand[2]);
     rows.push((
         "5-D joint, 100k random states, warm",
         theirs_rand,
         ours_rand,
     ));
+    rows.push((
+        "  same, study coding (uniform offsets)",
+        theirs_rand,
+        study_rand,
+    ));
 
     let hot = 64;
     let calls = 200_000;
-    let theirs_hot = median_ns(3, calls, |i| {
-        let s = &data[i % hot];
-        black_box(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
-    });
-    let ours_hot = median_ns(7, calls, |i| {
-        let s = &data[i % hot];
-        coder
-            .encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)
-            .unwrap();
-        black_box(&active);
-    });
+    let hot_ns = alternating(
+        3,
+        calls,
+        &mut [
+            &mut |i| {
+                let s = &data[i % hot];
+                black_box(theirs.tiles_wrap(TILINGS as usize, &s.floats, &WRAP, Some(&[s.int])));
+            },
+            &mut |i| {
+                let s = &data[i % hot];
+                coder
+                    .encode_into(&s.floats, &[s.int as i32], &mut ours, &mut active)
+                    .unwrap();
+                black_box(&active);
+            },
+        ],
+    );
     rows.push((
         "5-D joint, 64 states cycled (cache-hot)",
-        theirs_hot,
-        ours_hot,
+        hot_ns[0],
+        hot_ns[1],
     ));
 
     // The 1-D set: the same five variables, one 32-tiling group each (the integer as a unit-width float).
@@ -167,24 +229,30 @@ fn main() -> Result<(), Box<dyn Error>> {
             );
         }
     }
-    let theirs_1 = median_ns(3, STATES, |i| {
-        let x = one_d_input(&data[i]);
-        for v in 0..5 {
-            black_box(theirs_1d.tiles_wrap(
-                TILINGS as usize,
-                &x[v..=v],
-                &wrap_1d[v..=v],
-                Some(&[v as isize]),
-            ));
-        }
-    });
-    let ours_1 = median_ns(7, STATES, |i| {
-        one_d
-            .encode_into(&one_d_input(&data[i]), &[], &mut ours_1d, &mut active_1d)
-            .unwrap();
-        black_box(&active_1d);
-    });
-    rows.push(("1-D set, 5 variables x 32 tilings", theirs_1, ours_1));
+    let one = alternating(
+        3,
+        STATES,
+        &mut [
+            &mut |i| {
+                let x = one_d_input(&data[i]);
+                for v in 0..5 {
+                    black_box(theirs_1d.tiles_wrap(
+                        TILINGS as usize,
+                        &x[v..=v],
+                        &wrap_1d[v..=v],
+                        Some(&[v as isize]),
+                    ));
+                }
+            },
+            &mut |i| {
+                one_d
+                    .encode_into(&one_d_input(&data[i]), &[], &mut ours_1d, &mut active_1d)
+                    .unwrap();
+                black_box(&active_1d);
+            },
+        ],
+    );
+    rows.push(("1-D set, 5 variables x 32 tilings", one[0], one[1]));
 
     // Q for 5 actions from each state's 32 active tiles: 5 separate weight vectors indexed by the reference's
     // indices, against this crate's weights stored side by side per tile.
@@ -204,20 +272,39 @@ fn main() -> Result<(), Box<dyn Error>> {
             side_by_side.add(&[i as u32], a, v);
         }
     }
-    let theirs_q = median_ns(7, STATES, |i| {
-        let act = &all_active[i * 32..i * 32 + 32];
-        let mut q = [0.0; ACTIONS];
-        for (q, w) in q.iter_mut().zip(&separate) {
-            *q = act.iter().map(|&j| w[j as usize]).sum();
+    let mut f32_weights = ActionWeights::<f32>::zeroed(ACTIONS as u32, tiles as u32)?;
+    for t in 0..tiles as u32 {
+        let w = side_by_side.tile(t).ok_or("tile")?;
+        for (o, &v) in f32_weights.tile_mut(t).ok_or("tile")?.iter_mut().zip(w) {
+            *o = v as f32;
         }
-        black_box(q);
-    });
-    let ours_q = median_ns(7, STATES, |i| {
-        let mut q = [0.0; ACTIONS];
-        side_by_side.values(&all_active[i * 32..i * 32 + 32], &mut q);
-        black_box(q);
-    });
-    rows.push(("Q, 5 actions x 32 tiles, random states", theirs_q, ours_q));
+    }
+    let q = alternating(
+        7,
+        STATES,
+        &mut [
+            &mut |i| {
+                let act = &all_active[i * 32..i * 32 + 32];
+                let mut q = [0.0; ACTIONS];
+                for (q, w) in q.iter_mut().zip(&separate) {
+                    *q = act.iter().map(|&j| w[j as usize]).sum();
+                }
+                black_box(q);
+            },
+            &mut |i| {
+                let mut q = [0.0; ACTIONS];
+                side_by_side.values(&all_active[i * 32..i * 32 + 32], &mut q);
+                black_box(q);
+            },
+            &mut |i| {
+                let mut q = [0.0f32; ACTIONS];
+                f32_weights.values(&all_active[i * 32..i * 32 + 32], &mut q);
+                black_box(q);
+            },
+        ],
+    );
+    rows.push(("Q, 5 actions x 32 tiles, random states", q[0], q[1]));
+    rows.push(("  same, weights stored as f32", q[0], q[2]));
 
     println!(
         "medians, ns per call, same inputs ({STATES} seeded random states, {TILINGS} tilings)"
@@ -229,7 +316,12 @@ fn main() -> Result<(), Box<dyn Error>> {
     for (name, t, o) in &rows {
         println!("{name:<42} {t:>16.1} {o:>12.1} {:>8.1}x", t / o);
     }
-    println!("(Q row: the reference column is 5 separate weight vectors, indexed as a user of that crate would)");
-    println!("speedup_5d_random: {:.1}", theirs_rand / ours_rand);
+    println!("(Q rows: the reference column is 5 separate f64 weight vectors, indexed as a user of that crate would)");
+    println!(
+        "speedup_5d_random_tiles3_coding: {:.1}",
+        theirs_rand / ours_rand
+    );
+    println!("(speedup_5d_random: the study's configuration, uniform offsets, 5-D random states)");
+    println!("speedup_5d_random: {:.1}", theirs_rand / study_rand);
     Ok(())
 }
