@@ -14,7 +14,7 @@
 //! Options: per-dimension widths, [`Displacement::Uniform`], [`Displacement::OddIntegers`] or explicit
 //! displacements, wrap-around per dimension, integer inputs in the key, and [`Layout`]s (one joint group, one
 //! group per variable, or any list of groups). [`TileCoder::tiles3`] reproduces tiles3's indices.
-//! [`ActionWeights`] stores several actions' weights side by side per tile.
+//! [`ActionWeights`] stores several actions' weights side by side per tile (`f64`, or `f32` for half the memory).
 //!
 //! Encoding never panics on input: NaN or infinity gives [`TileError::NonFinite`], wrong lengths give
 //! [`TileError::DimensionMismatch`] and friends. [`TileCoder::encode_into`] writes into a caller's `&mut [u32]`
