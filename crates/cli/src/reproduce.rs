@@ -472,25 +472,31 @@ file under `docs/experiments/` and the command) shows one choice driving most of
 
 | task choice | 5-D train / last bin / test % | 1-D train / last bin / test % | 5-D − 1-D test |
 |---|---|---|---|
-| default (C28 on: while the dribbler holds the ball, the adversary forecasts that the ball moves with the dribbler) | 68.7 / 71.2 / 77.7 | 63.0 / 65.1 / 71.0 | 6.7 |
-| C28 off (keepaway's free-rolling forecast): `--config docs/experiments/c28_holder_off.toml`, i.e. `[task.skills] holder_rule = false` | 50.8 / 57.4 / 58.4 | 36.3 / 38.8 / 37.2 | 21.2 |
+| default (C28 on: while the dribbler holds the ball, the adversary forecasts that the ball moves with the dribbler) | 68.7 / 72.0 / 76.8 | 62.9 / 64.0 / 70.5 | 6.3 |
+| C28 off (keepaway's free-rolling forecast): `--config docs/experiments/c28_holder_off.toml`, i.e. `[task.skills] holder_rule = false` | 50.8 / 54.9 / 59.1 | 36.3 / 37.3 / 37.6 | 21.5 |
+| C28 off and C2 (both agents see the server's quantised vision): `--config docs/experiments/c28off_c2.toml` | 50.6 / 56.8 / 59.6 | 40.1 / 42.0 / 46.0 | 13.6 |
+| C2 alone: `--config docs/experiments/c2_quantised.toml` | 66.1 / 69.7 / 73.0 | 61.4 / 64.5 / 68.2 | 4.8 |
 | the study | ≈47 / ≈53 / 58 | ≈33 / <30 / 37 | 21 |
 
-(Both rows: `dribble reproduce`, master seed 2011, the full protocol, mean test win % of the runs.)
+(Every row: `dribble reproduce`, master seed 2011, the full protocol, mean test win % of the runs.)
 
 * **C28 (the adversary's forecast of a held ball)** moves both variants onto the study's numbers and
   restores the gap between them: it costs the 1-D learner about twice as much as the 5-D one. With
   C28 off the adversary, forecasting a free-rolling ball, stalls against HoldBall, and the greedy
-  policies then hold the ball most of the time: 9.3 % of 5-D and 12.8 % of 1-D test episodes reach
-  the 600-cycle limit (10–25 % in the runs of `docs/differences.md`). So the default and C28 off bracket the study's adversary rather than
-  reproduce it; the real server's asynchronous, delayed world model of the taker (which this
-  switch only stands in for) cannot be tested on a synchronous simulator.
+  policies then hold the ball most of the time: 9.7 % of 5-D and 21.7 % of 1-D test episodes reach
+  the 600-cycle limit (10–25 % in the runs of `docs/differences.md`). So the default and C28 off
+  bracket the study's adversary rather than reproduce it; the real server's asynchronous, delayed
+  world model of the taker (which this switch only stands in for) cannot be tested on a synchronous
+  simulator.
+* **C2 with C28 off** is one such intermediate adversary: quantised vision ends the stall (0.2 % and
+  0.3 % of test episodes time out), the 5-D CMAC lands on the study's 58 % and the 1-D CMACs stay
+  13.6 points below it (the study: 21). C2 alone, with the holder rule, costs 2–4 points.
 * **C27 (stamina regeneration off)** is a distant second (−8.0 / −5.2 test points); **C7** (4 cycles
   of possession) moves the numbers the wrong way (+4.1 / +2.9); C6, C10 and C21 change nothing
   measurable; the other alternatives are within the run-to-run noise (about ±3 points at 10,000
-  episodes × 3 runs). These screening figures were measured in `docs/differences.md` before a
-  change of which random numbers the simulator's noise uses (same distribution); the two rows of the
-  table above were measured again with this build.
+  episodes × 3 runs). These screening figures were measured in `docs/differences.md` before two
+  changes of which random numbers the simulator's noise uses (same distribution); the rows of the
+  table above were measured with this build.
 "#;
 
 /// `dribble plot --from DIR`: redraws the curves of a reproduce folder.
