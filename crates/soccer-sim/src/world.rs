@@ -359,6 +359,9 @@ struct StepConstants {
     ball: Motion,
     /// Players' motion by `[side][on the top half]` (the top half may be slower).
     players: [[Motion; 2]; 2],
+    /// `slowness_on_top_for_{left,right}_team` by side: on the top half (y < 0) a player's
+    /// dash power is divided by it and its caps multiplied by it.
+    top_slowness: [f64; 2],
     /// `recover_dec_thr`, `effort_dec_thr`, `effort_inc_thr` times `stamina_max`.
     recover_dec_stamina: f64,
     effort_dec_stamina: f64,
@@ -375,11 +378,15 @@ impl StepConstants {
             sp.ball_speed_max,
             sp.ball_accel_max,
         );
+        let top_slowness = [
+            sp.slowness_on_top_for_left_team,
+            sp.slowness_on_top_for_right_team,
+        ];
         let player = |side: Side, top: bool| {
-            let slowness = match (top, side) {
-                (false, _) => 1.0,
-                (true, Side::Left) => sp.slowness_on_top_for_left_team,
-                (true, Side::Right) => sp.slowness_on_top_for_right_team,
+            let slowness = if top {
+                top_slowness[side as usize]
+            } else {
+                1.0
             };
             Motion::new(
                 pt.player_size,
@@ -396,6 +403,7 @@ impl StepConstants {
                 [player(Side::Left, false), player(Side::Left, true)],
                 [player(Side::Right, false), player(Side::Right, true)],
             ],
+            top_slowness,
             recover_dec_stamina: sp.recover_dec_thr * sp.stamina_max,
             effort_dec_stamina: sp.effort_dec_thr * sp.stamina_max,
             effort_inc_stamina: sp.effort_inc_thr * sp.stamina_max,
@@ -634,10 +642,7 @@ impl<R: Rng> World<R> {
         let rate = clip(0.0, rate, 1.0);
         let mut mag = (p.effort * power * rate * pt.dash_power_rate).abs();
         if p.pos.y < 0.0 {
-            let slowness = match p.side {
-                Side::Left => sp.slowness_on_top_for_left_team,
-                Side::Right => sp.slowness_on_top_for_right_team,
-            };
+            let slowness = self.consts.top_slowness[p.side as usize];
             // Dividing by the default 1 changes nothing: skip it (a well-predicted test).
             if slowness != 1.0 {
                 mag /= slowness;
@@ -658,7 +663,8 @@ impl<R: Rng> World<R> {
         self.player_for_command(id, "turn", &[("moment", moment)])?;
         let sp = &self.params;
         let moment = deg_to_rad(clip(sp.minmoment, moment, sp.maxmoment));
-        let randp = player_randp(sp, self.players[id.0].side);
+        // A player's motion-noise factor, which is also its turn-noise factor.
+        let randp = self.consts.players[self.players[id.0].side as usize][0].randp;
         let noise = 1.0 + drand(&mut self.rng, -randp, randp);
         let p = &mut self.players[id.0];
         p.last_command = Some(CommandKind::Turn);
