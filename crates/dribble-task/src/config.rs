@@ -201,8 +201,11 @@ pub struct SkillConfig {
     pub turn_form: TurnForm,
     /// C24. Default: with the 7 deg test.
     pub move_turn_test: MoveTurnTest,
-    /// C28, the holder rule: while the dribbler has the ball, the adversary forecasts the
-    /// ball with the dribbler's velocity. Default: on.
+    /// C28, the holder rule. Off (the default, the study's adversary: keepaway's taker):
+    /// the adversary's interception forecast is a free-rolling ball, whoever holds it, so a
+    /// holding dribbler stalls it (it stands and turns about 3 m away). On: while the
+    /// dribbler has the ball, the forecast uses the dribbler's velocity, so a held ball goes
+    /// where its holder goes: a stronger adversary against holding, not the study's.
     pub holder_rule: bool,
     /// Largest interception cycle tried by the iterative scheme (§4.2; keepaway's 40).
     pub intercept_max_cycles: u32,
@@ -219,7 +222,7 @@ impl Default for SkillConfig {
             preferred_heading: PreferredHeading::default(),
             turn_form: TurnForm::default(),
             move_turn_test: MoveTurnTest::default(),
-            holder_rule: true,
+            holder_rule: false,
             intercept_max_cycles: 40,
             intercept_choice: InterceptChoice::FirstReachable,
         }

@@ -767,15 +767,21 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         let mut duration = 0u32;
         loop {
             let dc = self.dribbler_command();
-            let ac = self.adversary_command();
+            // An external adversary (a client of a live server that the user started) is
+            // read, never commanded.
+            let ac = self
+                .world
+                .commandable(self.adv)
+                .then(|| self.adversary_command());
             let adversary_first = self.config.command_order == CommandOrder::Random
                 && self.order_rng.random::<bool>();
             let order = if adversary_first {
-                [(self.adv, ac), (self.drib, dc)]
+                [(self.adv, ac), (self.drib, Some(dc))]
             } else {
-                [(self.drib, dc), (self.adv, ac)]
+                [(self.drib, Some(dc)), (self.adv, ac)]
             };
             for (id, cmd) in order {
+                let Some(cmd) = cmd else { continue };
                 if let Err(e) = self.world.command(id, cmd) {
                     self.phase = Phase::NeedsReset;
                     return Err(e);
@@ -795,7 +801,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                     cycle: self.cycles,
                     decision: decision.take(),
                     dribbler_command: Some(dc),
-                    adversary_command: Some(ac),
+                    adversary_command: ac,
                     ball_pos: ball,
                     ball_vel: self.world.ball().vel,
                     dribbler: player_frame(&self.world, self.drib),

@@ -632,9 +632,152 @@ fn pinned_outcomes_on_the_first_test_configurations() {
     assert_eq!(counts, PINNED);
 }
 
-// Updated when soccer-sim began drawing the whole polar noise (length and direction) from
-// one point of the unit disc (the same distribution, other random numbers).
+// Re-pinned when the default adversary became the study's (C28 holder rule off): always
+// HoldBall now stalls it, 191 of the 200 episodes reach the 600-cycle limit (`timeout`, the
+// last code), as keepaway's taker does on the real server.
 const PINNED: [([u32; 7], u32); 2] = [
-    ([0, 148, 43, 4, 4, 1, 0], 8267),
-    ([39, 156, 0, 0, 0, 5, 0], 2641),
+    ([0, 4, 5, 0, 0, 0, 191], 115522),
+    ([38, 156, 0, 0, 0, 6, 0], 2658),
 ];
+
+/// A world whose adversary is an external client (as a live server with a user-started
+/// taker): readable, never commandable. Any command for it is an error.
+struct ExternalAdversary {
+    world: soccer_sim::World<Pcg64Mcg>,
+    adversary: soccer_sim::PlayerId,
+}
+
+impl soccer_sim::SoccerWorld for ExternalAdversary {
+    fn params(&self) -> &soccer_sim::ServerParams {
+        self.world.params()
+    }
+    fn player_type(&self) -> &soccer_sim::PlayerType {
+        self.world.player_type()
+    }
+    fn ball(&self) -> soccer_sim::BallView {
+        soccer_sim::SoccerWorld::ball(&self.world)
+    }
+    fn player(&self, id: soccer_sim::PlayerId) -> Option<soccer_sim::PlayerView> {
+        soccer_sim::SoccerWorld::player(&self.world, id)
+    }
+    fn command(
+        &mut self,
+        id: soccer_sim::PlayerId,
+        command: soccer_sim::Command,
+    ) -> Result<(), soccer_sim::WorldError> {
+        if id == self.adversary {
+            return Err(soccer_sim::WorldError::Backend(
+                "the external adversary takes no commands".into(),
+            ));
+        }
+        soccer_sim::SoccerWorld::command(&mut self.world, id, command)
+    }
+    fn move_ball(&mut self, pos: Vec2, vel: Vec2) -> Result<(), soccer_sim::WorldError> {
+        soccer_sim::SoccerWorld::move_ball(&mut self.world, pos, vel)
+    }
+    fn move_player(
+        &mut self,
+        id: soccer_sim::PlayerId,
+        pos: Vec2,
+        body_deg: Option<f64>,
+        vel: Option<Vec2>,
+    ) -> Result<(), soccer_sim::WorldError> {
+        soccer_sim::SoccerWorld::move_player(&mut self.world, id, pos, body_deg, vel)
+    }
+    fn recover(&mut self) -> Result<(), soccer_sim::WorldError> {
+        soccer_sim::SoccerWorld::recover(&mut self.world)
+    }
+    fn reseed_noise(&mut self, seed: u64) {
+        soccer_sim::SoccerWorld::reseed_noise(&mut self.world, seed);
+    }
+    fn step(&mut self) -> Result<(), soccer_sim::WorldError> {
+        soccer_sim::SoccerWorld::step(&mut self.world)
+    }
+    fn commandable(&self, id: soccer_sim::PlayerId) -> bool {
+        id != self.adversary
+    }
+}
+
+#[test]
+fn an_external_adversary_is_read_and_never_commanded() {
+    let mut world = soccer_sim::World::new(
+        soccer_sim::ServerParams::default(),
+        Pcg64Mcg::seed_from_u64(3),
+    )
+    .unwrap();
+    let d = world
+        .add_player(soccer_sim::Side::Left, 1, Vec2::new(-8.0, 0.0), 0.0)
+        .unwrap();
+    let a = world
+        .add_player(soccer_sim::Side::Right, 1, Vec2::new(5.0, 5.0), 180.0)
+        .unwrap();
+    let cfg = DribbleConfig {
+        record: true,
+        ..DribbleConfig::default()
+    };
+    let mut env = DribbleEnv::with_world(
+        cfg,
+        ExternalAdversary {
+            world,
+            adversary: a,
+        },
+        d,
+        a,
+        3,
+    )
+    .unwrap();
+    let mut outcomes = Vec::new();
+    for c in &test_configs_v1()[..20] {
+        env.try_reset_to(c).unwrap();
+        let last = loop {
+            let s = env.try_step(DribbleAction::Dribble0Deg10m).unwrap();
+            if s.terminated || s.truncated {
+                break s;
+            }
+        };
+        let rec = env.record().unwrap();
+        assert!(rec.frames.iter().all(|f| f.adversary_command.is_none()));
+        assert!(rec.frames.iter().all(|f| f.dribbler_command.is_some()));
+        // Nobody moves the adversary: it stays where the coach put it, at rest, unless the
+        // dribbler or the ball runs into it.
+        let start = Vec2::new(c.adv_x, c.adv_y);
+        let moved = rec
+            .frames
+            .iter()
+            .any(|f| (f.adversary.pos - start).r() > 1e-9);
+        let bumped = rec
+            .frames
+            .iter()
+            .any(|f| (f.ball_pos - start).r() < 1.0 || (f.dribbler.pos - start).r() < 1.0);
+        assert!(!moved || bumped, "config {}", c.index);
+        outcomes.push(last.info.outcome.unwrap());
+    }
+    // A standing adversary rarely takes the ball from Dribble(0, 10).
+    let wins = outcomes.iter().filter(|o| **o == Outcome::Win).count();
+    assert!(wins >= 12, "{wins} wins of 20 against a standing adversary");
+}
+
+#[test]
+fn the_default_adversary_is_the_studys_and_the_holder_rule_is_stronger() {
+    assert!(!DribbleConfig::default().skills.holder_rule);
+    let timeouts = |holder_rule: bool| {
+        let mut cfg = DribbleConfig::default();
+        cfg.skills.holder_rule = holder_rule;
+        let mut env = DribbleEnv::new(cfg, 0).unwrap();
+        test_configs_v1()[..40]
+            .iter()
+            .filter(|c| {
+                env.reset_to(c);
+                loop {
+                    let s = env.step(DribbleAction::HoldBall);
+                    if s.terminated || s.truncated {
+                        break s.info.outcome == Some(Outcome::Timeout);
+                    }
+                }
+            })
+            .count()
+    };
+    // Against always-HoldBall the study's adversary stalls; the holder rule takes the ball.
+    assert!(timeouts(false) >= 30, "{}", timeouts(false));
+    assert_eq!(timeouts(true), 0);
+}

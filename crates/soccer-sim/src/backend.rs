@@ -82,6 +82,13 @@ pub trait SoccerWorld {
     fn reseed_noise(&mut self, seed: u64);
     /// Ends the cycle: the world moves to the next one.
     fn step(&mut self) -> Result<(), WorldError>;
+    /// True when this world takes commands for player `id` (the default). A live server
+    /// whose right-side player is an external client (keepaway's taker, any agent started by
+    /// the user) reports `false` for it: the task then reads that player's state but never
+    /// commands it.
+    fn commandable(&self, id: PlayerId) -> bool {
+        self.player(id).is_some()
+    }
     /// The distance within which a player can kick the ball, m.
     fn kickable_area(&self) -> f64 {
         self.player_type().kickable_area(self.params().ball_size)
@@ -193,6 +200,8 @@ mod tests {
             SoccerWorld::command(&mut a, PlayerId(5), Command::Turn { moment: 1.0 }),
             Err(WorldError::Command(CommandError::NoSuchPlayer(5)))
         ));
+        assert!(a.commandable(id));
+        assert!(!a.commandable(PlayerId(5)));
         a.reseed_noise(9);
         b.reseed_noise(9);
         SoccerWorld::step(&mut a).unwrap();
