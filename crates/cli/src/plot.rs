@@ -1,33 +1,52 @@
 //! Learning-curve plots in the style of the study's Figs. 3 and 6: the win percentage per
-//! 500-episode bin, the mean of the runs with their min–max band; PNG and SVG.
+//! 500-episode bin, the mean of the runs with their min–max band, and the share of
+//! episodes that reached the cycle limit as a dashed line; PNG and SVG.
 
+use dribble_learn::protocol::bin_percent;
+use dribble_learn::EpisodeRow;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
-/// The win percentage of each bin of `bin` consecutive episodes (a last partial bin is
-/// kept when it holds at least half a bin).
-pub fn bin_win_percent(wins: &[bool], bin: usize) -> Vec<f64> {
-    let bin = bin.max(1);
-    wins.chunks(bin)
-        .filter(|c| c.len() * 2 >= bin || wins.len() < bin)
-        .map(|c| 100.0 * c.iter().filter(|&&w| w).count() as f64 / c.len() as f64)
-        .collect()
-}
-
-/// One variant's curves: per run, the win % of each bin.
+/// One variant's curves: per run, the win % and the timeout % of each bin.
 #[derive(Debug, Clone)]
 pub struct Curves {
     /// Label, e.g. `5-D CMAC`.
     pub label: String,
     /// Per run, win % per bin.
     pub runs: Vec<Vec<f64>>,
+    /// Per run, timeout % per bin.
+    pub timeouts: Vec<Vec<f64>>,
     /// Episodes per bin.
     pub bin: usize,
 }
 
 impl Curves {
+    /// The curves of the runs whose logs are `logs`.
+    pub fn from_logs(label: &str, logs: &[Vec<EpisodeRow>], bin: usize) -> Curves {
+        Curves {
+            label: label.to_string(),
+            runs: logs
+                .iter()
+                .map(|r| bin_percent(r, bin, EpisodeRow::won))
+                .collect(),
+            timeouts: logs
+                .iter()
+                .map(|r| bin_percent(r, bin, EpisodeRow::timed_out))
+                .collect(),
+            bin,
+        }
+    }
+
+    /// Per bin: the mean timeout % over the runs.
+    pub fn timeout_means(&self) -> Vec<f64> {
+        let bins = self.timeouts.iter().map(Vec::len).min().unwrap_or(0);
+        (0..bins)
+            .map(|b| self.timeouts.iter().map(|r| r[b]).sum::<f64>() / self.timeouts.len() as f64)
+            .collect()
+    }
+
     /// Per bin: (mean, min, max) over the runs.
     pub fn summary(&self) -> Vec<(f64, f64, f64)> {
         let bins = self.runs.iter().map(Vec::len).min().unwrap_or(0);
@@ -83,7 +102,7 @@ where
     chart
         .configure_mesh()
         .x_desc("training episode")
-        .y_desc(format!("win % per {bin}-episode bin"))
+        .y_desc(format!("% of each {bin}-episode bin"))
         .label_style(("sans-serif", 14))
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_label_formatter(&|y| format!("{y:.0}"))
@@ -148,6 +167,23 @@ where
                     PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
                 });
         }
+        let t = c.timeout_means();
+        if t.iter().any(|&v| v > 0.0) {
+            let mid = |b: usize| (x0(b) + x0(b + 1)) / 2.0;
+            let dark = RGBColor(colour.0 / 2, colour.1 / 2, colour.2 / 2);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    t.iter().enumerate().map(|(b, &v)| (mid(b), v)),
+                    6,
+                    4,
+                    dark.stroke_width(2),
+                ))
+                .map_err(e)?
+                .label(format!("{}: timeouts (600 cycles), % of episodes", c.label))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 6, y)], dark.stroke_width(2))
+                });
+        }
     }
     chart
         .configure_series_labels()
@@ -182,12 +218,37 @@ pub fn learning_curves(stem: &Path, title: &str, curves: &[Curves]) -> Result<()
 mod tests {
     use super::*;
 
+    fn row(outcome: &str) -> EpisodeRow {
+        EpisodeRow {
+            episode: 0,
+            outcome: outcome.into(),
+            cycles: 1,
+            decisions: 1,
+            hold: 1,
+            d30_5: 0,
+            d330_5: 0,
+            d0_5: 0,
+            d0_10: 0,
+        }
+    }
+
     #[test]
-    fn bins_count_wins() {
-        let w = [true, false, true, true, false, false];
-        assert_eq!(bin_win_percent(&w, 2), vec![50.0, 100.0, 0.0]);
-        assert_eq!(bin_win_percent(&w, 4), vec![75.0, 0.0]);
-        assert_eq!(bin_win_percent(&w[..5], 4), vec![75.0]);
+    fn bins_count_wins_and_timeouts() {
+        let w: Vec<EpisodeRow> = ["win", "timeout", "win", "win", "timeout", "adv_possession"]
+            .iter()
+            .map(|o| row(o))
+            .collect();
+        let c = Curves::from_logs("x", std::slice::from_ref(&w), 2);
+        assert_eq!(c.runs[0], vec![50.0, 100.0, 0.0]);
+        assert_eq!(c.timeout_means(), vec![50.0, 0.0, 50.0]);
+        assert_eq!(
+            Curves::from_logs("x", std::slice::from_ref(&w), 4).runs[0],
+            vec![75.0, 0.0]
+        );
+        assert_eq!(
+            Curves::from_logs("x", &[w[..5].to_vec()], 4).runs[0],
+            vec![75.0]
+        );
     }
 
     #[test]
@@ -195,6 +256,7 @@ mod tests {
         let c = Curves {
             label: "x".into(),
             runs: vec![vec![10.0, 20.0], vec![30.0, 40.0, 99.0]],
+            timeouts: vec![vec![0.0, 2.0], vec![4.0, 6.0]],
             bin: 500,
         };
         assert_eq!(c.summary(), vec![(20.0, 10.0, 30.0), (30.0, 20.0, 40.0)]);
@@ -207,13 +269,14 @@ mod tests {
         let a = Curves {
             label: "5-D".into(),
             runs: vec![vec![10.0, 40.0, 50.0], vec![20.0, 30.0, 60.0]],
+            timeouts: vec![vec![5.0, 9.0, 1.0], vec![7.0, 3.0, 0.0]],
             bin: 500,
         };
         learning_curves(&stem, "test", std::slice::from_ref(&a)).unwrap();
         let png = std::fs::read(stem.with_extension("png")).unwrap();
         assert_eq!(&png[1..4], b"PNG");
         let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
-        assert!(svg.contains("<svg") && svg.contains("5-D"));
+        assert!(svg.contains("<svg") && svg.contains("5-D") && svg.contains("timeouts"));
         let mut b = a.clone();
         b.label = "1-D".into();
         learning_curves(&stem, "both", &[a, b]).unwrap();

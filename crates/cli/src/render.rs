@@ -316,8 +316,8 @@ pub fn rcg_log(ep: &Episode<'_>, params: &ServerParams, player_type: &PlayerType
     pt.sort_by_key(|(k, _)| if k == "id" { String::new() } else { k.clone() });
     let mut w = rcg::Writer::new(&sp, &[], &pt);
     let rec = ep.record;
-    let frame = |side: char, p: &dribble_task::PlayerFrame, counts: [u64; 3], kicked: bool| {
-        rcg::PlayerFrame {
+    let frame =
+        |side: char, p: &soccer_sim::PlayerView, counts: [u64; 3], kicked: bool| rcg::PlayerFrame {
             side,
             unum: 1,
             kinematics: [p.pos.x, p.pos.y, p.vel.x, p.vel.y],
@@ -325,8 +325,7 @@ pub fn rcg_log(ep: &Episode<'_>, params: &ServerParams, player_type: &PlayerType
             stamina: [p.stamina, p.effort, p.recovery, p.capacity],
             kick_dash_turn: counts,
             kicked,
-        }
-    };
+        };
     let mut counts = [[0u64; 3]; 2];
     if let (Some(d), Some(o)) = (rec.start_dribbler, rec.start_adversary) {
         w.show(

@@ -20,12 +20,20 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-/// A failing command: non-zero exit, a one-line `dribble: error:` message (or clap's
-/// usage error), never a panic.
+/// A failing command: exit status 1 and a one-line `dribble: error:` message, never a panic.
 fn fails(args: &[&str], needle: &str) {
+    fails_with(args, needle, 1);
+}
+
+/// A usage error (a bad flag or value): clap's message and exit status 2.
+fn usage_error(args: &[&str], needle: &str) {
+    fails_with(args, needle, 2);
+}
+
+fn fails_with(args: &[&str], needle: &str, status: i32) {
     let o = dribble(args);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "dribble {args:?} should fail");
+    assert_eq!(o.status.code(), Some(status), "dribble {args:?}:\n{err}");
     assert!(
         !err.contains("panicked"),
         "dribble {args:?} panicked:\n{err}"
@@ -34,6 +42,10 @@ fn fails(args: &[&str], needle: &str) {
         err.to_lowercase().contains(&needle.to_lowercase()),
         "dribble {args:?}: expected {needle:?} in:\n{err}"
     );
+    if status == 1 {
+        assert!(err.starts_with("dribble: error: "), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    }
 }
 
 fn s(p: &Path) -> &str {
@@ -57,9 +69,9 @@ fn help_answers_for_every_command() {
 fn bad_input_gives_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    fails(&["train", "--no-such-flag"], "unexpected argument");
-    fails(&["train", "--variant", "3d"], "invalid value");
-    fails(&["train", "--episodes", "ten"], "invalid value");
+    usage_error(&["train", "--no-such-flag"], "unexpected argument");
+    usage_error(&["train", "--variant", "3d"], "invalid value");
+    usage_error(&["train", "--episodes", "ten"], "invalid value");
     fails(
         &[
             "train",
@@ -78,7 +90,7 @@ fn bad_input_gives_a_clear_error() {
     );
     fails(
         &["train", "--out", s(&d.join("a")), "--resume"],
-        "checkpoint.bin",
+        "no checkpoint.bin",
     );
     let cfg = d.join("bad.toml");
     std::fs::write(&cfg, "alpah = 0.1\n").unwrap();
@@ -91,6 +103,12 @@ fn bad_input_gives_a_clear_error() {
         &["train", "--out", s(&d.join("b")), "--config", s(&cfg)],
         "max_cycles",
     );
+    // A typo inside the task table is named, not ignored.
+    std::fs::write(&cfg, "[task.skills]\nholder_rules = true\n").unwrap();
+    fails(
+        &["train", "--out", s(&d.join("b")), "--config", s(&cfg)],
+        "holder_rules",
+    );
     fails(
         &["train", "--config", s(&d.join("missing.toml"))],
         "cannot read",
@@ -102,6 +120,16 @@ fn bad_input_gives_a_clear_error() {
     let junk = d.join("junk.bin");
     std::fs::write(&junk, b"not a weights file").unwrap();
     fails(&["eval", "--weights", s(&junk)], "not a weights file");
+    fails(
+        &[
+            "eval",
+            "--weights",
+            s(&junk),
+            "--configs-file",
+            s(&d.join("none.csv")),
+        ],
+        "not a weights file",
+    );
 
     ok(&["train", "--out", s(&d.join("w")), "--episodes", "10"]);
     let w = d.join("w/weights.bin");
@@ -164,7 +192,19 @@ fn resumed_training_matches_an_uninterrupted_run() {
         "--variant",
         "1d",
     ]);
-    ok(&["train", "--out", s(&b), "--resume", "--episodes", "40"]);
+    // The command the user ran, repeated with --resume (and a longer --episodes), is accepted.
+    ok(&[
+        "train",
+        "--out",
+        s(&b),
+        "--resume",
+        "--episodes",
+        "40",
+        "--seed",
+        "5",
+        "--variant",
+        "1d",
+    ]);
     let la = std::fs::read_to_string(a.join("log.csv")).unwrap();
     let lb = std::fs::read_to_string(b.join("log.csv")).unwrap();
     assert_eq!(la.lines().count(), 41);
@@ -175,8 +215,25 @@ fn resumed_training_matches_an_uninterrupted_run() {
     );
     fails(
         &["train", "--out", s(&b), "--resume", "--alpha", "0.2"],
-        "only --episodes",
+        "--alpha 0.2 conflicts with the checkpoint's alpha = 0.125",
     );
+    fails(
+        &["train", "--out", s(&b), "--resume", "--variant", "5d"],
+        "--variant 5d conflicts with the checkpoint's variant = 1d",
+    );
+    // A finished run resumed says so and does nothing (it would connect to nothing either).
+    let done = ok(&[
+        "train",
+        "--out",
+        s(&b),
+        "--resume",
+        "--backend",
+        "rcss",
+        "--port",
+        "1",
+    ]);
+    assert!(done.contains("is complete: 40 of 40 episodes"), "{done}");
+    assert_eq!(std::fs::read_to_string(b.join("log.csv")).unwrap(), la);
 }
 
 #[test]
@@ -206,6 +263,30 @@ fn eval_json_and_renders() {
         .sum();
     assert_eq!(total, 60);
     assert_eq!(j["episodes"], 60);
+    assert_eq!(j["complete"], true);
+    assert!((0.0..=1.0).contains(&j["timeout_rate"].as_f64().unwrap()));
+    // The task options used are echoed: the weights' own (the study's adversary).
+    assert_eq!(j["task"]["skills"]["holder_rule"], false);
+    // Another adversary than the one trained on: a task file replaces the stored task.
+    let task = d.join("holder.toml");
+    std::fs::write(&task, "[task.skills]\nholder_rule = true\n").unwrap();
+    let other = ok(&[
+        "eval",
+        "--weights",
+        s(&w),
+        "--config-seed",
+        "4",
+        "--configs",
+        "60",
+        "--json",
+        "--task",
+        s(&task),
+    ]);
+    let jo: serde_json::Value = serde_json::from_str(other.trim()).unwrap();
+    assert_eq!(jo["task"]["skills"]["holder_rule"], true);
+    assert_eq!(jo["episodes"], 60);
+    std::fs::write(&task, "[task.skills]\nholder = true\n").unwrap();
+    fails(&["eval", "--weights", s(&w), "--task", s(&task)], "holder");
     // The same evaluation with one thread gives the same numbers.
     let one = ok(&[
         "eval",
@@ -285,6 +366,10 @@ fn reproduce_writes_the_summary_and_is_thread_independent() {
         "2",
         "--threads",
         "2",
+        "--config-seed",
+        "3",
+        "--configs",
+        "80",
     ]);
     ok(&[
         "reproduce",
@@ -296,6 +381,10 @@ fn reproduce_writes_the_summary_and_is_thread_independent() {
         "2",
         "--threads",
         "1",
+        "--config-seed",
+        "3",
+        "--configs",
+        "80",
     ]);
     let read = |p: &Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap()
@@ -335,13 +424,39 @@ fn reproduce_writes_the_summary_and_is_thread_independent() {
     ] {
         assert!(a.join(f).exists(), "{f}");
     }
+    // The report carries the run's own numbers (its table row per variant, timeouts
+    // included) beside the study's.
     let report = std::fs::read_to_string(a.join("REPORT.md")).unwrap();
+    let pct = |x: &serde_json::Value| format!("{:.1}", 100.0 * x.as_f64().unwrap());
+    for (v, label, study) in [
+        ("5d", "| 5-D CMAC |", "/ 58 |"),
+        ("1d", "| 1-D CMACs |", "/ 37 |"),
+    ] {
+        let x = &ja["variants"][v];
+        let row = report
+            .lines()
+            .find(|l| l.starts_with(label))
+            .unwrap_or_else(|| panic!("no {v} row in REPORT.md"));
+        let expect = format!(
+            "{label} {} | {} | {} | {} (run {}) | {} ± {} | {} |",
+            pct(&x["train_win_mean"]),
+            pct(&x["train_timeout_mean"]),
+            pct(&x["final_bin_win_mean"]),
+            pct(&x["best_run_test_win"]),
+            x["best_run"].as_u64().unwrap() + 1,
+            pct(&x["test_win_mean"]),
+            pct(&x["test_win_sd"]),
+            pct(&x["test_timeout_mean"]),
+        );
+        assert!(row.starts_with(&expect), "{row}\n{expect}");
+        assert!(row.ends_with(study), "{row}");
+    }
     assert!(
-        report.contains("58") && report.contains("37"),
-        "the study's numbers are beside ours"
+        report.contains("The stall"),
+        "the default adversary's stall is explained"
     );
-    // A second invocation reuses the finished runs.
-    ok(&[
+    // A second invocation reuses the finished runs and tests.
+    let again = ok(&[
         "reproduce",
         "--out",
         s(&a),
@@ -349,7 +464,13 @@ fn reproduce_writes_the_summary_and_is_thread_independent() {
         "25",
         "--runs",
         "2",
+        "--config-seed",
+        "3",
+        "--configs",
+        "80",
     ]);
+    assert!(again.contains("wrote"), "{again}");
+    assert_eq!(read(&a)["reused_runs"], 4);
     assert_eq!(
         read(&a)["variants"]["5d"]["test_win"],
         ja["variants"]["5d"]["test_win"]

@@ -187,7 +187,7 @@ pub enum ObservationNoise {
 
 /// Options of the two players' skills (spec §3, §4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SkillConfig {
     /// C14. Default: the attacked goal.
     pub hold_turn_target: HoldTurnTarget,
@@ -230,9 +230,9 @@ impl Default for SkillConfig {
 }
 
 /// Configuration of a [`crate::DribbleEnv`]. `Default` is the spec's marked choice for every
-/// row of its C-table.
+/// row of its C-table. Unknown keys are refused when it is read (serde).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct DribbleConfig {
     /// Simulator parameters. Default: rcssserver 14.0.3 defaults with noise on.
     pub server: ServerParams,
@@ -367,6 +367,16 @@ impl DribbleConfig {
         Ok(())
     }
 
+    /// How the coach draws start positions (C3, C4).
+    #[must_use]
+    pub fn placement(&self) -> crate::start::Placement {
+        crate::start::Placement {
+            dribbler_jitter: self.dribbler_jitter,
+            min_distance_m: self.adversary_min_distance_m,
+            faces_ball: self.adversary_faces_ball,
+        }
+    }
+
     /// The server parameters the world is built with (C27 applied).
     #[must_use]
     pub fn effective_server(&self) -> ServerParams {
@@ -479,5 +489,12 @@ mod tests {
         assert!(
             serde_json::from_str::<DribbleConfig>(r#"{"observation_noise": "Noisy"}"#).is_err()
         );
+        // Unknown keys too, at every level, naming the key.
+        for bad in [r#"{"max_cycle": 5}"#, r#"{"skills": {"holder": true}}"#] {
+            let e = serde_json::from_str::<DribbleConfig>(bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("unknown field"), "{e}");
+        }
     }
 }

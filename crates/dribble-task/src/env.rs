@@ -7,6 +7,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use soccer_sim::{Command, PlayerId, Side, SoccerWorld, Vec2, World, WorldError};
 
+use crate::action::DribbleAction;
 use crate::coach::{Outcome, Referee};
 use crate::config::{
     CommandOrder, ConfigError, DribbleConfig, DribbleEnd, HoldTurnTarget, ObservationNoise,
@@ -14,7 +15,7 @@ use crate::config::{
 };
 use crate::observation::Observation;
 use crate::physics::{BallKin, Kin, Phys};
-use crate::record::{EpisodeRecord, Frame, PlayerFrame};
+use crate::record::{EpisodeRecord, Frame};
 use crate::skills::Ctx;
 use crate::start::{Placement, StartConfig};
 use crate::vision::{perceive, Percept};
@@ -33,71 +34,6 @@ const PARK: [Vec2; 2] = [Vec2::new(-40.0, 30.0), Vec2::new(40.0, 30.0)];
 /// HoldBall kick-distance ratio of the dribbler (§3.3) and of the adversary (§4.1).
 const DRIBBLER_HOLD_RATIO: f64 = 0.7;
 const ADVERSARY_HOLD_RATIO: f64 = 0.3;
-
-/// The dribbler's five macro-actions, in the spec's index order (C12).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum DribbleAction {
-    /// 0: keep the ball close, away from the adversary (one cycle).
-    HoldBall,
-    /// 1: Dribble(30, 5): toward +30 deg (the bottom line), kicking 5 m ahead.
-    Dribble30Deg5m,
-    /// 2: Dribble(330, 5): toward -30 deg (the top line), 5 m.
-    Dribble330Deg5m,
-    /// 3: Dribble(0, 5): straight toward the right line, 5 m.
-    Dribble0Deg5m,
-    /// 4: Dribble(0, 10): straight toward the right line, 10 m.
-    Dribble0Deg10m,
-}
-
-impl DribbleAction {
-    /// Number of actions.
-    pub const COUNT: usize = 5;
-    /// All actions in index order.
-    pub const ALL: [DribbleAction; 5] = [
-        DribbleAction::HoldBall,
-        DribbleAction::Dribble30Deg5m,
-        DribbleAction::Dribble330Deg5m,
-        DribbleAction::Dribble0Deg5m,
-        DribbleAction::Dribble0Deg10m,
-    ];
-
-    /// The action's index (0 to 4).
-    #[must_use]
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    /// The action with this index, if any.
-    #[must_use]
-    pub fn from_index(i: usize) -> Option<Self> {
-        Self::ALL.get(i).copied()
-    }
-
-    /// For a Dribble, its direction in the paper's [0, 360) degrees and its kick distance
-    /// in metres; `None` for HoldBall.
-    #[must_use]
-    pub fn dribble_params(self) -> Option<(f64, f64)> {
-        match self {
-            DribbleAction::HoldBall => None,
-            DribbleAction::Dribble30Deg5m => Some((30.0, 5.0)),
-            DribbleAction::Dribble330Deg5m => Some((330.0, 5.0)),
-            DribbleAction::Dribble0Deg5m => Some((0.0, 5.0)),
-            DribbleAction::Dribble0Deg10m => Some((0.0, 10.0)),
-        }
-    }
-
-    /// Short name as the paper writes it (`HoldBall`, `Dribble(30,5)`, …).
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            DribbleAction::HoldBall => "HoldBall",
-            DribbleAction::Dribble30Deg5m => "Dribble(30,5)",
-            DribbleAction::Dribble330Deg5m => "Dribble(330,5)",
-            DribbleAction::Dribble0Deg5m => "Dribble(0,5)",
-            DribbleAction::Dribble0Deg10m => "Dribble(0,10)",
-        }
-    }
-}
 
 /// Per-episode bookkeeping (spec §2.4), delivered with the step that ends the episode.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -275,19 +211,6 @@ fn kin<W: SoccerWorld>(w: &W, id: PlayerId) -> Kin {
     }
 }
 
-fn player_frame<W: SoccerWorld>(w: &W, id: PlayerId) -> PlayerFrame {
-    let p = view(w, id);
-    PlayerFrame {
-        pos: p.pos,
-        vel: p.vel,
-        body_deg: p.body_deg,
-        stamina: p.stamina,
-        effort: p.effort,
-        recovery: p.recovery,
-        capacity: p.capacity,
-    }
-}
-
 impl DribbleEnv<World<Pcg64Mcg>> {
     /// A new environment on the embedded simulator; call [`reset`](Self::reset) or
     /// [`reset_to`](Self::reset_to) before stepping.
@@ -371,11 +294,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         }
         let phys = Phys::from_world(&world);
         let referee = Referee::new(&config, phys.k, phys.ball_size);
-        let placement = Placement {
-            dribbler_jitter: config.dribbler_jitter,
-            min_distance_m: config.adversary_min_distance_m,
-            faces_ball: config.adversary_faces_ball,
-        };
+        let placement = config.placement();
         Ok(DribbleEnv {
             config,
             placement,
@@ -457,6 +376,42 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         self.begin(cfg)
     }
 
+    /// The start configuration of episode `index` of a run with seed `run_seed`, from the
+    /// run's derived streams ([`crate::seed`]): the placement drawn from stream
+    /// [`seed::stream::PLACEMENT`](crate::seed::stream::PLACEMENT), the noise seed from
+    /// stream [`NOISE`](crate::seed::stream::NOISE). Pure: the environment is not changed.
+    #[must_use]
+    pub fn episode_start(&self, run_seed: u64, index: u64) -> StartConfig {
+        use crate::seed::{derive_seed, stream};
+        let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(run_seed, stream::PLACEMENT, index));
+        let mut c = self
+            .placement
+            .draw(u32::try_from(index).unwrap_or(u32::MAX), &mut rng);
+        c.noise_seed = derive_seed(run_seed, stream::NOISE, index);
+        c
+    }
+
+    /// Starts episode `index` of a run with seed `run_seed` at
+    /// [`episode_start`](Self::episode_start)`(run_seed, index)`, as
+    /// [`try_reset_to`](Self::try_reset_to) does. The summary and info carry `index`, and
+    /// both players are restored first when `index` is a multiple of
+    /// [`DribbleConfig::stamina_restore_period`], so a run resumed at such an index plays
+    /// exactly as one that never stopped.
+    ///
+    /// # Errors
+    /// The world refused a trainer operation (a live server gone, …).
+    pub fn try_reset_episode(
+        &mut self,
+        run_seed: u64,
+        index: u64,
+    ) -> Result<(Observation, StepInfo), WorldError> {
+        let start = self.episode_start(run_seed, index);
+        // The episode's place in the run decides the stamina restores (before every
+        // `stamina_restore_period`-th episode), wherever the run was resumed.
+        self.next_episode = index;
+        self.try_reset_to(&start)
+    }
+
     /// [`reset_to`](DribbleEnv::reset_to) on any world.
     ///
     /// # Errors
@@ -513,8 +468,8 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         self.record = self.config.record.then(|| EpisodeRecord {
             episode: self.episode,
             start_ball: self.world.ball().pos,
-            start_dribbler: Some(player_frame(&self.world, self.drib)),
-            start_adversary: Some(player_frame(&self.world, self.adv)),
+            start_dribbler: Some(view(&self.world, self.drib)),
+            start_adversary: Some(view(&self.world, self.adv)),
             frames: Vec::new(),
         });
         Ok((self.observe(), self.info(None)))
@@ -804,8 +759,8 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                     adversary_command: ac,
                     ball_pos: ball,
                     ball_vel: self.world.ball().vel,
-                    dribbler: player_frame(&self.world, self.drib),
-                    adversary: player_frame(&self.world, self.adv),
+                    dribbler: view(&self.world, self.drib),
+                    adversary: view(&self.world, self.adv),
                 });
             }
             let mut outcome = self.referee.judge(ball, dpos, apos);

@@ -37,6 +37,7 @@
 //! # Ok::<(), dribble_task::ConfigError>(())
 //! ```
 
+pub mod action;
 pub mod coach;
 pub mod config;
 pub mod env;
@@ -44,17 +45,19 @@ pub mod features;
 pub mod observation;
 pub mod physics;
 pub mod record;
+pub mod seed;
 mod skills;
 pub mod start;
 pub mod vision;
 
+pub use action::DribbleAction;
 pub use coach::{Outcome, Referee};
 pub use config::{
     ConfigError, DribbleConfig, InterceptChoice, ObservationNoise, SkillConfig, TimeoutMode,
 };
-pub use env::{DribbleAction, DribbleEnv, EpisodeSummary, Step, StepInfo};
+pub use env::{DribbleEnv, EpisodeSummary, Step, StepInfo};
 pub use observation::Observation;
-pub use record::{EpisodeRecord, Frame, PlayerFrame};
+pub use record::{EpisodeRecord, Frame};
 pub use skills::speed_for_distance;
 pub use start::{
     generate_start_configs, read_start_configs, test_configs_v1, write_start_configs, Placement,

@@ -1,28 +1,9 @@
 //! An optional per-cycle record of an episode, for rendering and debugging.
 
 use serde::{Deserialize, Serialize};
-use soccer_sim::{Command, Vec2};
+use soccer_sim::{Command, PlayerView, Vec2};
 
-use crate::env::DribbleAction;
-
-/// One player's pose at the end of a cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct PlayerFrame {
-    /// Position, m.
-    pub pos: Vec2,
-    /// Velocity, m/cycle.
-    pub vel: Vec2,
-    /// Body direction, degrees.
-    pub body_deg: f64,
-    /// Stamina.
-    pub stamina: f64,
-    /// Effort.
-    pub effort: f64,
-    /// Recovery.
-    pub recovery: f64,
-    /// Remaining stamina capacity.
-    pub capacity: f64,
-}
+use crate::action::DribbleAction;
 
 /// One cycle: the commands issued at its start and the state after its move.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -40,9 +21,9 @@ pub struct Frame {
     /// Ball velocity after the move, m/cycle.
     pub ball_vel: Vec2,
     /// The dribbler after the move.
-    pub dribbler: PlayerFrame,
+    pub dribbler: PlayerView,
     /// The adversary after the move.
-    pub adversary: PlayerFrame,
+    pub adversary: PlayerView,
 }
 
 /// The record of one episode: the start state and one [`Frame`] per cycle.
@@ -53,9 +34,9 @@ pub struct EpisodeRecord {
     /// Ball position at the start, m.
     pub start_ball: Vec2,
     /// The dribbler at the start.
-    pub start_dribbler: Option<PlayerFrame>,
+    pub start_dribbler: Option<PlayerView>,
     /// The adversary at the start.
-    pub start_adversary: Option<PlayerFrame>,
+    pub start_adversary: Option<PlayerView>,
     /// One frame per simulated cycle.
     pub frames: Vec<Frame>,
 }

@@ -67,7 +67,6 @@
 //!   *Adaptive Behavior* 13(3), 2005.
 
 mod agent;
-mod codec;
 mod config;
 pub mod persist;
 mod select;
@@ -75,5 +74,5 @@ mod traces;
 
 pub use agent::{EpisodeEnd, SarsaAgent};
 pub use config::{ConfigError, SarsaConfig};
-pub use persist::PersistError;
+pub use persist::{PersistError, SavedAgent};
 pub use select::{epsilon_greedy, greedy};

@@ -1,10 +1,19 @@
 //! Saved files: round trips, atomic replacement, and clear errors for corrupt, truncated,
 //! wrong-version or unreadable files.
 
+use checked_file::FileErrorKind;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use sarsa::persist::{FORMAT_VERSION, MAGIC};
 use sarsa::{EpisodeEnd, PersistError, SarsaAgent, SarsaConfig};
+
+/// The container check that refused a file, if it was one.
+fn file_kind(e: &PersistError) -> Option<&FileErrorKind> {
+    match e {
+        PersistError::File(f) => Some(f.kind()),
+        _ => None,
+    }
+}
 
 fn small_agent() -> SarsaAgent {
     let mut agent = SarsaAgent::new(SarsaConfig {
@@ -49,9 +58,11 @@ fn file_round_trip_and_atomic_replace() {
 fn every_truncation_is_an_error() {
     let bytes = small_agent().to_bytes();
     for len in 0..bytes.len() {
-        match SarsaAgent::from_bytes(&bytes[..len]) {
-            Err(PersistError::Truncated { found, .. }) => assert_eq!(found, len as u64),
-            other => panic!("length {len}: {other:?}"),
+        let err = SarsaAgent::from_bytes(&bytes[..len]).expect_err("truncated");
+        match file_kind(&err) {
+            Some(FileErrorKind::Truncated { found, .. }) => assert_eq!(*found, len as u64),
+            Some(FileErrorKind::BadMagic) if len < MAGIC.len() => {}
+            _ => panic!("length {len}: {err:?}"),
         }
     }
 }
@@ -64,14 +75,15 @@ fn every_flipped_byte_is_an_error() {
             let mut corrupt = bytes.clone();
             corrupt[i] ^= bit;
             let err = SarsaAgent::from_bytes(&corrupt).expect_err("corruption must be detected");
+            let kind = file_kind(&err);
             let expected = match i {
-                0..8 => matches!(err, PersistError::BadMagic),
-                8..12 => matches!(err, PersistError::UnsupportedVersion { .. }),
+                0..8 => matches!(kind, Some(FileErrorKind::BadMagic)),
+                8..12 => matches!(kind, Some(FileErrorKind::UnsupportedVersion { .. })),
                 12..20 => matches!(
-                    err,
-                    PersistError::Truncated { .. } | PersistError::TrailingBytes { .. }
+                    kind,
+                    Some(FileErrorKind::Truncated { .. } | FileErrorKind::TrailingBytes { .. })
                 ),
-                _ => matches!(err, PersistError::ChecksumMismatch { .. }),
+                _ => matches!(kind, Some(FileErrorKind::ChecksumMismatch { .. })),
             };
             assert!(expected, "byte {i} bit {bit:#x}: {err}");
         }
@@ -88,7 +100,7 @@ fn errors_read_clearly() {
     let cases: Vec<(Vec<u8>, String)> = vec![
         (
             b"hello world, not an agent file".to_vec(),
-            "not a saved sarsa agent (bad magic bytes)".into(),
+            "not a saved agent (bad magic bytes)".into(),
         ),
         (
             MAGIC[..5].to_vec(),
@@ -104,7 +116,7 @@ fn errors_read_clearly() {
         (
             longer,
             format!(
-                "saved agent has {} bytes where {} were expected",
+                "saved agent is padded: {} bytes where {} were expected",
                 bytes.len() + 1,
                 bytes.len()
             ),
@@ -123,14 +135,17 @@ fn io_errors_name_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("missing.sarsa");
     let err = SarsaAgent::load(&missing).unwrap_err();
-    assert!(matches!(err, PersistError::Io { .. }));
+    assert!(matches!(file_kind(&err), Some(FileErrorKind::Io { .. })));
     assert!(
         err.to_string()
-            .starts_with(&format!("cannot read {}", missing.display())),
+            .starts_with(&format!("{}: cannot read", missing.display())),
         "{err}"
     );
 
     let no_dir = dir.path().join("no/such/dir/agent.sarsa");
     let err = small_agent().save(&no_dir).unwrap_err();
-    assert!(matches!(err, PersistError::Io { .. }), "{err}");
+    assert!(
+        matches!(file_kind(&err), Some(FileErrorKind::Io { .. })),
+        "{err}"
+    );
 }

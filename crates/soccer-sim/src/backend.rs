@@ -7,6 +7,7 @@
 //! end the cycle.
 
 use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
 
 use crate::error::CommandError;
 use crate::params::{PlayerType, ServerParams};
@@ -14,7 +15,7 @@ use crate::world::{Command, PlayerId, World};
 use crate::Vec2;
 
 /// A ball as seen at the start of a cycle.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BallView {
     /// Position, m.
     pub pos: Vec2,
@@ -22,8 +23,8 @@ pub struct BallView {
     pub vel: Vec2,
 }
 
-/// A player as seen at the start of a cycle.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A player as seen at the start of a cycle (or recorded at the end of one).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlayerView {
     /// Position, m.
     pub pos: Vec2,

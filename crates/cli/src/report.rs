@@ -1,0 +1,192 @@
+//! The results table and `REPORT.md` of a protocol run, written from its [`Summary`] alone:
+//! every figure in them is the run's own, beside the study's published numbers.
+
+use dribble_learn::{Summary, Variant, VariantSummary};
+
+/// The study's figures (Carvalho & Oliveira 2011), percent.
+pub struct Paper {
+    /// Mean win % during training.
+    pub train: &'static str,
+    /// Win % at the end of training.
+    pub end: &'static str,
+    /// Greedy win % on the test configurations (the best run's weights).
+    pub test: f64,
+}
+
+/// The study's numbers per variant.
+pub fn paper(v: Variant) -> Paper {
+    match v {
+        Variant::D5 => Paper {
+            train: "≈47",
+            end: "≈53",
+            test: 58.0,
+        },
+        Variant::D1 => Paper {
+            train: "≈33",
+            end: "<30",
+            test: 37.0,
+        },
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1}", 100.0 * x)
+}
+
+fn variants(s: &Summary) -> Vec<(Variant, &VariantSummary)> {
+    Variant::ALL
+        .iter()
+        .filter_map(|v| s.variants.get(v.code()).map(|x| (*v, x)))
+        .collect()
+}
+
+/// The results table beside the study's numbers (Markdown), timeouts beside wins.
+pub fn table(s: &Summary) -> String {
+    let mut t = String::from(
+        "| variant | training win % (mean of runs) | training timeouts % | last 500-episode bin win % | test win %, best run (like-for-like) | test win %, mean ± sd of runs | test timeouts % (mean) | the study: training / end / test |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for (v, x) in variants(s) {
+        let p = paper(v);
+        t.push_str(&format!(
+            "| {} | {} | {} | {} | {} (run {}) | {} ± {} | {} | {} / {} / {} |\n",
+            v.label(),
+            pct(x.train_win_mean),
+            pct(x.train_timeout_mean),
+            pct(x.final_bin_win_mean),
+            pct(x.best_run_test_win),
+            x.best_run + 1,
+            pct(x.test_win_mean),
+            pct(x.test_win_sd),
+            pct(x.test_timeout_mean),
+            p.train,
+            p.end,
+            p.test
+        ));
+    }
+    t
+}
+
+/// The task options of the run that differ from the spec's defaults, as `key = value`.
+pub fn task_differences(s: &Summary) -> Vec<String> {
+    let have = toml::Value::try_from(&s.config.task).ok();
+    let default = toml::Value::try_from(dribble_task::DribbleConfig::default()).ok();
+    let mut out = Vec::new();
+    if let (Some(h), Some(d)) = (have, default) {
+        diff(&h, &d, "", &mut out);
+    }
+    out
+}
+
+fn diff(h: &toml::Value, d: &toml::Value, at: &str, out: &mut Vec<String>) {
+    match (h, d) {
+        (toml::Value::Table(h), toml::Value::Table(d)) => {
+            for (k, v) in h {
+                let key = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                match d.get(k) {
+                    Some(dv) => diff(v, dv, &key, out),
+                    None => out.push(format!("{key} = {v}")),
+                }
+            }
+        }
+        (h, d) if h != d => out.push(format!("{at} = {h}")),
+        _ => {}
+    }
+}
+
+fn stall_paragraph(s: &Summary) -> String {
+    let rows = variants(s);
+    let list = |f: &dyn Fn(&VariantSummary) -> f64| {
+        rows.iter()
+            .map(|(v, x)| format!("{} % ({})", pct(f(x)), v.code()))
+            .collect::<Vec<_>>()
+            .join(" and ")
+    };
+    let test = list(&|x| x.test_timeout_mean);
+    let train = list(&|x| x.train_timeout_mean);
+    if s.config.task.skills.holder_rule {
+        return format!(
+            "This run used the holder rule (C28 on): while the dribbler has the ball the adversary forecasts that it moves with the dribbler, so it comes for a held ball. That is a stronger adversary against holding than the study's. Test episodes that reached the {}-cycle limit: {test}; training: {train}.\n\n",
+            s.config.task.max_cycles
+        );
+    }
+    format!(
+        "**The stall.** The adversary is the study's (keepaway's taker: it holds the ball when it has it and otherwise intercepts with a forecast of a free-rolling ball). Against a dribbler that holds the ball it runs up close and then stands, turning between two forecast points every cycle, because each HoldBall kick leaves the ball moving and the free-rolling forecast flips from one side of the dribbler to the other. The learner is on-policy Sarsa with ε = {}: in training, a random action now and then breaks such a stand-off, so holding in front of the standing adversary is valued by the dribbles that eventually follow it, and the greedy policy learns to hold there. In the greedy test nothing breaks the stand-off, and the episode runs to the {}-cycle limit, which counts as a loss. Here {test} of the test episodes reached the limit, against {train} of the training episodes.\n\n",
+        s.config.epsilon, s.config.task.max_cycles
+    )
+}
+
+/// `REPORT.md`: settings, the table beside the study's, per-run figures, test outcomes,
+/// the learning curves and what drives the timeouts; `train_secs` is the training part of
+/// the wall time.
+pub fn report_md(s: &Summary, train_secs: f64) -> String {
+    let mut r = String::new();
+    r.push_str("# Reproduction of Carvalho & Oliveira (2011), the soccer dribbling task\n\n");
+    r.push_str(&format!(
+        "{} runs per variant × {} episodes (ε = {}, α = {}, γ = {}, λ = {}, {} offsets), master seed {}, then the greedy test of every run. Wall time {:.1} s ({:.1} s training) on {} threads{}.\n\n",
+        s.runs, s.episodes, s.config.epsilon, s.config.alpha, s.config.gamma, s.config.lambda,
+        s.config.offsets.code(), s.master_seed, s.wall_seconds, train_secs, s.threads,
+        if s.reused_runs > 0 { format!("; {} runs were reused from an earlier invocation", s.reused_runs) } else { String::new() }
+    ));
+    let d = task_differences(s);
+    if d.is_empty() {
+        r.push_str("Task: the spec's defaults (the study's adversary, `[task.skills] holder_rule = false`).\n\n");
+    } else {
+        r.push_str("Task options that differ from the spec's defaults: ");
+        r.push_str(
+            &d.iter()
+                .map(|x| format!("`{x}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        );
+        r.push_str(".\n\n");
+    }
+    r.push_str("## Results beside the study's\n\n");
+    r.push_str(&table(s));
+    r.push_str("\nThe study tested only the weights of its best run (by training success); the like-for-like column is the test win rate of our run with the best mean training win rate. Timeouts are episodes that reached the cycle limit (counted as losses).\n\n");
+    r.push_str(&stall_paragraph(s));
+    r.push_str("## Per run\n\n| variant | run | training win % | training timeouts % | test win % | test timeouts % | tiles |\n|---|---|---|---|---|---|---|\n");
+    for (v, x) in variants(s) {
+        for i in 0..x.test_win.len() {
+            r.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {} |\n",
+                v.code(),
+                i + 1,
+                pct(x.train_win[i]),
+                pct(x.train_timeout.get(i).copied().unwrap_or(0.0)),
+                pct(x.test_win[i]),
+                pct(x.test_timeout.get(i).copied().unwrap_or(0.0)),
+                x.tiles.get(i).copied().unwrap_or(0)
+            ));
+        }
+    }
+    r.push_str("\n## Test outcomes (all runs together)\n\n| variant | ");
+    let codes: Vec<&str> = dribble_task::Outcome::ALL
+        .iter()
+        .map(|o| o.code())
+        .collect();
+    r.push_str(&codes.join(" | "));
+    r.push_str(" | mean cycles |\n|---|");
+    r.push_str(&"---|".repeat(codes.len() + 1));
+    r.push('\n');
+    for (v, x) in variants(s) {
+        let n: u64 = x.test_outcomes.values().sum::<u64>().max(1);
+        r.push_str(&format!("| {} |", v.code()));
+        for c in &codes {
+            let k = x.test_outcomes.get(*c).copied().unwrap_or(0);
+            r.push_str(&format!(" {:.1}% |", 100.0 * k as f64 / n as f64));
+        }
+        r.push_str(&format!(" {:.1} |\n", x.test_mean_cycles));
+    }
+    r.push_str("\n## Learning curves\n\nWin % per 500-episode bin (bars or lines, with the min–max over runs) and the timeout % of each bin (dashed).\n\n");
+    for (v, _) in variants(s) {
+        r.push_str(&format!("![{}](curves_{}.png)\n\n", v.label(), v.code()));
+    }
+    if s.variants.len() > 1 {
+        r.push_str("![both](curves_both.png)\n\n");
+    }
+    r
+}

@@ -1,0 +1,122 @@
+//! Errors of the crate.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// A training configuration that cannot be used.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// `episodes = 0`.
+    #[error("episodes must be at least 1")]
+    ZeroEpisodes,
+    /// A seed a TOML file cannot hold.
+    #[error("seed {0} is above 2^63 - 1, the largest a TOML file holds")]
+    SeedTooLarge(u64),
+    /// A learner setting out of range.
+    #[error("{0}")]
+    Learner(#[from] sarsa::ConfigError),
+    /// A task option out of range.
+    #[error("task: {0}")]
+    Task(#[from] dribble_task::ConfigError),
+    /// The tile coding cannot be built.
+    #[error("features: {0}")]
+    Features(#[from] dribble_task::features::FeatureError),
+    /// Bad TOML: syntax, an unknown key, a value of the wrong type.
+    #[error("{0}")]
+    Toml(String),
+    /// A name that is not one of the choices.
+    #[error("{key} = {value:?}: expected {expected}")]
+    UnknownValue {
+        /// The key.
+        key: &'static str,
+        /// The value given.
+        value: String,
+        /// The choices.
+        expected: &'static str,
+    },
+    /// A protocol setting out of range (runs, variants, shards).
+    #[error("{0}")]
+    Protocol(String),
+}
+
+/// Why training, evaluation or a run folder failed.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum LearnError {
+    /// The configuration is not valid.
+    #[error("bad configuration: {0}")]
+    Config(#[from] ConfigError),
+    /// A checked file (weights, checkpoint) could not be written or read.
+    #[error(transparent)]
+    File(#[from] checked_file::FileError),
+    /// A file passed its checks but its content does not fit (another action count, a bad
+    /// task configuration inside, a checkpoint not at a restore point, …).
+    #[error("{}: {reason}", path.display())]
+    BadContent {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A text file (log, configuration, test result) could not be read or written.
+    #[error("{action} {}: {reason}", path.display())]
+    Text {
+        /// What was being done.
+        action: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The reason.
+        reason: String,
+    },
+    /// The tile coder refused an observation (a full fixed-size table, a non-finite value).
+    #[error("tile coding: {0}")]
+    Tiles(#[from] tilecoding::TileError),
+    /// The world the episodes run in failed (a live server gone, a refused command, …).
+    #[error(transparent)]
+    World(#[from] soccer_sim::WorldError),
+    /// A checkpoint was asked for between stamina restore points.
+    #[error(
+        "checkpoints are taken only at stamina restore points: episode {next} is not a multiple of {period}"
+    )]
+    NotAtRestorePoint {
+        /// The next episode.
+        next: u64,
+        /// The restore period.
+        period: u64,
+    },
+    /// The environment ended an episode without its summary (an internal error).
+    #[error("internal error: {0}")]
+    Internal(&'static str),
+    /// An evaluation stopped by an error after some episodes: what it had finished.
+    #[error("{source} (after {} of the episodes)", partial.episodes)]
+    Partial {
+        /// The episodes finished before the error.
+        partial: Box<crate::EvalResult>,
+        /// The error.
+        #[source]
+        source: Box<LearnError>,
+    },
+}
+
+impl LearnError {
+    pub(crate) fn text(
+        action: &'static str,
+        path: &std::path::Path,
+        reason: impl ToString,
+    ) -> Self {
+        LearnError::Text {
+            action,
+            path: path.to_path_buf(),
+            reason: reason.to_string(),
+        }
+    }
+
+    pub(crate) fn content(path: &std::path::Path, reason: impl ToString) -> Self {
+        LearnError::BadContent {
+            path: path.to_path_buf(),
+            reason: reason.to_string(),
+        }
+    }
+}

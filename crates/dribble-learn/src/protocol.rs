@@ -1,0 +1,505 @@
+//! The study's protocol (spec §6.2, §6.3): both tile codings × runs × episodes, then the
+//! greedy test of every run on the fixed test configurations, and the [`Summary`] of it all.
+//!
+//! A protocol is a list of independent [`Job`]s (one run each: train, then test), each in
+//! its own run folder under the output folder (`runs/5d/run1`, …). [`run_jobs`] runs any
+//! subset of them (all, or one shard of a cluster job array) and reuses what an earlier
+//! invocation finished: a run whose folder holds the same `config.toml`, its whole log and
+//! its weights is not trained again, an interrupted one resumes from its checkpoint, and a
+//! `test.json` of the same weights is not tested again. [`collect`] reads the finished
+//! folders and summarises them; it does not depend on how, where or in how many pieces the
+//! jobs ran.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use dribble_task::seed::derive_seed;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{TrainConfig, Variant};
+use crate::error::{ConfigError, LearnError};
+use crate::eval::{ConfigSet, EvalOptions};
+use crate::run::{RunDir, TestRecord};
+use crate::seed::stream;
+use crate::train::{EpisodeRow, Trainer};
+
+/// Episodes per bin of the learning curves and of the "last bin" figures (the study's).
+pub const BIN: usize = 500;
+
+/// The study's protocol, or a smaller one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Protocol {
+    /// Learner and task settings shared by every run (variant, seed and episodes are set
+    /// per job).
+    pub base: TrainConfig,
+    /// Episodes per run (the study: 50,000).
+    pub episodes: u64,
+    /// Runs per variant (the study: 5).
+    pub runs: u32,
+    /// Master seed; run `r` of every variant has the seed derived from it and `r`.
+    pub master_seed: u64,
+    /// The variants, in the order they are listed.
+    pub variants: Vec<Variant>,
+    /// Checkpoint period of every run.
+    pub checkpoint_every: u64,
+    /// The configurations every run is tested on (the study: the 10,000 fixed ones).
+    pub test_set: ConfigSet,
+}
+
+impl Default for Protocol {
+    /// The study's: 5 runs × 50,000 episodes of both variants, master seed 2011.
+    fn default() -> Self {
+        Protocol {
+            base: TrainConfig::default(),
+            episodes: 50_000,
+            runs: 5,
+            master_seed: 2011,
+            variants: Variant::ALL.to_vec(),
+            checkpoint_every: 10_000,
+            test_set: ConfigSet::TestV1,
+        }
+    }
+}
+
+/// One run of a protocol.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// Position in [`Protocol::jobs`].
+    pub index: usize,
+    /// The variant.
+    pub variant: Variant,
+    /// Run number within the variant, from 0.
+    pub run: u32,
+    /// The run's whole configuration.
+    pub config: TrainConfig,
+}
+
+impl Job {
+    /// The run's folder, relative to the protocol's output folder: `runs/5d/run1`, ….
+    #[must_use]
+    pub fn relative_dir(&self) -> PathBuf {
+        Path::new("runs")
+            .join(self.variant.code())
+            .join(format!("run{}", self.run + 1))
+    }
+
+    /// The run's folder under `out`.
+    #[must_use]
+    pub fn dir(&self, out: &Path) -> RunDir {
+        RunDir::new(out.join(self.relative_dir()))
+    }
+}
+
+impl Protocol {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// No episodes, no runs, no variant, or a base configuration that does not validate.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.episodes == 0 || self.runs == 0 {
+            return Err(ConfigError::Protocol(
+                "episodes and runs must be at least 1".into(),
+            ));
+        }
+        if self.variants.is_empty() {
+            return Err(ConfigError::Protocol(
+                "give at least one variant (5d, 1d)".into(),
+            ));
+        }
+        self.run_config().validate()
+    }
+
+    fn run_config(&self) -> TrainConfig {
+        TrainConfig {
+            episodes: self.episodes,
+            checkpoint_every: self.checkpoint_every,
+            ..self.base.clone()
+        }
+    }
+
+    /// The variants without repetitions, in a fixed order (5-D first).
+    #[must_use]
+    pub fn variants(&self) -> Vec<Variant> {
+        let mut v = self.variants.clone();
+        v.sort();
+        v.dedup();
+        v
+    }
+
+    /// The seed of run `r` (63 bits: a seed must fit a TOML integer).
+    #[must_use]
+    pub fn run_seed(&self, r: u32) -> u64 {
+        derive_seed(self.master_seed, stream::RUN, u64::from(r)) >> 1
+    }
+
+    /// Every job, variant by variant, run by run.
+    #[must_use]
+    pub fn jobs(&self) -> Vec<Job> {
+        let base = self.run_config();
+        self.variants()
+            .into_iter()
+            .flat_map(|v| (0..self.runs).map(move |r| (v, r)))
+            .enumerate()
+            .map(|(index, (variant, run))| Job {
+                index,
+                variant,
+                run,
+                config: TrainConfig {
+                    variant,
+                    seed: self.run_seed(run),
+                    ..base.clone()
+                },
+            })
+            .collect()
+    }
+
+    /// The configuration shared by the runs, as `summary.json` records it (seed 0).
+    #[must_use]
+    pub fn shared_config(&self) -> TrainConfig {
+        TrainConfig {
+            seed: 0,
+            ..self.run_config()
+        }
+    }
+}
+
+/// The `k`-th of `n` deterministic slices of `jobs` (job `i` belongs to slice `i mod n`).
+///
+/// # Errors
+/// `n = 0` or `k >= n`.
+pub fn shard(jobs: Vec<Job>, k: usize, n: usize) -> Result<Vec<Job>, ConfigError> {
+    if n == 0 || k >= n {
+        return Err(ConfigError::Protocol(format!(
+            "shard {k}/{n}: give K/N with 0 <= K < N"
+        )));
+    }
+    Ok(jobs.into_iter().filter(|j| j.index % n == k).collect())
+}
+
+/// Callbacks and the stop flag of [`run_jobs`].
+#[derive(Clone, Copy)]
+pub struct Hooks<'a> {
+    /// Called after every training episode (and once per episode of a reused run).
+    pub train_episode: &'a (dyn Fn() + Sync),
+    /// Called with the number of test episodes finished.
+    pub test_episodes: &'a (dyn Fn(u64) + Sync),
+    /// When set, every run stops at its next stamina restore point with a checkpoint.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+impl std::fmt::Debug for Hooks<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Hooks").finish_non_exhaustive()
+    }
+}
+
+impl Default for Hooks<'_> {
+    fn default() -> Self {
+        Hooks {
+            train_episode: &|| {},
+            test_episodes: &|_| {},
+            stop: None,
+        }
+    }
+}
+
+/// What [`run_job`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobStatus {
+    /// The run was finished by an earlier invocation (only its test may have run now).
+    Reused,
+    /// The run was trained (or finished from its checkpoint) and tested now.
+    Done,
+    /// The stop flag ended the run early; its folder holds a checkpoint to resume from.
+    Stopped,
+}
+
+fn finished_rows(dir: &RunDir, cfg: &TrainConfig) -> Option<Vec<EpisodeRow>> {
+    if !dir.has_config(cfg) || !dir.weights_path().exists() {
+        return None;
+    }
+    let rows = dir.read_log().ok()?;
+    (rows.len() as u64 == cfg.episodes && dir.load_policy().is_ok()).then_some(rows)
+}
+
+/// Trains (or picks up) one job in its folder, then tests it on `test_set` unless its
+/// `test.json` already belongs to its weights and that set.
+///
+/// # Errors
+/// A file could not be written, or an episode failed.
+pub fn run_job(
+    out: &Path,
+    job: &Job,
+    test_set: &ConfigSet,
+    hooks: Hooks<'_>,
+) -> Result<JobStatus, LearnError> {
+    let dir = job.dir(out);
+    dir.create()?;
+    let cfg = &job.config;
+    let status = if let Some(rows) = finished_rows(&dir, cfg) {
+        for _ in 0..rows.len() {
+            (hooks.train_episode)();
+        }
+        JobStatus::Reused
+    } else {
+        let resumed = if dir.has_config(cfg) {
+            dir.load_checkpoint()
+                .ok()
+                .filter(|cp| cp.config() == cfg)
+                .and_then(|cp| Some((dir.log_up_to(cp.next_episode()).ok()?, cp)))
+        } else {
+            None
+        };
+        let (mut trainer, rows) = match resumed {
+            Some((rows, cp)) => (Trainer::resume(cp)?, rows),
+            // A fresh run (or a log shorter than its checkpoint: start again).
+            None => {
+                dir.write_config(cfg)?;
+                (Trainer::new(cfg.clone())?, Vec::new())
+            }
+        };
+        for _ in 0..rows.len() {
+            (hooks.train_episode)();
+        }
+        let report = dir.train(
+            &mut trainer,
+            rows,
+            &mut |_| (hooks.train_episode)(),
+            hooks.stop,
+        )?;
+        if report.stopped {
+            return Ok(JobStatus::Stopped);
+        }
+        JobStatus::Done
+    };
+    let what = test_set.describe();
+    if dir.read_test(&what).is_none() {
+        let policy = dir.load_policy()?;
+        let options = EvalOptions {
+            stop: None,
+            ..EvalOptions::default()
+        };
+        let result = policy.evaluate_with_progress(test_set, &options, hooks.test_episodes)?;
+        dir.write_test(&result, &what, policy.tiles())?;
+    } else {
+        (hooks.test_episodes)(test_set.len() as u64);
+    }
+    Ok(status)
+}
+
+/// Runs `jobs` of `protocol` in parallel over the current rayon pool (each job is one
+/// thread's training, then a parallel test). The results do not depend on the number of
+/// threads.
+///
+/// # Errors
+/// The first job that failed.
+pub fn run_jobs(
+    out: &Path,
+    protocol: &Protocol,
+    jobs: &[Job],
+    hooks: Hooks<'_>,
+) -> Result<Vec<JobStatus>, LearnError> {
+    use rayon::prelude::*;
+    std::fs::create_dir_all(out).map_err(|e| LearnError::text("cannot create", out, e))?;
+    jobs.par_iter()
+        .map(|j| run_job(out, j, &protocol.test_set, hooks))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect()
+}
+
+/// One variant's entry of `summary.json` (rates are fractions in [0, 1]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantSummary {
+    /// Mean over runs of the win rate over all training episodes.
+    pub train_win_mean: f64,
+    /// Mean over runs of the win rate of the last 500-episode bin.
+    pub final_bin_win_mean: f64,
+    /// Greedy test win rate of each run.
+    pub test_win: Vec<f64>,
+    /// Mean of `test_win`.
+    pub test_win_mean: f64,
+    /// Sample standard deviation of `test_win` (0 for one run).
+    pub test_win_sd: f64,
+    /// Weights files, relative to the output folder.
+    pub weights: Vec<String>,
+    /// Training win rate of each run.
+    pub train_win: Vec<f64>,
+    /// Index (from 0) of the run with the best training win rate.
+    pub best_run: usize,
+    /// That run's test win rate: the study's like-for-like figure.
+    pub best_run_test_win: f64,
+    /// Test outcomes summed over the runs.
+    pub test_outcomes: BTreeMap<String, u64>,
+    /// Mean cycles per test episode, over the runs.
+    pub test_mean_cycles: f64,
+    /// Tiles in each run's table at the end.
+    pub tiles: Vec<u32>,
+    /// Share of each run's training episodes that reached the cycle limit.
+    pub train_timeout: Vec<f64>,
+    /// Mean of `train_timeout`.
+    pub train_timeout_mean: f64,
+    /// Mean over runs of that share in the last 500-episode bin.
+    pub final_bin_timeout_mean: f64,
+    /// Share of each run's test episodes that reached the cycle limit.
+    pub test_timeout: Vec<f64>,
+    /// Mean of `test_timeout`.
+    pub test_timeout_mean: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Per variant code.
+    pub variants: BTreeMap<String, VariantSummary>,
+    /// Episodes per run.
+    pub episodes: u64,
+    /// Runs per variant.
+    pub runs: u32,
+    /// Wall-clock seconds of the whole command (set by the caller).
+    pub wall_seconds: f64,
+    /// Runs taken over finished from an earlier invocation (their training time is not in
+    /// `wall_seconds`).
+    pub reused_runs: u32,
+    /// Worker threads (set by the caller).
+    pub threads: usize,
+    /// The master seed.
+    pub master_seed: u64,
+    /// The learner and task configuration shared by every run (seed and variant aside).
+    pub config: TrainConfig,
+}
+
+/// The mean of `v` (0 for none).
+#[must_use]
+pub fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// The sample standard deviation of `v` (0 for fewer than two).
+#[must_use]
+pub fn sd(v: &[f64]) -> f64 {
+    if v.len() < 2 {
+        return 0.0;
+    }
+    let m = mean(v);
+    (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
+fn rate(rows: &[EpisodeRow], f: fn(&EpisodeRow) -> bool) -> f64 {
+    if rows.is_empty() {
+        0.0
+    } else {
+        rows.iter().filter(|r| f(r)).count() as f64 / rows.len() as f64
+    }
+}
+
+/// The percentage of `f` in each bin of `bin` consecutive rows (a last partial bin is kept
+/// when it holds at least half a bin, or when there is no whole bin).
+#[must_use]
+pub fn bin_percent(rows: &[EpisodeRow], bin: usize, f: fn(&EpisodeRow) -> bool) -> Vec<f64> {
+    let bin = bin.max(1);
+    rows.chunks(bin)
+        .filter(|c| c.len() * 2 >= bin || rows.len() < bin)
+        .map(|c| 100.0 * c.iter().filter(|r| f(r)).count() as f64 / c.len() as f64)
+        .collect()
+}
+
+/// Reads the finished folders of `protocol`'s jobs under `out` and summarises them.
+/// `wall_seconds`, `threads` and `reused_runs` are left 0 for the caller to fill.
+///
+/// # Errors
+/// A job's folder lacks its whole log or its test result: the error names the run and says
+/// what to do.
+pub fn collect(out: &Path, protocol: &Protocol) -> Result<Summary, LearnError> {
+    let jobs = protocol.jobs();
+    let what = protocol.test_set.describe();
+    let mut per_job = Vec::with_capacity(jobs.len());
+    for j in &jobs {
+        let dir = j.dir(out);
+        let unfinished = || {
+            LearnError::content(
+                dir.path(),
+                "this run is not finished (run the protocol again, without --shard, to finish it)",
+            )
+        };
+        let rows = finished_rows(&dir, &j.config).ok_or_else(unfinished)?;
+        let test: TestRecord = dir.read_test(&what).ok_or_else(unfinished)?;
+        per_job.push((j, rows, test));
+    }
+    let mut summary = Summary {
+        variants: BTreeMap::new(),
+        episodes: protocol.episodes,
+        runs: protocol.runs,
+        wall_seconds: 0.0,
+        reused_runs: 0,
+        threads: 0,
+        master_seed: protocol.master_seed,
+        config: protocol.shared_config(),
+    };
+    for v in protocol.variants() {
+        let rs: Vec<&(&Job, Vec<EpisodeRow>, TestRecord)> =
+            per_job.iter().filter(|r| r.0.variant == v).collect();
+        let last = |rows: &[EpisodeRow]| rows[rows.len().saturating_sub(BIN)..].to_vec();
+        let train_win: Vec<f64> = rs.iter().map(|r| rate(&r.1, EpisodeRow::won)).collect();
+        let last_bin: Vec<f64> = rs
+            .iter()
+            .map(|r| rate(&last(&r.1), EpisodeRow::won))
+            .collect();
+        let test_win: Vec<f64> = rs.iter().map(|r| r.2.result.win_rate()).collect();
+        let test_timeout: Vec<f64> = rs.iter().map(|r| r.2.result.timeout_rate()).collect();
+        let train_timeout: Vec<f64> = rs
+            .iter()
+            .map(|r| rate(&r.1, EpisodeRow::timed_out))
+            .collect();
+        let best_run = train_win
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)))
+            .map_or(0, |(i, _)| i);
+        let mut outcomes = BTreeMap::new();
+        for r in &rs {
+            for (k, n) in &r.2.result.outcomes {
+                *outcomes.entry(k.clone()).or_insert(0) += n;
+            }
+        }
+        summary.variants.insert(
+            v.code().to_string(),
+            VariantSummary {
+                train_win_mean: mean(&train_win),
+                final_bin_win_mean: mean(&last_bin),
+                test_win_mean: mean(&test_win),
+                test_win_sd: sd(&test_win),
+                best_run,
+                best_run_test_win: test_win[best_run],
+                test_win,
+                weights: rs
+                    .iter()
+                    .map(|r| r.0.relative_dir().join("weights.bin").display().to_string())
+                    .collect(),
+                train_win,
+                test_outcomes: outcomes,
+                test_mean_cycles: mean(
+                    &rs.iter()
+                        .map(|r| r.2.result.mean_cycles)
+                        .collect::<Vec<_>>(),
+                ),
+                tiles: rs.iter().map(|r| r.2.tiles).collect(),
+                train_timeout_mean: mean(&train_timeout),
+                train_timeout,
+                final_bin_timeout_mean: mean(
+                    &rs.iter()
+                        .map(|r| rate(&last(&r.1), EpisodeRow::timed_out))
+                        .collect::<Vec<_>>(),
+                ),
+                test_timeout_mean: mean(&test_timeout),
+                test_timeout,
+            },
+        );
+    }
+    Ok(summary)
+}

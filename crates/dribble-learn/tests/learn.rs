@@ -1,0 +1,252 @@
+//! The library seen from outside: evaluation equivalences, run folders, the protocol's
+//! reuse and sharding.
+
+use dribble_learn::protocol::{self, Hooks};
+use dribble_learn::{
+    ConfigSet, EvalOptions, JobStatus, Policy, Protocol, RunDir, TrainConfig, Trainer, Variant,
+};
+use dribble_task::{generate_start_configs, Placement};
+use rand::SeedableRng;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+fn trained(episodes: u64) -> Policy {
+    let mut t = Trainer::new(TrainConfig {
+        episodes,
+        seed: 5,
+        ..TrainConfig::default()
+    })
+    .unwrap();
+    for r in t.episodes() {
+        r.unwrap();
+    }
+    t.into_policy()
+}
+
+fn pool(n: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn evaluation_is_independent_of_threads_streaming_and_world() {
+    let policy = trained(60);
+    let list: ConfigSet = generate_start_configs(3, 1_030, &Placement::default()).into();
+    let streamed = ConfigSet::Generated {
+        seed: 3,
+        count: 1_030,
+        placement: Placement::default(),
+    };
+    let o = EvalOptions::default();
+    let a = pool(1).install(|| policy.evaluate(&list, &o)).unwrap();
+    let b = pool(2).install(|| policy.evaluate(&streamed, &o)).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.episodes, 1_030);
+    assert!(a.complete);
+    assert_eq!(a.outcomes.values().sum::<u64>(), 1_030);
+    assert_eq!(a.outcomes.len(), 7, "every outcome code is present");
+    // One world, episode after episode (the live-server path), gives the same result.
+    let small: ConfigSet = generate_start_configs(3, 40, &Placement::default()).into();
+    let mut w = soccer_sim::World::new(
+        policy.task().effective_server(),
+        rand_pcg::Pcg64Mcg::seed_from_u64(0),
+    )
+    .unwrap();
+    let v = soccer_sim::Vec2::new;
+    w.add_player(soccer_sim::Side::Left, 1, v(-8.0, 0.0), 0.0)
+        .unwrap();
+    w.add_player(soccer_sim::Side::Right, 1, v(5.0, 5.0), 180.0)
+        .unwrap();
+    let seq = policy.evaluate_on(w, &small, &o, &|_| {}).unwrap();
+    assert_eq!(seq, policy.evaluate(&small, &o).unwrap());
+}
+
+#[test]
+fn another_task_and_the_stop_flag() {
+    let policy = trained(30);
+    let set = ConfigSet::Generated {
+        seed: 8,
+        count: 200,
+        placement: Placement::default(),
+    };
+    let mut holder = policy.task().clone();
+    holder.skills.holder_rule = true;
+    let own = policy.evaluate(&set, &EvalOptions::default()).unwrap();
+    let other = policy
+        .evaluate(
+            &set,
+            &EvalOptions {
+                task: Some(holder),
+                ..EvalOptions::default()
+            },
+        )
+        .unwrap();
+    assert_eq!(own.episodes, other.episodes);
+    assert_ne!(own, other, "the holder-rule adversary plays differently");
+    let stop = std::sync::Arc::new(AtomicBool::new(true));
+    let r = policy
+        .evaluate(
+            &set,
+            &EvalOptions {
+                stop: Some(stop),
+                ..EvalOptions::default()
+            },
+        )
+        .unwrap();
+    assert!(!r.complete);
+    assert_eq!(r.episodes, 0);
+}
+
+#[test]
+fn config_set_get_and_csv() {
+    let set = ConfigSet::Generated {
+        seed: 4,
+        count: 30,
+        placement: Placement::default(),
+    };
+    let all = generate_start_configs(4, 30, &Placement::default());
+    assert_eq!(set.get(17), Some(all[17]));
+    assert_eq!(set.get(30), None);
+    assert_eq!(ConfigSet::TestV1.len(), 10_000);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("c.csv");
+    dribble_task::write_start_configs(std::fs::File::create(&p).unwrap(), &all).unwrap();
+    assert_eq!(ConfigSet::from_csv(&p).unwrap(), ConfigSet::List(all));
+    std::fs::write(&p, "index,adv_x\n").unwrap();
+    let e = ConfigSet::from_csv(&p).unwrap_err().to_string();
+    assert!(e.contains(&p.display().to_string()), "{e}");
+}
+
+#[test]
+fn run_dir_trains_with_checkpoints_and_stops_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = RunDir::new(dir.path().join("r"));
+    run.create().unwrap();
+    let cfg = TrainConfig {
+        episodes: 23,
+        checkpoint_every: 10,
+        seed: 2,
+        ..TrainConfig::default()
+    };
+    let straight = {
+        let mut t = Trainer::new(cfg.clone()).unwrap();
+        run.train(&mut t, Vec::new(), &mut |_| {}, None).unwrap()
+    };
+    assert!(!straight.stopped);
+    assert_eq!(straight.rows.len(), 23);
+    assert_eq!(run.read_log().unwrap(), straight.rows);
+    let final_weights = std::fs::read(run.weights_path()).unwrap();
+    // 23 is not a restore point: the last checkpoint is the one of episode 20.
+    assert_eq!(run.load_checkpoint().unwrap().next_episode(), 20);
+
+    // A stop requested after episode 7 finishes episodes 8 and 9 and checkpoints at 10.
+    let other = RunDir::new(dir.path().join("s"));
+    other.create().unwrap();
+    let stop = AtomicBool::new(false);
+    let mut t = Trainer::new(cfg.clone()).unwrap();
+    let mut n = 0;
+    let r = other
+        .train(
+            &mut t,
+            Vec::new(),
+            &mut |_| {
+                n += 1;
+                if n == 8 {
+                    stop.store(true, Ordering::Relaxed);
+                }
+            },
+            Some(&stop),
+        )
+        .unwrap();
+    assert!(r.stopped);
+    assert_eq!(r.rows.len(), 10);
+    let cp = other.load_checkpoint().unwrap();
+    assert_eq!(cp.next_episode(), 10);
+    let mut resumed = Trainer::resume(cp).unwrap();
+    let rows = other.log_up_to(10).unwrap();
+    let done = other.train(&mut resumed, rows, &mut |_| {}, None).unwrap();
+    assert_eq!(done.rows, straight.rows);
+    assert_eq!(std::fs::read(other.weights_path()).unwrap(), final_weights);
+}
+
+fn tiny() -> Protocol {
+    Protocol {
+        episodes: 40,
+        runs: 2,
+        checkpoint_every: 20,
+        test_set: ConfigSet::Generated {
+            seed: 12,
+            count: 60,
+            placement: Placement::default(),
+        },
+        ..Protocol::default()
+    }
+}
+
+#[test]
+fn jobs_are_deterministic_and_shards_partition_them() {
+    let p = tiny();
+    let jobs = p.jobs();
+    assert_eq!(jobs.len(), 4);
+    assert_eq!(jobs[0].variant, Variant::D5);
+    assert_eq!(jobs[3].variant, Variant::D1);
+    assert_eq!(
+        jobs[0].config.seed, jobs[2].config.seed,
+        "run r shares its seed"
+    );
+    assert_ne!(jobs[0].config.seed, jobs[1].config.seed);
+    assert_eq!(jobs[1].relative_dir(), std::path::Path::new("runs/5d/run2"));
+    let mut all: Vec<usize> = (0..3)
+        .flat_map(|k| protocol::shard(jobs.clone(), k, 3).unwrap())
+        .map(|j| j.index)
+        .collect();
+    all.sort_unstable();
+    assert_eq!(all, vec![0, 1, 2, 3]);
+    assert!(protocol::shard(jobs, 3, 3).is_err());
+    assert!(Protocol { runs: 0, ..tiny() }.validate().is_err());
+}
+
+#[test]
+fn sharded_runs_collect_to_the_same_summary_and_finished_runs_are_reused() {
+    let p = tiny();
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    let count = AtomicU64::new(0);
+    let tick = || {
+        count.fetch_add(1, Ordering::Relaxed);
+    };
+    let hooks = Hooks {
+        train_episode: &tick,
+        ..Hooks::default()
+    };
+    let whole = pool(2)
+        .install(|| protocol::run_jobs(a.path(), &p, &p.jobs(), hooks))
+        .unwrap();
+    assert!(whole.iter().all(|s| *s == JobStatus::Done));
+    assert_eq!(count.load(Ordering::Relaxed), 160);
+    for k in 0..2 {
+        let part = protocol::shard(p.jobs(), k, 2).unwrap();
+        pool(1)
+            .install(|| protocol::run_jobs(b.path(), &p, &part, Hooks::default()))
+            .unwrap();
+    }
+    let sa = protocol::collect(a.path(), &p).unwrap();
+    let sb = protocol::collect(b.path(), &p).unwrap();
+    assert_eq!(sa, sb);
+    let v = &sa.variants["5d"];
+    assert_eq!(v.test_win.len(), 2);
+    assert_eq!(v.weights[1], "runs/5d/run2/weights.bin");
+    assert!((0.0..=1.0).contains(&v.test_timeout_mean));
+    // Everything is reused by a second invocation.
+    let again = protocol::run_jobs(a.path(), &p, &p.jobs(), Hooks::default()).unwrap();
+    assert!(again.iter().all(|s| *s == JobStatus::Reused));
+    assert_eq!(protocol::collect(a.path(), &p).unwrap(), sa);
+    // A missing run is named.
+    std::fs::remove_file(a.path().join("runs/1d/run2/test.json")).unwrap();
+    let e = protocol::collect(a.path(), &p).unwrap_err().to_string();
+    assert!(
+        e.contains("runs/1d/run2") && e.contains("not finished"),
+        "{e}"
+    );
+}
