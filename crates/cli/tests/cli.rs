@@ -476,3 +476,131 @@ fn reproduce_writes_the_summary_and_is_thread_independent() {
         ja["variants"]["5d"]["test_win"]
     );
 }
+
+/// Starts `dribble args`, sends it SIGINT once `ready` says so (polled every 50 ms), and
+/// returns its output.
+#[cfg(unix)]
+fn interrupted(args: &[&str], ready: &dyn Fn() -> bool) -> Output {
+    let child = Command::new(env!("CARGO_BIN_EXE_dribble"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    let t0 = std::time::Instant::now();
+    while !ready() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(kill.success());
+    child.wait_with_output().expect("the binary ends")
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_training_at_a_restore_point_and_the_resumed_run_is_bit_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let (a2, started) = (a.clone(), std::time::Instant::now());
+    // The run is long; it is interrupted once its folder exists and it has trained a while.
+    let o = interrupted(
+        &[
+            "train",
+            "--out",
+            s(&a),
+            "--episodes",
+            "100000000",
+            "--seed",
+            "3",
+            "--checkpoint-every",
+            "100000000",
+        ],
+        &move || a2.join("config.toml").exists() && started.elapsed().as_millis() > 1500,
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.contains("Resume with:") && out.contains("--resume"),
+        "{out}"
+    );
+    let log = std::fs::read_to_string(a.join("log.csv")).unwrap();
+    let done = log.lines().count() as u64 - 1;
+    assert!(
+        done > 0 && done.is_multiple_of(5),
+        "{done} episodes: not a restore point"
+    );
+    // Resume to `done + 12` episodes; an uninterrupted run of that length is identical.
+    let end = (done + 12).to_string();
+    ok(&[
+        "train",
+        "--out",
+        s(&a),
+        "--resume",
+        "--episodes",
+        &end,
+        "--seed",
+        "3",
+    ]);
+    let b = dir.path().join("b");
+    ok(&["train", "--out", s(&b), "--episodes", &end, "--seed", "3"]);
+    assert_eq!(
+        std::fs::read_to_string(a.join("log.csv")).unwrap(),
+        std::fs::read_to_string(b.join("log.csv")).unwrap()
+    );
+    assert_eq!(
+        std::fs::read(a.join("weights.bin")).unwrap(),
+        std::fs::read(b.join("weights.bin")).unwrap()
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_during_eval_prints_the_partial_result_and_memory_does_not_grow_with_the_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(&["train", "--out", s(&d.join("r")), "--episodes", "10"]);
+    let w = d.join("r/weights.bin");
+    let started = std::time::Instant::now();
+    // 10^8 configurations: generated as the evaluation goes, never all at once.
+    let o = interrupted(
+        &[
+            "eval",
+            "--weights",
+            s(&w),
+            "--config-seed",
+            "1",
+            "--configs",
+            "100000000",
+            "--json",
+        ],
+        &move || started.elapsed().as_millis() > 1500,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
+    assert_eq!(j["complete"], false);
+    let n = j["episodes"].as_u64().unwrap();
+    assert!(n > 0 && n < 100_000_000, "{n}");
+    assert_eq!(
+        j["outcomes"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_u64().unwrap())
+            .sum::<u64>(),
+        n
+    );
+}
