@@ -32,6 +32,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// The study's protocol: both variants × runs × episodes, in parallel, then the tests.
     Reproduce(ReproduceArgs),
+    /// The protocol for a list of experiment files, and one comparison table (sweep.md, sweep.csv).
+    Sweep(SweepArgs),
     /// Render one test episode as an animated HTML page, a four-moment strip or a game log.
     Render(RenderArgs),
     /// Redraw learning curves from per-episode logs (log.csv files).
@@ -226,12 +228,36 @@ pub struct EvalArgs {
     pub backend: BackendArgs,
 }
 
-/// `dribble reproduce`.
-#[derive(Debug, Args)]
-pub struct ReproduceArgs {
-    /// Output folder.
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
+/// `K/N`: the K-th (from 0) of N slices of a job list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// This slice, from 0.
+    pub k: usize,
+    /// Slices in all.
+    pub n: usize,
+}
+
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("{s:?}: expected K/N, e.g. 0/4"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: K is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: N is not a number"))?;
+    if n == 0 || k >= n {
+        return Err(format!("{s:?}: need 0 <= K < N"));
+    }
+    Ok(Shard { k, n })
+}
+
+/// The protocol's size, seeds, test set and learner, shared by `reproduce` and `sweep`.
+#[derive(Debug, Args, Clone)]
+pub struct ProtocolArgs {
     /// Episodes per run (the study: 50000).
     #[arg(long, default_value_t = 50_000)]
     pub episodes: u64,
@@ -247,15 +273,55 @@ pub struct ReproduceArgs {
     /// Variants to run.
     #[arg(long, value_delimiter = ',', default_value = "5d,1d")]
     pub variants: Vec<VariantArg>,
-    /// A TOML file as for `train` (learner settings and `[task]` options) applied to every run.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
     /// The configurations every run is tested on [default: the 10,000 fixed test configurations].
     #[command(flatten)]
     pub set: ConfigSetArgs,
     /// Learner options.
     #[command(flatten)]
     pub learner: LearnerArgs,
+    /// Run only slice K of N of the job list (K from 0; job i belongs to slice i mod N),
+    /// e.g. `--shard $SLURM_ARRAY_TASK_ID/8` in a cluster job array. Each run is trained and
+    /// tested in its folder; a later invocation without --shard reuses them and writes the
+    /// report.
+    #[arg(long, value_parser = parse_shard, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Print one self-contained `dribble train` command line per job (for GNU parallel, a
+    /// scheduler of your own, …) and exit; a later invocation without it reuses the trained
+    /// runs, tests them and writes the report.
+    #[arg(long)]
+    pub list_jobs: bool,
+}
+
+/// `dribble reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output folder.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// A TOML file as for `train` (learner settings and `[task]` options) applied to every run.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The protocol.
+    #[command(flatten)]
+    pub protocol: ProtocolArgs,
+}
+
+/// `dribble sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Experiment files (TOML, as for `train --config`); each is one protocol, named by its
+    /// file stem. The default task (named `default`) is run first unless --no-default.
+    #[arg(num_args = 0..)]
+    pub files: Vec<PathBuf>,
+    /// Output folder: one folder per experiment, and sweep.md / sweep.csv.
+    #[arg(long, default_value = "results/sweep")]
+    pub out: PathBuf,
+    /// Leave out the default experiment.
+    #[arg(long)]
+    pub no_default: bool,
+    /// The protocol of every experiment.
+    #[command(flatten)]
+    pub protocol: ProtocolArgs,
 }
 
 /// Output format of `render`.

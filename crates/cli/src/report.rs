@@ -66,15 +66,135 @@ pub fn table(s: &Summary) -> String {
     t
 }
 
-/// The task options of the run that differ from the spec's defaults, as `key = value`.
+/// The settings of the run (learner and `[task]`) that differ from the defaults, as
+/// `key = value` (the run's own seed, variant, length and checkpoint period aside).
 pub fn task_differences(s: &Summary) -> Vec<String> {
-    let have = toml::Value::try_from(&s.config.task).ok();
-    let default = toml::Value::try_from(dribble_task::DribbleConfig::default()).ok();
+    let default = dribble_learn::TrainConfig {
+        seed: s.config.seed,
+        variant: s.config.variant,
+        episodes: s.config.episodes,
+        checkpoint_every: s.config.checkpoint_every,
+        ..dribble_learn::TrainConfig::default()
+    };
+    let have = toml::Value::try_from(&s.config).ok();
+    let default = toml::Value::try_from(default).ok();
     let mut out = Vec::new();
     if let (Some(h), Some(d)) = (have, default) {
         diff(&h, &d, "", &mut out);
     }
     out
+}
+
+fn cell(x: Option<&VariantSummary>) -> [String; 4] {
+    match x {
+        Some(x) => [
+            pct(x.train_win_mean),
+            pct(x.final_bin_win_mean),
+            format!("{} ± {}", pct(x.test_win_mean), pct(x.test_win_sd)),
+            pct(x.test_timeout_mean),
+        ],
+        None => ["—".into(), "—".into(), "—".into(), "—".into()],
+    }
+}
+
+fn gap(s: &Summary) -> Option<f64> {
+    Some(s.variants.get("5d")?.test_win_mean - s.variants.get("1d")?.test_win_mean)
+}
+
+/// The comparison table of a sweep (Markdown), its command line above it.
+pub fn sweep_md(command: &str, rows: &[(String, Option<std::path::PathBuf>, Summary)]) -> String {
+    let mut t = format!(
+        "`{command}`\n\n| experiment | what it changes | 5-D train % | 5-D last bin % | 5-D test % (mean ± sd) | 5-D test timeouts % | 1-D train % | 1-D last bin % | 1-D test % (mean ± sd) | 1-D test timeouts % | 5-D − 1-D test |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for (name, file, s) in rows {
+        let d = task_differences(s);
+        let what = if d.is_empty() {
+            "nothing (the defaults)".to_string()
+        } else {
+            d.iter()
+                .map(|x| format!("`{x}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let label = match file {
+            Some(f) => format!("[{name}]({})", f.display()),
+            None => name.clone(),
+        };
+        let a = cell(s.variants.get("5d"));
+        let b = cell(s.variants.get("1d"));
+        t.push_str(&format!(
+            "| {label} | {what} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            a[0],
+            a[1],
+            a[2],
+            a[3],
+            b[0],
+            b[1],
+            b[2],
+            b[3],
+            gap(s).map_or("—".into(), |g| format!("{:.1}", 100.0 * g))
+        ));
+    }
+    if let Some((_, _, s)) = rows.first() {
+        t.push_str(&format!(
+            "\n{} runs × {} episodes per variant and experiment, master seed {}; rates in % (mean over runs); timeouts: test episodes that reached the cycle limit.\n",
+            s.runs, s.episodes, s.master_seed
+        ));
+    }
+    t
+}
+
+/// The comparison table of a sweep as CSV (fractions in [0, 1]).
+pub fn sweep_csv(rows: &[(String, Option<std::path::PathBuf>, Summary)]) -> anyhow::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "experiment",
+        "file",
+        "changes",
+        "runs",
+        "episodes",
+        "master_seed",
+        "d5_train",
+        "d5_last_bin",
+        "d5_test_mean",
+        "d5_test_sd",
+        "d5_test_timeouts",
+        "d1_train",
+        "d1_last_bin",
+        "d1_test_mean",
+        "d1_test_sd",
+        "d1_test_timeouts",
+        "d5_minus_d1_test",
+    ])?;
+    for (name, file, s) in rows {
+        let mut r = vec![
+            name.clone(),
+            file.as_ref()
+                .map_or(String::new(), |f| f.display().to_string()),
+            task_differences(s).join("; "),
+            s.runs.to_string(),
+            s.episodes.to_string(),
+            s.master_seed.to_string(),
+        ];
+        for v in ["5d", "1d"] {
+            match s.variants.get(v) {
+                Some(x) => r.extend(
+                    [
+                        x.train_win_mean,
+                        x.final_bin_win_mean,
+                        x.test_win_mean,
+                        x.test_win_sd,
+                        x.test_timeout_mean,
+                    ]
+                    .map(|f| format!("{f:.6}")),
+                ),
+                None => r.extend(std::iter::repeat_n(String::new(), 5)),
+            }
+        }
+        r.push(gap(s).map_or(String::new(), |g| format!("{g:.6}")));
+        w.write_record(&r)?;
+    }
+    Ok(String::from_utf8(w.into_inner()?)?)
 }
 
 fn diff(h: &toml::Value, d: &toml::Value, at: &str, out: &mut Vec<String>) {
@@ -133,9 +253,9 @@ pub fn report_md(s: &Summary, train_secs: f64) -> String {
     ));
     let d = task_differences(s);
     if d.is_empty() {
-        r.push_str("Task: the spec's defaults (the study's adversary, `[task.skills] holder_rule = false`).\n\n");
+        r.push_str("Settings: the defaults (the study's learner; the spec's task, with the study's adversary, `[task.skills] holder_rule = false`).\n\n");
     } else {
-        r.push_str("Task options that differ from the spec's defaults: ");
+        r.push_str("Settings that differ from the defaults: ");
         r.push_str(
             &d.iter()
                 .map(|x| format!("`{x}`"))

@@ -60,7 +60,7 @@ pub use config::{toml_error, Offsets, TrainConfig, Variant};
 pub use error::{ConfigError, LearnError};
 pub use eval::{ConfigSet, EvalOptions, EvalResult};
 pub use model::{Policy, WEIGHTS};
-pub use protocol::{Job, JobStatus, Protocol, Summary, VariantSummary};
+pub use protocol::{Experiment, Job, JobStatus, Protocol, Summary, SweepJob, VariantSummary};
 pub use run::{read_log, write_log, RunDir, TestRecord, TrainReport};
 pub use train::{Checkpoint, EpisodeRow, Episodes, Trainer, CHECKPOINT};
 

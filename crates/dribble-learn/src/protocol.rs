@@ -164,17 +164,79 @@ impl Protocol {
     }
 }
 
-/// The `k`-th of `n` deterministic slices of `jobs` (job `i` belongs to slice `i mod n`).
+/// The `k`-th of `n` deterministic slices of `items` (item `i` belongs to slice `i mod n`):
+/// the jobs of one task of a cluster job array.
 ///
 /// # Errors
 /// `n = 0` or `k >= n`.
-pub fn shard(jobs: Vec<Job>, k: usize, n: usize) -> Result<Vec<Job>, ConfigError> {
+pub fn shard<T>(items: Vec<T>, k: usize, n: usize) -> Result<Vec<T>, ConfigError> {
     if n == 0 || k >= n {
         return Err(ConfigError::Protocol(format!(
             "shard {k}/{n}: give K/N with 0 <= K < N"
         )));
     }
-    Ok(jobs.into_iter().filter(|j| j.index % n == k).collect())
+    Ok(items
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| i % n == k)
+        .map(|(_, t)| t)
+        .collect())
+}
+
+/// One protocol of a sweep: a name (its output folder) and the protocol.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    /// The name, also the experiment's folder under the sweep's output folder.
+    pub name: String,
+    /// The protocol.
+    pub protocol: Protocol,
+}
+
+/// A job of a sweep: the experiment it belongs to (its index) and the job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepJob {
+    /// Index of the experiment.
+    pub experiment: usize,
+    /// The job.
+    pub job: Job,
+}
+
+/// Every job of every experiment, experiment by experiment (the order [`shard`] slices).
+#[must_use]
+pub fn sweep_jobs(experiments: &[Experiment]) -> Vec<SweepJob> {
+    experiments
+        .iter()
+        .enumerate()
+        .flat_map(|(e, x)| {
+            x.protocol
+                .jobs()
+                .into_iter()
+                .map(move |job| SweepJob { experiment: e, job })
+        })
+        .collect()
+}
+
+/// Runs sweep jobs in parallel over the current rayon pool, each in
+/// `out/<experiment name>/runs/…`.
+///
+/// # Errors
+/// The first job that failed.
+pub fn run_sweep_jobs(
+    out: &Path,
+    experiments: &[Experiment],
+    jobs: &[SweepJob],
+    hooks: Hooks<'_>,
+) -> Result<Vec<JobStatus>, LearnError> {
+    use rayon::prelude::*;
+    jobs.par_iter()
+        .map(|j| {
+            let x = &experiments[j.experiment];
+            let dir = out.join(&x.name);
+            run_job(&dir, &j.job, &x.protocol.test_set, hooks)
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect()
 }
 
 /// Callbacks and the stop flag of [`run_jobs`].

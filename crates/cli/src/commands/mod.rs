@@ -17,7 +17,8 @@ pub fn run(cli: &Cli, stop: &Stop) -> Result<Finish> {
     match &cli.command {
         Command::Train(a) => train::run(a, stop),
         Command::Eval(a) => eval::run(a, stop),
-        Command::Reproduce(a) => reproduce::run(a, stop),
+        Command::Reproduce(a) => reproduce::reproduce(a, stop),
+        Command::Sweep(a) => reproduce::sweep(a, stop),
         Command::Render(a) => render::run(a),
         Command::Plot(a) => plot::run(a),
     }

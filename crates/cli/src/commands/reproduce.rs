@@ -1,18 +1,21 @@
-//! `dribble reproduce`: the study's protocol, its `summary.json`, `REPORT.md` and plots.
+//! `dribble reproduce` and `dribble sweep`: the study's protocol (for one configuration or
+//! a list of experiment files), `summary.json`, `REPORT.md`, the plots and the sweep's
+//! comparison table.
 
 use anyhow::{Context, Result};
 use dribble_learn::protocol::{self, Hooks};
-use dribble_learn::{JobStatus, Protocol, TrainConfig};
+use dribble_learn::{Experiment, JobStatus, Protocol, Summary, SweepJob, TrainConfig};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use crate::cli::ReproduceArgs;
+use crate::cli::{ProtocolArgs, ReproduceArgs, SweepArgs};
 use crate::setup::{apply_learner, config_set, load_config_file, pool, Stop};
 use crate::Finish;
 
-/// The protocol the flags describe.
-pub fn protocol(a: &ReproduceArgs) -> Result<Protocol> {
-    let mut base = match &a.config {
+/// The protocol of `config` (a file, or the defaults) with the flags applied.
+fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protocol> {
+    let mut base = match config {
         Some(p) => load_config_file(p)?,
         None => TrainConfig::default(),
     };
@@ -27,20 +30,80 @@ pub fn protocol(a: &ReproduceArgs) -> Result<Protocol> {
         test_set,
         ..Protocol::default()
     };
-    p.validate().map_err(dribble_learn::LearnError::from)?;
+    p.validate()
+        .map_err(dribble_learn::LearnError::from)
+        .with_context(|| {
+            config.map_or("the default configuration".into(), |c| {
+                c.display().to_string()
+            })
+        })?;
     Ok(p)
 }
 
-/// Runs `dribble reproduce`.
-pub fn run(a: &ReproduceArgs, stop: &Stop) -> Result<Finish> {
-    let start = Instant::now();
-    let p = protocol(a)?;
+fn quote(p: &Path) -> String {
+    let s = p.display().to_string();
+    if s.chars()
+        .all(|c| c.is_ascii_alphanumeric() || "/._-+=,:".contains(c))
+    {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+/// The `dribble train` command line that trains `job` in `dir` exactly as the protocol
+/// does (the same config.toml), for a scheduler of the user's own.
+fn train_command(
+    dir: &Path,
+    config: Option<&Path>,
+    job: &dribble_learn::Job,
+    a: &ProtocolArgs,
+) -> String {
+    let mut c = format!("dribble train --out {}", quote(dir));
+    if let Some(f) = config {
+        c.push_str(&format!(" --config {}", quote(f)));
+    }
+    let cfg = &job.config;
+    c.push_str(&format!(
+        " --variant {} --seed {} --episodes {} --checkpoint-every {}",
+        cfg.variant.code(),
+        cfg.seed,
+        cfg.episodes,
+        cfg.checkpoint_every
+    ));
+    let l = &a.learner;
+    for (flag, v) in [
+        ("alpha", l.alpha),
+        ("epsilon", l.epsilon),
+        ("gamma", l.gamma),
+        ("lambda", l.lambda),
+    ] {
+        if let Some(v) = v {
+            c.push_str(&format!(" --{flag} {v}"));
+        }
+    }
+    if l.offsets.is_some() {
+        c.push_str(&format!(" --offsets {}", cfg.offsets.code()));
+    }
+    c
+}
+
+/// Runs `jobs` with progress bars; returns their statuses and the training seconds.
+fn run_with_progress(
+    a: &ProtocolArgs,
+    jobs: &[SweepJob],
+    experiments: &[Experiment],
+    out: &Path,
+    stop: &Stop,
+) -> Result<(Vec<JobStatus>, usize)> {
     let pool = pool(a.threads)?;
-    let jobs = p.jobs();
-    let total = jobs.len() as u64 * p.episodes;
+    let total: u64 = jobs.iter().map(|j| j.job.config.episodes).sum();
+    let tests: u64 = jobs
+        .iter()
+        .map(|j| experiments[j.experiment].protocol.test_set.len() as u64)
+        .sum();
     let pb = crate::progress::bar(total, "train");
-    let pe = crate::progress::bar(jobs.len() as u64 * p.test_set.len() as u64, "test ");
-    pe.finish_and_clear();
+    let pe = crate::progress::bar(tests, "test ");
     let done = AtomicU64::new(0);
     let tick = || {
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -54,33 +117,180 @@ pub fn run(a: &ReproduceArgs, stop: &Stop) -> Result<Finish> {
         test_episodes: &tested,
         stop: Some(stop.flag()),
     };
-    let status = pool.install(|| protocol::run_jobs(&a.out, &p, &jobs, hooks));
+    let status = pool.install(|| protocol::run_sweep_jobs(out, experiments, jobs, hooks));
     pb.finish_and_clear();
-    let status = status?;
+    pe.finish_and_clear();
+    Ok((status?, pool.current_num_threads()))
+}
+
+/// `summary.json`, `REPORT.md` and the curves of a finished protocol in `out`.
+fn write_results(
+    out: &Path,
+    p: &Protocol,
+    statuses: &[JobStatus],
+    threads: usize,
+    start: Instant,
+    train_secs: f64,
+) -> Result<Summary> {
+    let mut summary = protocol::collect(out, p)?;
+    summary.reused_runs = statuses.iter().filter(|s| **s == JobStatus::Reused).count() as u32;
+    summary.threads = threads;
+    crate::commands::plot::protocol_curves(out, p)?;
+    summary.wall_seconds = start.elapsed().as_secs_f64();
+    let json = serde_json::to_string_pretty(&summary).context("summary.json")?;
+    checked_file::write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    let report = crate::report::report_md(&summary, train_secs);
+    checked_file::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
+    Ok(summary)
+}
+
+/// The command line as the user typed it, with the program called `dribble`.
+fn command_line() -> String {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    args.insert(0, "dribble".into());
+    args.iter()
+        .map(|a| quote(Path::new(a)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Runs `dribble reproduce`.
+pub fn reproduce(a: &ReproduceArgs, stop: &Stop) -> Result<Finish> {
+    let start = Instant::now();
+    let x = Experiment {
+        name: String::new(),
+        protocol: protocol(a.config.as_deref(), &a.protocol)?,
+    };
+    let mut jobs = protocol::sweep_jobs(std::slice::from_ref(&x));
+    if a.protocol.list_jobs {
+        for j in &jobs {
+            let dir = j.job.dir(&a.out);
+            println!(
+                "{}",
+                train_command(dir.path(), a.config.as_deref(), &j.job, &a.protocol)
+            );
+        }
+        return Ok(Finish::Done);
+    }
+    if let Some(s) = a.protocol.shard {
+        jobs = protocol::shard(jobs, s.k, s.n)?;
+    }
+    let experiments = [x];
+    let (statuses, threads) = run_with_progress(&a.protocol, &jobs, &experiments, &a.out, stop)?;
     let train_secs = start.elapsed().as_secs_f64();
-    if status.contains(&JobStatus::Stopped) {
+    if statuses.contains(&JobStatus::Stopped) {
         println!(
             "stopped: every unfinished run has a checkpoint in {}; run the same command again to continue",
             a.out.display()
         );
         return Ok(Finish::Interrupted);
     }
-    let mut summary = protocol::collect(&a.out, &p)?;
-    summary.reused_runs = status.iter().filter(|s| **s == JobStatus::Reused).count() as u32;
-    summary.threads = pool.current_num_threads();
-    crate::commands::plot::protocol_curves(&a.out, &p)?;
-    summary.wall_seconds = start.elapsed().as_secs_f64();
-    let json = serde_json::to_string_pretty(&summary).context("summary.json")?;
-    checked_file::write_atomic(&a.out.join("summary.json"), json.as_bytes())?;
-    let report = crate::report::report_md(&summary, train_secs);
-    checked_file::write_atomic(&a.out.join("REPORT.md"), report.as_bytes())?;
+    if let Some(s) = a.protocol.shard {
+        println!(
+            "shard {}/{}: {} runs trained and tested in {}; run the command without --shard to write the report",
+            s.k, s.n, jobs.len(), a.out.display()
+        );
+        return Ok(Finish::Done);
+    }
+    let summary = write_results(
+        &a.out,
+        &experiments[0].protocol,
+        &statuses,
+        threads,
+        start,
+        train_secs,
+    )?;
     println!("{}", crate::report::table(&summary));
     println!(
         "{} runs × {} episodes + tests in {:.1} s on {} threads; wrote {}/summary.json, REPORT.md and the plots",
         jobs.len(),
-        p.episodes,
+        summary.episodes,
         summary.wall_seconds,
         summary.threads,
+        a.out.display()
+    );
+    Ok(Finish::Done)
+}
+
+/// Runs `dribble sweep`.
+pub fn sweep(a: &SweepArgs, stop: &Stop) -> Result<Finish> {
+    let start = Instant::now();
+    let mut files: Vec<Option<PathBuf>> = Vec::new();
+    if !a.no_default {
+        files.push(None);
+    }
+    files.extend(a.files.iter().cloned().map(Some));
+    if files.is_empty() {
+        anyhow::bail!("nothing to run: give experiment files, or leave out --no-default");
+    }
+    let mut experiments = Vec::new();
+    for f in &files {
+        let name = match f {
+            None => "default".to_string(),
+            Some(p) => p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .with_context(|| format!("{}: no file name", p.display()))?,
+        };
+        if experiments.iter().any(|x: &Experiment| x.name == name) {
+            anyhow::bail!("two experiments are named {name:?}: give files with distinct names");
+        }
+        experiments.push(Experiment {
+            name,
+            protocol: protocol(f.as_deref(), &a.protocol)?,
+        });
+    }
+    let mut jobs = protocol::sweep_jobs(&experiments);
+    if a.protocol.list_jobs {
+        for j in &jobs {
+            let dir = j.job.dir(&a.out.join(&experiments[j.experiment].name));
+            let f = files[j.experiment].as_deref();
+            println!("{}", train_command(dir.path(), f, &j.job, &a.protocol));
+        }
+        return Ok(Finish::Done);
+    }
+    if let Some(s) = a.protocol.shard {
+        jobs = protocol::shard(jobs, s.k, s.n)?;
+    }
+    let (statuses, threads) = run_with_progress(&a.protocol, &jobs, &experiments, &a.out, stop)?;
+    let train_secs = start.elapsed().as_secs_f64();
+    if statuses.contains(&JobStatus::Stopped) {
+        println!(
+            "stopped: every unfinished run has a checkpoint under {}; run the same command again to continue",
+            a.out.display()
+        );
+        return Ok(Finish::Interrupted);
+    }
+    if let Some(s) = a.protocol.shard {
+        println!(
+            "shard {}/{}: {} runs trained and tested under {}; run the command without --shard to write the table",
+            s.k, s.n, jobs.len(), a.out.display()
+        );
+        return Ok(Finish::Done);
+    }
+    let mut rows = Vec::new();
+    for (x, f) in experiments.iter().zip(&files) {
+        let dir = a.out.join(&x.name);
+        let st: Vec<JobStatus> = jobs
+            .iter()
+            .zip(&statuses)
+            .filter(|(j, _)| experiments[j.experiment].name == x.name)
+            .map(|(_, s)| *s)
+            .collect();
+        let s = write_results(&dir, &x.protocol, &st, threads, start, train_secs)?;
+        rows.push((x.name.clone(), f.clone(), s));
+    }
+    let cmd = command_line();
+    let md = crate::report::sweep_md(&cmd, &rows);
+    checked_file::write_atomic(&a.out.join("sweep.md"), md.as_bytes())?;
+    let csv = crate::report::sweep_csv(&rows)?;
+    checked_file::write_atomic(&a.out.join("sweep.csv"), csv.as_bytes())?;
+    print!("{md}");
+    println!(
+        "{} experiments ({} runs) in {:.1} s on {threads} threads; wrote {}/sweep.md and sweep.csv",
+        experiments.len(),
+        jobs.len(),
+        start.elapsed().as_secs_f64(),
         a.out.display()
     );
     Ok(Finish::Done)
