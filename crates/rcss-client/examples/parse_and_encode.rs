@@ -10,7 +10,7 @@
 use std::error::Error;
 
 use rcss_client::message::ServerMessage;
-use rcss_client::{compare_server_params, parse, PlayerCommand, Session, SessionConfig};
+use rcss_client::{compare_server_params, parse, PlayerCommand, Session, SessionConfig, Side};
 use soccer_sim::ServerParams;
 
 fn offline() -> Result<(), Box<dyn Error>> {
@@ -37,7 +37,7 @@ fn offline() -> Result<(), Box<dyn Error>> {
     let ServerMessage::Fullstate(fs) = parse(fullstate)? else {
         return Err("not a fullstate".into());
     };
-    let me = fs.player('l', 1).ok_or("no l1")?;
+    let me = fs.player(Side::Left, 1).ok_or("no l1")?;
     let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
     println!(
         "cycle {}: ball {:.2} m away at {:.1} degrees",

@@ -29,10 +29,10 @@ use serde::{Deserialize, Serialize};
 use crate::command::{PlayerCommand, PlayerInit, PlayerReconnect, TrainerCommand, TrainerInit};
 use crate::error::{excerpt, ClientError, ParseError};
 use crate::message::{
-    parse, Fullstate, Hear, InitReply, OkReply, PlayMode, PlayerTypeParams, See, SeeGlobal,
-    SenseBody, ServerErrorCode, ServerMessage, Side,
+    parse, Fullstate, Hear, InitReply, OkReply, See, SeeGlobal, SenseBody, ServerMessage,
 };
-use crate::params::{check_server_mode, ParamList, Requirements};
+use crate::params::{check_server_mode, Requirements};
+use crate::protocol::{ParamList, PlayMode, PlayerTypeParams, ServerErrorCode, Side};
 
 /// Receive buffer size (the server's messages are at most 8192 bytes).
 const RECV_BUFFER: usize = 16_384;
@@ -485,7 +485,7 @@ impl PlayerConfig {
 /// let mut p = PlayerClient::connect(&PlayerConfig::new("127.0.0.1", 6000, "L", 14))?;
 /// loop {
 ///     let cycle = p.wait_think()?;                       // sense_body, fullstate, …, (think)
-///     let me = cycle.require_fullstate()?.player(p.side().letter(), p.unum()).cloned();
+///     let me = cycle.require_fullstate()?.player(p.side(), p.unum()).cloned();
 ///     if let Some(me) = me {
 ///         p.send(&PlayerCommand::Turn { moment: -me.body_deg })?;
 ///     }

@@ -29,7 +29,7 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 
 use crate::error::EncodeError;
-use crate::message::PlayMode;
+use crate::protocol::PlayMode;
 
 /// Longest text accepted for a name or a say message.
 pub const MAX_TEXT_LEN: usize = 128;

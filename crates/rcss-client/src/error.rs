@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use thiserror::Error;
 
-use crate::message::ServerErrorCode;
+use crate::protocol::{ServerErrorCode, Side};
 
 /// Why a datagram could not be read as a server message. Returned for any input, never a
 /// panic: the parser is total over arbitrary bytes.
@@ -127,11 +127,10 @@ pub enum ModeProblem {
     NotSynchMode,
     /// `coach` is 0: the trainer cannot move objects or change the play mode.
     CoachOff,
-    /// `fullstate_l` (`side` = `'l'`) or `fullstate_r` is 0: that side's players get no
-    /// exact state.
+    /// `fullstate_l` or `fullstate_r` is 0: that side's players get no exact state.
     FullstateOff {
-        /// `'l'` or `'r'`.
-        side: char,
+        /// The side.
+        side: Side,
     },
     /// The parameter is not in the message at all.
     Missing {
@@ -155,10 +154,13 @@ impl std::fmt::Display for ModeProblem {
                     "coach mode is off (start the server with server::coach=true)"
                 )
             }
-            ModeProblem::FullstateOff { side } => write!(
-                f,
-                "fullstate_{side} is off (start the server with server::fullstate_{side}=true)"
-            ),
+            ModeProblem::FullstateOff { side } => {
+                let l = side.letter();
+                write!(
+                    f,
+                    "fullstate_{l} is off (start the server with server::fullstate_{l}=true)"
+                )
+            }
             ModeProblem::Missing { name } => write!(f, "server_param has no `{name}`"),
         }
     }

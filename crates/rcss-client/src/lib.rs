@@ -4,6 +4,8 @@
 //! 14) for a player and a trainer, and blocking std UDP clients that drive them through
 //! synchronous-mode cycles. It knows nothing of learning.
 //!
+//! * [`protocol`]: the values every layer shares ([`Side`], which is soccer-sim's,
+//!   [`PlayMode`], [`ServerErrorCode`], [`ParamList`]); a leaf module.
 //! * [`message`]: typed server messages and [`parse`], total over arbitrary bytes
 //!   (a message or a [`ParseError`], never a panic).
 //! * [`command`]: [`PlayerCommand`], [`TrainerCommand`] and the init / reconnect
@@ -40,6 +42,7 @@ pub mod error;
 pub mod live;
 pub mod message;
 pub mod params;
+pub mod protocol;
 pub mod session;
 pub mod sexp;
 
@@ -54,8 +57,7 @@ pub use error::{
     ClientError, EncodeError, ModeProblem, ParamMapError, ParseError, ServerModeError,
 };
 pub use live::LiveWorld;
-pub use message::{parse, parse_str, OkReply, PlayMode, ServerErrorCode, ServerMessage, Side};
-pub use params::{
-    check_server_mode, compare_server_params, ParamList, Requirements, ServerParamsReport,
-};
+pub use message::{parse, parse_str, OkReply, ServerMessage};
+pub use params::{check_server_mode, compare_server_params, Requirements, ServerParamsReport};
+pub use protocol::{ParamList, ParamValue, PlayMode, PlayerTypeParams, ServerErrorCode, Side};
 pub use session::{Cycle, Session, SessionConfig};

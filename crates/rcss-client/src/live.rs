@@ -12,7 +12,7 @@
 //! cycle's messages. The server's noise cannot be seeded: `reseed_noise` does nothing.
 
 use soccer_sim::{
-    BallView, Command, PlayerId, PlayerType, PlayerView, ServerParams, SoccerWorld, Vec2,
+    BallView, Command, PlayerId, PlayerType, PlayerView, ServerParams, Side, SoccerWorld, Vec2,
     WorldError,
 };
 
@@ -63,7 +63,7 @@ pub fn read_cycle(
         recovery: 0.0,
         capacity: 0.0,
     }; 2];
-    for (k, (pc, side)) in [(&cycle.left, 'l'), (&cycle.right, 'r')]
+    for (k, (pc, side)) in [(&cycle.left, Side::Left), (&cycle.right, Side::Right)]
         .into_iter()
         .enumerate()
     {

@@ -28,73 +28,12 @@ use serde::{Deserialize, Serialize};
 use soccer_sim::{PlayerType, ServerParams};
 
 use crate::error::{ModeProblem, ParamMapError, ServerModeError};
-use crate::message::PlayerTypeParams;
+pub use crate::protocol::{ParamList, ParamValue};
+use crate::protocol::{PlayerTypeParams, Side};
 
 /// Relative tolerance when comparing a printed value with an expected one (the server
 /// prints 6 significant digits, so a printed value is within 5e-6 of the true one).
 pub const PRINT_TOLERANCE: f64 = 1e-5;
-
-/// One parameter value as printed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum ParamValue {
-    /// A number (booleans are printed as 0 / 1).
-    Number(f64),
-    /// A string (`"."`) or a non-numeric atom.
-    Text(String),
-}
-
-/// The `(name value)` pairs of a `server_param`, `player_param` or `player_type`, in the
-/// server's order.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct ParamList {
-    entries: Vec<(String, ParamValue)>,
-}
-
-impl ParamList {
-    /// Wraps pairs.
-    #[must_use]
-    pub fn new(entries: Vec<(String, ParamValue)>) -> ParamList {
-        ParamList { entries }
-    }
-
-    /// The value of `name` (the first one if printed twice).
-    #[must_use]
-    pub fn get(&self, name: &str) -> Option<&ParamValue> {
-        self.entries.iter().find(|(n, _)| n == name).map(|(_, v)| v)
-    }
-
-    /// The numeric value of `name`.
-    #[must_use]
-    pub fn number(&self, name: &str) -> Option<f64> {
-        match self.get(name) {
-            Some(ParamValue::Number(v)) => Some(*v),
-            _ => None,
-        }
-    }
-
-    /// A 0/1 parameter as a bool (any non-zero number is true).
-    #[must_use]
-    pub fn flag(&self, name: &str) -> Option<bool> {
-        self.number(name).map(|v| v != 0.0)
-    }
-
-    /// Number of pairs.
-    #[must_use]
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// True when there are no pairs.
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
-    }
-
-    /// The pairs in the server's order.
-    pub fn iter(&self) -> impl Iterator<Item = (&str, &ParamValue)> {
-        self.entries.iter().map(|(n, v)| (n.as_str(), v))
-    }
-}
 
 /// One parameter whose reported value differs from the expected one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -375,12 +314,12 @@ pub fn check_server_mode(list: &ParamList, req: &Requirements) -> Result<(), Ser
         (
             req.fullstate_l,
             "fullstate_l",
-            ModeProblem::FullstateOff { side: 'l' },
+            ModeProblem::FullstateOff { side: Side::Left },
         ),
         (
             req.fullstate_r,
             "fullstate_r",
-            ModeProblem::FullstateOff { side: 'r' },
+            ModeProblem::FullstateOff { side: Side::Right },
         ),
     ];
     for (wanted, name, problem) in checks {

@@ -33,8 +33,8 @@ use crate::client::{
 };
 use crate::command::{PlayerInit, TrainerCommand};
 use crate::error::ClientError;
-use crate::message::PlayMode;
 use crate::params::Requirements;
+use crate::protocol::PlayMode;
 
 /// Most time-0 cycles [`Session::connect`] serves before giving up.
 pub const MAX_CONNECT_CYCLES: u32 = 1_000;

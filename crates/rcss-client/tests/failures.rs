@@ -6,7 +6,9 @@ use std::net::UdpSocket;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use rcss_client::{ClientError, ModeProblem, PlayerClient, PlayerConfig, Requirements, Timeouts};
+use rcss_client::{
+    ClientError, ModeProblem, PlayerClient, PlayerConfig, Requirements, Side, Timeouts,
+};
 
 const PARAMS_OK: &str =
     "(server_param (synch_mode 1)(coach 1)(fullstate_l 1)(fullstate_r 1)(ball_decay 0.94))";
@@ -106,7 +108,7 @@ fn not_synch_mode_nor_fullstate() {
                 e.problems,
                 vec![
                     ModeProblem::NotSynchMode,
-                    ModeProblem::FullstateOff { side: 'r' }
+                    ModeProblem::FullstateOff { side: Side::Right }
                 ]
             );
             assert!(e.to_string().contains("server::synch_mode=true"), "{e}");

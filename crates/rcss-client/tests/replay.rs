@@ -14,7 +14,7 @@ use common::{index, load, FakeServer, Line, Options};
 use rcss_client::message::{HearSender, ServerErrorCode};
 use rcss_client::{
     ClientError, Cycle, MoveTarget, OkReply, PlayMode, PlayerClient, PlayerCommand, PlayerConfig,
-    Session, SessionConfig, Timeouts, TrainerCommand,
+    Session, SessionConfig, Side, Timeouts, TrainerCommand,
 };
 
 fn timeouts() -> Timeouts {
@@ -219,7 +219,7 @@ fn dribble_replay(name: &str, version: u32) {
         }
         // Dribbler.
         let fs = c.left.fullstate.as_ref().expect("fullstate");
-        let me = fs.player('l', 1).expect("l1");
+        let me = fs.player(Side::Left, 1).expect("l1");
         let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
         let cmd = if dx.hypot(dy) <= KICKABLE {
             PlayerCommand::Kick {
@@ -240,7 +240,7 @@ fn dribble_replay(name: &str, version: u32) {
         s.left.send(&cmd).expect("send");
         // Adversary.
         let fs = c.right.fullstate.as_ref().expect("fullstate");
-        let me = fs.player('r', 1).expect("r1");
+        let me = fs.player(Side::Right, 1).expect("r1");
         let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
         let cmd = if dx.hypot(dy) <= KICKABLE {
             PlayerCommand::Kick {
@@ -359,7 +359,7 @@ fn errors_v14() {
                     .fullstate
                     .as_ref()
                     .expect("fs")
-                    .player('r', 1)
+                    .player(Side::Right, 1)
                     .expect("r1")
                     .clone();
                 assert!(r1.flags.kicked, "k flag after a kick out of reach");

@@ -9,7 +9,7 @@ use rcss_client::params::{
     check_server_mode, compare_server_params, map_player_type, player_type_differences,
     Requirements,
 };
-use soccer_sim::ServerParams;
+use soccer_sim::{ServerParams, Side};
 
 #[test]
 fn every_server_message_parses() {
@@ -65,7 +65,11 @@ fn fullstate_and_see_global_agree() {
                         };
                         assert_eq!(Some(fs.ball), sg.ball, "{name} cycle {}", sg.time);
                         for p in &sg.players {
-                            let side = if p.team == "L" { 'l' } else { 'r' };
+                            let side = if p.team == "L" {
+                                Side::Left
+                            } else {
+                                Side::Right
+                            };
                             let f = fs.player(side, p.unum).expect("same players");
                             assert_eq!((f.pos, f.vel), (p.pos, p.vel));
                             // see_global rounds the angles to integers.
