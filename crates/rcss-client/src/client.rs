@@ -22,6 +22,8 @@
 use std::collections::VecDeque;
 use std::io::ErrorKind;
 use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, ToSocketAddrs, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
@@ -85,11 +87,16 @@ type Received = (Result<ServerMessage, ClientError>, SocketAddr);
 #[derive(Debug)]
 struct Connection {
     socket: UdpSocket,
+    host: String,
+    port: u16,
     server: SocketAddr,
     peer: Option<SocketAddr>,
     buf: Vec<u8>,
     timeouts: Timeouts,
     read_timeout: Option<Duration>,
+    /// Set once the client left the game (its `(bye)`, or its trainer's last `(done)`),
+    /// shared with any [`ByeHandle`].
+    left: Arc<AtomicBool>,
 }
 
 fn io(context: &'static str) -> impl FnOnce(std::io::Error) -> ClientError {
@@ -116,15 +123,45 @@ impl Connection {
         let socket = UdpSocket::bind((local, 0)).map_err(io("bind"))?;
         Ok(Connection {
             socket,
+            host: host.chars().take(128).collect(),
+            port,
             server,
             peer: None,
             buf: vec![0; RECV_BUFFER],
             timeouts,
             read_timeout: None,
+            left: Arc::new(AtomicBool::new(false)),
+        })
+    }
+
+    fn has_left(&self) -> bool {
+        self.left.load(Ordering::SeqCst)
+    }
+
+    /// Sends `text` as this client's last datagram (nothing if it left already).
+    fn leave(&mut self, text: &str) -> Result<(), ClientError> {
+        if self.peer.is_none() || self.has_left() {
+            return Ok(());
+        }
+        let sent = self.send_text(text);
+        self.left.store(true, Ordering::SeqCst);
+        sent
+    }
+
+    /// A second handle on the socket for a [`ByeHandle`].
+    fn bye_entry(&self, text: &'static str) -> Result<ByeEntry, ClientError> {
+        Ok(ByeEntry {
+            socket: self.socket.try_clone().map_err(io("clone the socket"))?,
+            connected: self.peer.is_some(),
+            left: Arc::clone(&self.left),
+            text,
         })
     }
 
     fn send_text(&mut self, text: &str) -> Result<(), ClientError> {
+        if self.has_left() {
+            return Err(ClientError::Closed);
+        }
         let mut bytes = Vec::with_capacity(text.len() + 1);
         bytes.extend_from_slice(text.as_bytes());
         bytes.push(0);
@@ -221,20 +258,34 @@ impl Connection {
         &mut self,
         init_text: &str,
         requirements: &Requirements,
+        role: &'static str,
     ) -> Result<(ServerMessage, ServerInfo), ClientError> {
-        self.send_text(init_text)?;
-        let deadline = Instant::now() + self.timeouts.reply;
         let after = self.timeouts.reply;
+        let no_server = |c: &Connection| ClientError::NoServer {
+            host: c.host.clone(),
+            port: c.port,
+            role,
+            after,
+        };
+        match self.send_text(init_text) {
+            Err(ClientError::ServerGone { .. }) => return Err(no_server(self)),
+            other => other?,
+        }
+        let deadline = Instant::now() + self.timeouts.reply;
         let timeout = |waiting_for| ClientError::Timeout { waiting_for, after };
         // The init reply.
-        let Some((msg, from)) = self.recv_until(deadline, "the init reply")? else {
-            return Err(timeout("the init reply"));
+        let reply = match self.recv_until(deadline, "the init reply") {
+            Ok(Some(r)) => r,
+            Ok(None) | Err(ClientError::ServerGone { .. }) => return Err(no_server(self)),
+            Err(e) => return Err(e),
         };
+        let (msg, from) = reply;
         let reply = match msg? {
             ServerMessage::Error(code) => {
                 return Err(ClientError::Refused {
                     command: excerpt(init_text, 120),
                     code,
+                    attempts: 1,
                 })
             }
             m @ (ServerMessage::Init(_) | ServerMessage::Reconnect { .. }) => {
@@ -493,9 +544,13 @@ impl PlayerConfig {
 /// }
 /// # Ok::<(), rcss_client::ClientError>(())
 /// ```
+///
+/// Dropping a connected player sends its `(bye)` (unless [`PlayerClient::bye`] did): the
+/// server disables it at once, so a later run on the same server never waits for it.
 #[derive(Debug)]
 pub struct PlayerClient {
     conn: Connection,
+    team: String,
     side: Side,
     unum: u8,
     play_mode: PlayMode,
@@ -504,11 +559,13 @@ pub struct PlayerClient {
 }
 
 impl PlayerClient {
-    /// Sends `(init TEAM (version V))` and reads the reply and the parameters.
+    /// Sends `(init TEAM (version V))` and reads the reply and the parameters. The
+    /// server's reply gives the side and the uniform number (a server that served earlier
+    /// runs hands out the next free number: `(init l 3 play_on)`).
     ///
     /// # Errors
     /// [`ClientError::Refused`] when the server answers `(error …)`,
-    /// [`ClientError::Timeout`] when it does not answer, [`ClientError::ServerMode`]
+    /// [`ClientError::NoServer`] when it does not answer, [`ClientError::ServerMode`]
     /// when its `server_param` misses a [`Requirements`] item (the player then sends
     /// `(bye)`).
     pub fn connect(config: &PlayerConfig) -> Result<PlayerClient, ClientError> {
@@ -529,7 +586,8 @@ impl PlayerClient {
     }
 
     /// Connects with a verbatim init text (for tests of the server's refusals, and for
-    /// init options this crate does not model). `config.init` is not used.
+    /// init options this crate does not model). Of `config.init` only the team name is
+    /// kept (for [`PlayerClient::team`]).
     ///
     /// # Errors
     /// As [`PlayerClient::connect`].
@@ -538,12 +596,10 @@ impl PlayerClient {
         init_text: &str,
     ) -> Result<PlayerClient, ClientError> {
         let mut conn = Connection::open(&config.host, config.port, config.timeouts)?;
-        let (reply, info) = match conn.handshake(init_text, &config.requirements) {
+        let (reply, info) = match conn.handshake(init_text, &config.requirements, "player") {
             Ok(ok) => ok,
             Err(e) => {
-                if conn.peer.is_some() {
-                    let _ = conn.send_text("(bye)");
-                }
+                let _ = conn.leave("(bye)");
                 return Err(e);
             }
         };
@@ -555,20 +611,28 @@ impl PlayerClient {
             }) => (side, unum, play_mode),
             ServerMessage::Reconnect { side, play_mode } => (side, 0, play_mode),
             other => {
+                let _ = conn.leave("(bye)");
                 return Err(ClientError::Unexpected {
                     waiting_for: "a player init reply",
                     excerpt: other.kind().to_owned(),
-                })
+                });
             }
         };
         Ok(PlayerClient {
             conn,
+            team: config.init.team.clone(),
             side,
             unum,
             play_mode,
             info,
             inbox: Inbox::default(),
         })
+    }
+
+    /// The team name it connected with.
+    #[must_use]
+    pub fn team(&self) -> &str {
+        &self.team
     }
 
     /// The side the server put this player on.
@@ -630,12 +694,27 @@ impl PlayerClient {
         self.conn.send_text("(done)")
     }
 
-    /// `(bye)`: leave the game. The client should not be used afterwards.
+    /// `(bye)`: leave the game (the server disables the player at once). Later calls do
+    /// nothing, and every other send gives [`ClientError::Closed`].
     ///
     /// # Errors
     /// Socket errors.
     pub fn bye(&mut self) -> Result<(), ClientError> {
-        self.conn.send_text("(bye)")
+        self.conn.leave("(bye)")
+    }
+
+    /// True once the player left ([`PlayerClient::bye`], a [`ByeHandle`]).
+    #[must_use]
+    pub fn has_left(&self) -> bool {
+        self.conn.has_left()
+    }
+
+    /// A handle that sends this player's `(bye)` from any thread.
+    ///
+    /// # Errors
+    /// The socket cannot be cloned.
+    pub fn bye_handle(&self) -> Result<ByeHandle, ClientError> {
+        Ok(ByeHandle::new(vec![self.conn.bye_entry("(bye)")?]))
     }
 
     /// Reads up to the next `(think)` and returns the cycle's messages.
@@ -687,6 +766,12 @@ impl PlayerClient {
     }
 }
 
+impl Drop for PlayerClient {
+    fn drop(&mut self) {
+        let _ = self.conn.leave("(bye)");
+    }
+}
+
 /// Where and how the trainer connects.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TrainerConfig {
@@ -728,11 +813,19 @@ impl TrainerConfig {
 /// t.done()?;
 /// # Ok::<(), rcss_client::ClientError>(())
 /// ```
+///
+/// rcssserver 14 has no `(bye)` for a trainer (it answers `(error unknown_command)`): it
+/// drops a trainer when a message to it fails, so a trainer leaves by closing its socket.
+/// [`TrainerClient::close`] (and dropping the client) first sends the `(done)` of the
+/// think phase it is in, so that the server steps at once, finds the socket closed at its
+/// next message, and accepts a new trainer a moment later.
 #[derive(Debug)]
 pub struct TrainerClient {
     conn: Connection,
     info: ServerInfo,
     inbox: Inbox<TrainerCycle>,
+    /// Inside a think phase: a `(think)` was returned and no `(done)` sent since.
+    in_think: bool,
 }
 
 impl TrainerClient {
@@ -757,7 +850,7 @@ impl TrainerClient {
         init_text: &str,
     ) -> Result<TrainerClient, ClientError> {
         let mut conn = Connection::open(&config.host, config.port, config.timeouts)?;
-        let (reply, info) = conn.handshake(init_text, &config.requirements)?;
+        let (reply, info) = conn.handshake(init_text, &config.requirements, "trainer (coach)")?;
         if reply != ServerMessage::Init(InitReply::Trainer) {
             return Err(ClientError::Unexpected {
                 waiting_for: "(init ok)",
@@ -768,6 +861,7 @@ impl TrainerClient {
             conn,
             info,
             inbox: Inbox::default(),
+            in_think: false,
         })
     }
 
@@ -816,6 +910,7 @@ impl TrainerClient {
                     return Err(ClientError::Refused {
                         command: excerpt(text, 120),
                         code,
+                        attempts: 1,
                     })
                 }
                 other => self.inbox.absorb(other)?,
@@ -828,7 +923,37 @@ impl TrainerClient {
     /// # Errors
     /// Socket errors.
     pub fn done(&mut self) -> Result<(), ClientError> {
+        self.in_think = false;
         self.conn.send_text("(done)")
+    }
+
+    /// Leaves: the `(done)` of the current think phase (if it is in one), and no datagram
+    /// afterwards (every later send gives [`ClientError::Closed`]). Later calls do nothing.
+    ///
+    /// # Errors
+    /// Socket errors.
+    pub fn close(&mut self) -> Result<(), ClientError> {
+        if self.in_think {
+            self.in_think = false;
+            self.conn.leave("(done)")
+        } else {
+            self.conn.left.store(true, Ordering::SeqCst);
+            Ok(())
+        }
+    }
+
+    /// True once the trainer left ([`TrainerClient::close`], a [`ByeHandle`]).
+    #[must_use]
+    pub fn has_left(&self) -> bool {
+        self.conn.has_left()
+    }
+
+    /// A handle that makes this trainer leave from any thread (it sends `(done)`).
+    ///
+    /// # Errors
+    /// The socket cannot be cloned.
+    pub fn bye_handle(&self) -> Result<ByeHandle, ClientError> {
+        Ok(ByeHandle::new(vec![self.conn.bye_entry("(done)")?]))
     }
 
     /// Sends a verbatim text without waiting for a reply.
@@ -862,6 +987,7 @@ impl TrainerClient {
         let deadline = Instant::now() + wait;
         loop {
             if let Some(c) = self.inbox.ready.pop_front() {
+                self.in_think = true;
                 return Ok(Some(c));
             }
             match self.conn.recv_until(deadline, "the trainer's (think)")? {
@@ -869,5 +995,91 @@ impl TrainerClient {
                 None => return Ok(None),
             }
         }
+    }
+}
+
+impl Drop for TrainerClient {
+    fn drop(&mut self) {
+        let _ = self.close();
+    }
+}
+
+/// One client's socket as a [`ByeHandle`] holds it.
+#[derive(Debug)]
+struct ByeEntry {
+    socket: UdpSocket,
+    connected: bool,
+    left: Arc<AtomicBool>,
+    text: &'static str,
+}
+
+/// Makes clients leave the game from any thread, for example a Ctrl-C handler while the
+/// main thread waits for a cycle: `(bye)` for each player, `(done)` for a trainer (which
+/// has no `(bye)`; see [`TrainerClient`]). Cloned handles share the clients: each client
+/// leaves once, whether through a handle, its own `bye` / `close`, or its drop. The
+/// clients it left give [`ClientError::Closed`] afterwards.
+///
+/// ```no_run
+/// use rcss_client::{Session, SessionConfig};
+/// let session = Session::connect(&SessionConfig::new("127.0.0.1", 6000))?;
+/// let bye = session.bye_handle()?;
+/// std::thread::spawn(move || {
+///     // … on a signal:
+///     let _ = bye.bye();
+/// });
+/// # Ok::<(), rcss_client::ClientError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ByeHandle {
+    entries: Arc<Vec<ByeEntry>>,
+}
+
+impl ByeHandle {
+    fn new(entries: Vec<ByeEntry>) -> ByeHandle {
+        ByeHandle {
+            entries: Arc::new(entries),
+        }
+    }
+
+    /// One handle for the clients of several.
+    #[must_use]
+    pub fn join(handles: &[ByeHandle]) -> ByeHandle {
+        let entries = handles
+            .iter()
+            .flat_map(|h| h.entries.iter())
+            .filter_map(|e| {
+                Some(ByeEntry {
+                    socket: e.socket.try_clone().ok()?,
+                    connected: e.connected,
+                    left: Arc::clone(&e.left),
+                    text: e.text,
+                })
+            })
+            .collect();
+        ByeHandle::new(entries)
+    }
+
+    /// Sends each client's last datagram, unless it left already.
+    ///
+    /// # Errors
+    /// The first socket error (the other clients are still tried).
+    pub fn bye(&self) -> Result<(), ClientError> {
+        let mut first = Ok(());
+        for e in self.entries.iter() {
+            if !e.connected || e.left.swap(true, Ordering::SeqCst) {
+                continue;
+            }
+            let mut bytes = e.text.as_bytes().to_vec();
+            bytes.push(0);
+            if let Err(source) = e.socket.send(&bytes) {
+                if first.is_ok() && source.kind() != ErrorKind::ConnectionRefused {
+                    first = Err(ClientError::Io {
+                        context: "send (bye)",
+                        source,
+                    });
+                }
+            }
+        }
+        first
     }
 }

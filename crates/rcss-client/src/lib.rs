@@ -47,17 +47,18 @@ pub mod session;
 pub mod sexp;
 
 pub use client::{
-    PlayerClient, PlayerConfig, PlayerCycle, ServerInfo, Timeouts, TrainerClient, TrainerConfig,
-    TrainerCycle,
+    ByeHandle, PlayerClient, PlayerConfig, PlayerCycle, ServerInfo, Timeouts, TrainerClient,
+    TrainerConfig, TrainerCycle,
 };
 pub use command::{
     MoveTarget, PlayerCommand, PlayerInit, PlayerReconnect, TrainerCommand, TrainerInit,
 };
 pub use error::{
     ClientError, EncodeError, ModeProblem, ParamMapError, ParseError, ServerModeError,
+    SERVER_OPTIONS,
 };
 pub use live::LiveWorld;
 pub use message::{parse, parse_str, OkReply, ServerMessage};
 pub use params::{check_server_mode, compare_server_params, Requirements, ServerParamsReport};
 pub use protocol::{ParamList, ParamValue, PlayMode, PlayerTypeParams, ServerErrorCode, Side};
-pub use session::{Cycle, Session, SessionConfig};
+pub use session::{Adversary, Cycle, PlayerRef, Session, SessionConfig, WaitingForAdversary};

@@ -2,59 +2,77 @@
 //! for the embedded simulator (the dribbling task's coach, skills and adversary) runs
 //! unchanged against a real server.
 //!
-//! Two players (`PlayerId(0)` = the left player, `PlayerId(1)` = the right player) and a
-//! trainer, in synch mode, with fullstate on both sides. Each [`SoccerWorld::step`] sends
-//! `(done)` from all three clients and waits for the next cycle; the state of the cycle is
-//! read from the trainer's `see_global` (positions and velocities to 6 significant digits)
-//! and each player's own `fullstate` (body angle, stamina, effort, recovery, capacity).
-//! Trainer operations are executed at once (each waits for its `(ok …)`) and the local view
-//! is updated to the values they set, since the server shows their effect only in the next
-//! cycle's messages. The server's noise cannot be seeded: `reseed_noise` does nothing.
+//! Two players (`PlayerId(0)` = the left player, the dribbler; `PlayerId(1)` = the right
+//! player, the adversary) and a trainer, in synch mode, with fullstate on. Each
+//! [`SoccerWorld::step`] sends `(done)` from this program's clients and waits for the next
+//! cycle; the state of the cycle is read from the trainer's `see_global` (positions and
+//! velocities to 6 significant digits) and the left player's `fullstate` (body angle to 6
+//! digits, stamina, effort, recovery, capacity of both players). Players are found by the
+//! team and uniform number of their init reply, so players that a reused server still
+//! lists are never mistaken for this run's. Trainer operations are executed at once (each
+//! waits for its `(ok …)`) and the local view is updated to the values they set, since the
+//! server shows their effect only in the next cycle's messages. The server's noise cannot
+//! be seeded: `reseed_noise` does nothing.
+//!
+//! With [`crate::Adversary::External`] the right player is a client the user started:
+//! [`SoccerWorld::commandable`] is false for it, a [`SoccerWorld::command`] for it is an
+//! error, and it is placed and restored by the trainer (by its team name) like the
+//! dribbler. If it leaves the game mid-run, the next step fails with
+//! [`ClientError::AdversaryLeft`].
+//!
+//! Errors reach the task as `WorldError::Backend` with the [`ClientError`]'s text (cause
+//! and fix); [`LiveWorld::last_error`] keeps the typed error, for its
+//! [`ClientError::hint`].
 
 use soccer_sim::{
-    BallView, Command, PlayerId, PlayerType, PlayerView, ServerParams, Side, SoccerWorld, Vec2,
+    BallView, Command, PlayerId, PlayerType, PlayerView, ServerParams, SoccerWorld, Vec2,
     WorldError,
 };
 
+use crate::client::ByeHandle;
 use crate::command::{MoveTarget, PlayerCommand, TrainerCommand};
 use crate::error::ClientError;
 use crate::params::{compare_server_params, map_player_type, ParamDifference};
-use crate::session::{Cycle, Session, SessionConfig};
+use crate::session::{Cycle, PlayerRef, Session, SessionConfig, WaitingForAdversary};
 
 /// A live server seen through [`SoccerWorld`].
 #[derive(Debug)]
 pub struct LiveWorld {
     session: Session,
-    teams: [String; 2],
+    players: [PlayerRef; 2],
     params: ServerParams,
     player_type: PlayerType,
     differences: Vec<ParamDifference>,
     ball: BallView,
-    players: [PlayerView; 2],
+    views: [PlayerView; 2],
     time: u32,
+    last_error: Option<ClientError>,
 }
 
-fn backend(e: ClientError) -> WorldError {
-    WorldError::Backend(e.to_string())
-}
-
-/// The ball and the two players of a cycle: positions and velocities from `see_global`,
-/// angles and stamina from each player's own `fullstate`.
+/// The ball and the two players of a cycle: positions and velocities from the trainer's
+/// `see_global`, body angles and stamina from the left player's `fullstate`. Each player
+/// is found by its team and uniform number (`see_global`) and its side and uniform number
+/// (`fullstate`).
+///
+/// # Errors
+/// [`ClientError::MissingState`] without see_global, fullstate or the ball;
+/// [`ClientError::AdversaryLeft`] when an external player is no longer listed;
+/// [`ClientError::PlayerMissing`] when one of this program's players is not.
 pub fn read_cycle(
     cycle: &Cycle,
-    teams: &[String; 2],
+    players: &[PlayerRef; 2],
 ) -> Result<(BallView, [PlayerView; 2]), ClientError> {
     let sg = cycle.trainer.require_see_global()?;
-    let missing = |what: &'static str| ClientError::MissingState {
+    let fs = cycle.left.require_fullstate()?;
+    let b = sg.ball.ok_or(ClientError::MissingState {
         time: cycle.time,
-        missing: what,
-    };
-    let b = sg.ball.ok_or_else(|| missing("the ball in see_global"))?;
+        missing: "the ball in see_global",
+    })?;
     let ball = BallView {
         pos: Vec2::new(b.pos.0, b.pos.1),
         vel: Vec2::new(b.vel.0, b.vel.1),
     };
-    let mut players = [PlayerView {
+    let mut views = [PlayerView {
         pos: Vec2::ZERO,
         vel: Vec2::ZERO,
         body_deg: 0.0,
@@ -63,18 +81,30 @@ pub fn read_cycle(
         recovery: 0.0,
         capacity: 0.0,
     }; 2];
-    for (k, (pc, side)) in [(&cycle.left, Side::Left), (&cycle.right, Side::Right)]
-        .into_iter()
-        .enumerate()
-    {
+    for (view, p) in views.iter_mut().zip(players) {
+        let missing = |source| {
+            if p.external {
+                ClientError::AdversaryLeft {
+                    time: cycle.time,
+                    team: p.team.clone(),
+                    unum: p.unum,
+                }
+            } else {
+                ClientError::PlayerMissing {
+                    time: cycle.time,
+                    team: p.team.clone(),
+                    unum: p.unum,
+                    source,
+                }
+            }
+        };
         let g = sg
-            .player(&teams[k], 1)
-            .ok_or_else(|| missing("a player in see_global"))?;
-        let fs = pc.require_fullstate()?;
+            .player(&p.team, p.unum)
+            .ok_or_else(|| missing("see_global"))?;
         let f = fs
-            .player(side, 1)
-            .ok_or_else(|| missing("the player in its fullstate"))?;
-        players[k] = PlayerView {
+            .player(p.side, p.unum)
+            .ok_or_else(|| missing("fullstate"))?;
+        *view = PlayerView {
             pos: Vec2::new(g.pos.0, g.pos.1),
             vel: Vec2::new(g.vel.0, g.vel.1),
             body_deg: f.body_deg,
@@ -84,23 +114,53 @@ pub fn read_cycle(
             capacity: f.stamina.capacity.unwrap_or(-1.0),
         };
     }
-    Ok((ball, players))
+    Ok((ball, views))
 }
 
 impl LiveWorld {
-    /// Connects the trainer and both players (uniform number 1 of the two teams of
-    /// `config`), checks that the server is in synch mode with the coach and fullstate on,
-    /// compares its parameters with `expected`, kicks off (`play_on`) and reads the first
-    /// cycle.
+    /// Connects the trainer and the players of `config` (with an external adversary: the
+    /// trainer and the dribbler, then waits for the adversary), checks that the server is
+    /// in synch mode with the coach and fullstate on, compares its parameters with
+    /// `expected`, kicks off (`play_on`) and reads the first cycle.
     ///
     /// # Errors
     /// Any [`ClientError`]: no server, a server not in synch mode or without fullstate,
-    /// refused inits, timeouts.
+    /// refused inits, an external adversary that does not appear, timeouts.
     pub fn connect(
         config: &SessionConfig,
         expected: &ServerParams,
     ) -> Result<LiveWorld, ClientError> {
-        let mut session = Session::connect(config)?;
+        LiveWorld::connect_with(config, expected, &mut |_| {})
+    }
+
+    /// [`LiveWorld::connect`], calling `on_wait` once when it starts waiting for an
+    /// external adversary: the dribbler is connected, so that is when the user (or a
+    /// script) must start it. Its text says how.
+    ///
+    /// ```no_run
+    /// use rcss_client::{Adversary, LiveWorld, SessionConfig};
+    /// use soccer_sim::{PlayerId, ServerParams, SoccerWorld};
+    /// let config = SessionConfig {
+    ///     left_team: "Dribbler".into(),
+    ///     adversary: Adversary::external(),           // any other team, 60 s wait
+    ///     ..SessionConfig::new("127.0.0.1", 6000)
+    /// };
+    /// let world = LiveWorld::connect_with(&config, &ServerParams::default(), &mut |w| {
+    ///     eprintln!("{w}");                            // "… start it now …"
+    /// })?;
+    /// assert!(!world.commandable(PlayerId(1)));
+    /// println!("adversary: {}", world.adversary());   // e.g. "Adversary 1 (external)"
+    /// # Ok::<(), rcss_client::ClientError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`LiveWorld::connect`].
+    pub fn connect_with(
+        config: &SessionConfig,
+        expected: &ServerParams,
+        on_wait: &mut dyn FnMut(&WaitingForAdversary),
+    ) -> Result<LiveWorld, ClientError> {
+        let mut session = Session::connect_with(config, on_wait)?;
         let info = session.trainer.server_info().clone();
         let report = compare_server_params(&info.server_param, expected)?;
         let player_info = session.left.server_info().clone();
@@ -110,17 +170,18 @@ impl LiveWorld {
         };
         session.kick_off()?;
         let cycle = session.wait_cycle()?;
-        let teams = [config.left_team.clone(), config.right_team.clone()];
-        let (ball, players) = read_cycle(&cycle, &teams)?;
+        let players = session.players().clone();
+        let (ball, views) = read_cycle(&cycle, &players)?;
         Ok(LiveWorld {
             session,
-            teams,
+            players,
             params: report.params,
             player_type,
             differences: report.differences,
             ball,
-            players,
+            views,
             time: cycle.time,
+            last_error: None,
         })
     }
 
@@ -137,12 +198,58 @@ impl LiveWorld {
         self.time
     }
 
-    /// Leaves the game: `(bye)` from both players.
+    /// The dribbler (`PlayerId(0)`) as the server knows it.
+    #[must_use]
+    pub fn dribbler(&self) -> &PlayerRef {
+        &self.players[0]
+    }
+
+    /// The adversary (`PlayerId(1)`) as the server knows it; `external` for a client of
+    /// another program.
+    #[must_use]
+    pub fn adversary(&self) -> &PlayerRef {
+        &self.players[1]
+    }
+
+    /// The error behind the latest failed operation, with its
+    /// [`ClientError::hint`] (the `WorldError` carries only its text).
+    #[must_use]
+    pub fn last_error(&self) -> Option<&ClientError> {
+        self.last_error.as_ref()
+    }
+
+    /// Leaves the server (see [`Session::close`]): `(bye)` from this program's players
+    /// and the trainer's last `(done)`, so that the server can serve another run at once.
+    /// Every later operation fails with [`ClientError::Closed`]. Dropping the world does
+    /// the same.
+    ///
+    /// # Errors
+    /// A send failed.
+    pub fn close(&mut self) -> Result<(), ClientError> {
+        self.session.close()
+    }
+
+    /// [`LiveWorld::close`], consuming the world.
     ///
     /// # Errors
     /// A send failed.
     pub fn bye(mut self) -> Result<(), ClientError> {
-        self.session.bye()
+        self.close()
+    }
+
+    /// A handle that makes every client of this world leave from any thread (for a
+    /// Ctrl-C handler that exits at once); see [`ByeHandle`].
+    ///
+    /// # Errors
+    /// A socket cannot be cloned.
+    pub fn bye_handle(&self) -> Result<ByeHandle, ClientError> {
+        self.session.bye_handle()
+    }
+
+    fn backend(&mut self, e: ClientError) -> WorldError {
+        let w = WorldError::Backend(e.to_string());
+        self.last_error = Some(e);
+        w
     }
 
     fn index(id: PlayerId) -> Result<usize, WorldError> {
@@ -167,7 +274,10 @@ impl SoccerWorld for LiveWorld {
         self.ball
     }
     fn player(&self, id: PlayerId) -> Option<PlayerView> {
-        self.players.get(id.0).copied()
+        self.views.get(id.0).copied()
+    }
+    fn commandable(&self, id: PlayerId) -> bool {
+        self.players.get(id.0).is_some_and(|p| !p.external)
     }
     fn command(&mut self, id: PlayerId, command: Command) -> Result<(), WorldError> {
         let k = Self::index(id)?;
@@ -182,24 +292,33 @@ impl SoccerWorld for LiveWorld {
                 direction: dir,
             },
         };
-        let client = if k == 0 {
-            &mut self.session.left
-        } else {
-            &mut self.session.right
+        let client = match k {
+            0 => Some(&mut self.session.left),
+            _ => self.session.right.as_mut(),
         };
-        client.send(&c).map_err(backend)
+        match client {
+            Some(client) => match client.send(&c) {
+                Ok(()) => Ok(()),
+                Err(e) => Err(self.backend(e)),
+            },
+            None => Err(WorldError::Backend(format!(
+                "player {k} is the external adversary {}, a client of another program: \
+                 this program never commands it (check SoccerWorld::commandable first)",
+                self.players[k]
+            ))),
+        }
     }
     fn move_ball(&mut self, pos: Vec2, vel: Vec2) -> Result<(), WorldError> {
-        self.session
-            .trainer
-            .command(&TrainerCommand::Move {
-                target: MoveTarget::Ball,
-                x: pos.x,
-                y: pos.y,
-                body_deg: Some(0.0),
-                vel: Some((vel.x, vel.y)),
-            })
-            .map_err(backend)?;
+        let r = self.session.trainer.command(&TrainerCommand::Move {
+            target: MoveTarget::Ball,
+            x: pos.x,
+            y: pos.y,
+            body_deg: Some(0.0),
+            vel: Some((vel.x, vel.y)),
+        });
+        if let Err(e) = r {
+            return Err(self.backend(e));
+        }
         self.ball = BallView { pos, vel };
         Ok(())
     }
@@ -213,23 +332,23 @@ impl SoccerWorld for LiveWorld {
         let k = Self::index(id)?;
         // The server's form needs a body angle before a velocity.
         let body = match (body_deg, vel) {
-            (None, Some(_)) => Some(self.players[k].body_deg),
+            (None, Some(_)) => Some(self.views[k].body_deg),
             (b, _) => b,
         };
-        self.session
-            .trainer
-            .command(&TrainerCommand::Move {
-                target: MoveTarget::Player {
-                    team: self.teams[k].clone(),
-                    unum: 1,
-                },
-                x: pos.x,
-                y: pos.y,
-                body_deg: body,
-                vel: vel.map(|v| (v.x, v.y)),
-            })
-            .map_err(backend)?;
-        let p = &mut self.players[k];
+        let r = self.session.trainer.command(&TrainerCommand::Move {
+            target: MoveTarget::Player {
+                team: self.players[k].team.clone(),
+                unum: self.players[k].unum,
+            },
+            x: pos.x,
+            y: pos.y,
+            body_deg: body,
+            vel: vel.map(|v| (v.x, v.y)),
+        });
+        if let Err(e) = r {
+            return Err(self.backend(e));
+        }
+        let p = &mut self.views[k];
         p.pos = pos;
         if let Some(b) = body {
             p.body_deg = b.clamp(-180.0, 180.0);
@@ -240,11 +359,10 @@ impl SoccerWorld for LiveWorld {
         Ok(())
     }
     fn recover(&mut self) -> Result<(), WorldError> {
-        self.session
-            .trainer
-            .command(&TrainerCommand::Recover)
-            .map_err(backend)?;
-        for p in &mut self.players {
+        if let Err(e) = self.session.trainer.command(&TrainerCommand::Recover) {
+            return Err(self.backend(e));
+        }
+        for p in &mut self.views {
             p.stamina = self.params.stamina_max;
             p.effort = self.player_type.effort_max;
             p.recovery = self.params.recover_init;
@@ -254,22 +372,29 @@ impl SoccerWorld for LiveWorld {
     }
     fn reseed_noise(&mut self, _seed: u64) {}
     fn step(&mut self) -> Result<(), WorldError> {
-        self.session.done().map_err(backend)?;
-        let cycle = self.session.wait_cycle().map_err(backend)?;
+        let cycle = match self.session.done().and_then(|()| self.session.wait_cycle()) {
+            Ok(c) => c,
+            Err(e) => return Err(self.backend(e)),
+        };
         // A refused player command would otherwise pass silently: the server answers it
         // with an `(error …)` that arrives in the next cycle.
-        for (name, pc) in [("left", &cycle.left), ("right", &cycle.right)] {
-            if let Some(code) = pc.errors.first() {
+        let mine = [Some(&cycle.left), cycle.right.as_ref()];
+        for (name, pc) in ["left", "right"].into_iter().zip(mine) {
+            if let Some(code) = pc.and_then(|pc| pc.errors.first()) {
                 return Err(WorldError::Backend(format!(
-                    "the server refused a command of the {name} player in cycle {}: {}",
+                    "the server refused a command of the {name} player in cycle {}: {}: \
+                     a command this program sent is malformed (a bug to report)",
                     cycle.time.saturating_sub(1),
                     code.as_str()
                 )));
             }
         }
-        let (ball, players) = read_cycle(&cycle, &self.teams).map_err(backend)?;
+        let (ball, views) = match read_cycle(&cycle, &self.players) {
+            Ok(r) => r,
+            Err(e) => return Err(self.backend(e)),
+        };
         self.ball = ball;
-        self.players = players;
+        self.views = views;
         self.time = cycle.time;
         Ok(())
     }

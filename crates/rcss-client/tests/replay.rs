@@ -14,7 +14,7 @@ use common::{index, load, FakeServer, Line, Options};
 use rcss_client::message::{HearSender, ServerErrorCode};
 use rcss_client::{
     ClientError, Cycle, MoveTarget, OkReply, PlayMode, PlayerClient, PlayerCommand, PlayerConfig,
-    Session, SessionConfig, Side, Timeouts, TrainerCommand,
+    PlayerCycle, Session, SessionConfig, Side, Timeouts, TrainerCommand,
 };
 
 fn timeouts() -> Timeouts {
@@ -33,6 +33,16 @@ fn config(server: &FakeServer, version: u32) -> SessionConfig {
     }
 }
 
+/// The right player's messages of a session that connected it.
+fn right(c: &Cycle) -> &PlayerCycle {
+    c.right.as_ref().expect("this program's right player")
+}
+
+/// The right player of a session that connected it.
+fn right_client(s: &mut Session) -> &mut PlayerClient {
+    s.right.as_mut().expect("this program's right player")
+}
+
 fn last_cycle(lines: &[Line]) -> u32 {
     lines.iter().map(|l| l.cycle).max().unwrap_or(0)
 }
@@ -41,7 +51,7 @@ fn last_cycle(lines: &[Line]) -> u32 {
 fn assert_parsed(c: &Cycle) {
     for (who, unparsed) in [
         ("l1", &c.left.unparsed),
-        ("r1", &c.right.unparsed),
+        ("r1", &right(&c).unparsed),
         ("trainer", &c.trainer.unparsed),
     ] {
         assert!(
@@ -51,7 +61,7 @@ fn assert_parsed(c: &Cycle) {
         );
     }
     assert!(
-        c.left.errors.is_empty() && c.right.errors.is_empty() && c.trainer.errors.is_empty(),
+        c.left.errors.is_empty() && right(&c).errors.is_empty() && c.trainer.errors.is_empty(),
         "cycle {}: errors",
         c.time
     );
@@ -66,7 +76,7 @@ fn connect_replay(name: &str, version: u32) {
     cfg.warmup_cycles = 3; // the recorder ran three full time-0 cycles before play_on
     let mut s = Session::connect(&cfg).expect("connect");
     assert_eq!(s.left.side().letter(), 'l');
-    assert_eq!(s.right.side().letter(), 'r');
+    assert_eq!(right_client(&mut s).side().letter(), 'r');
     assert_eq!(s.trainer.server_info().player_types.len(), 18);
     s.kick_off().expect("kick off");
     for t in 1..=last {
@@ -239,7 +249,7 @@ fn dribble_replay(name: &str, version: u32) {
         };
         s.left.send(&cmd).expect("send");
         // Adversary.
-        let fs = c.right.fullstate.as_ref().expect("fullstate");
+        let fs = right(&c).fullstate.as_ref().expect("fullstate");
         let me = fs.player(Side::Right, 1).expect("r1");
         let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
         let cmd = if dx.hypot(dy) <= KICKABLE {
@@ -254,7 +264,7 @@ fn dribble_replay(name: &str, version: u32) {
                     .unwrap_or_else(|| panic!("cycle {t}: no recorded adversary move")),
             )
         };
-        s.right.send(&cmd).expect("send");
+        right_client(&mut s).send(&cmd).expect("send");
         s.done().expect("done");
     }
     let recorded: Vec<u32> = episodes
@@ -325,7 +335,7 @@ fn errors_v14() {
     for t in 1..=29u32 {
         let c = s.wait_cycle().expect("cycle");
         assert_eq!(c.time, t);
-        for u in [&c.left.unparsed, &c.right.unparsed, &c.trainer.unparsed] {
+        for u in [&c.left.unparsed, &right(&c).unparsed, &c.trainer.unparsed] {
             assert!(u.is_empty(), "cycle {t}: {u:?}");
         }
         // Effects of the previous cycle's case.
@@ -354,8 +364,7 @@ fn errors_v14() {
                 );
             }
             11 => {
-                let r1 = c
-                    .right
+                let r1 = right(&c)
                     .fullstate
                     .as_ref()
                     .expect("fs")
@@ -371,7 +380,7 @@ fn errors_v14() {
                     .hear
                     .iter()
                     .any(|h| h.sender == HearSender::Own && h.message == "hello"));
-                assert!(c.right.hear.iter().any(|h| matches!(
+                assert!(right(&c).hear.iter().any(|h| matches!(
                     h.sender,
                     HearSender::Direction {
                         teammate: Some(false),
@@ -430,8 +439,7 @@ fn errors_v14() {
                 s.left.send(&dash).expect("send");
             }
             9 => s.left.send_raw("(turn 10)(dash 30)").expect("send"),
-            10 => s
-                .right
+            10 => right_client(&mut s)
                 .send(&PlayerCommand::Kick {
                     power: 100.0,
                     direction: 0.0,
@@ -545,7 +553,7 @@ fn errors_v14() {
             s.left.done().expect("done");
         }
         if right_done {
-            s.right.done().expect("done");
+            right_client(&mut s).done().expect("done");
         }
         prev = Some(c);
     }
