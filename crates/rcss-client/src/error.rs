@@ -315,7 +315,8 @@ pub enum ClientError {
         /// Where it was looked for: `see_global` or `fullstate`.
         source: &'static str,
     },
-    /// The external adversary did not show up within the wait.
+    /// The external adversary did not show up within the wait: no new player of the other
+    /// team appeared in both the trainer's `see_global` and the dribbler's `fullstate`.
     AdversaryNotSeen {
         /// The team it was expected in (`None`: any team but the dribbler's).
         team: Option<String>,
@@ -327,6 +328,9 @@ pub enum ClientError {
         waited: Duration,
         /// The team the server has on the other side, if any (from `(team_names)`).
         other_side_team: Option<String>,
+        /// Players of other teams already listed when the wait began (`Adversary 1`),
+        /// which are not taken for the adversary: it must connect after the dribbler.
+        before: Vec<String>,
     },
     /// More than one player could be the external adversary.
     AdversaryAmbiguous {
@@ -452,6 +456,7 @@ impl ClientError {
                 dribbler_team,
                 waited,
                 other_side_team,
+                before,
                 ..
             } => {
                 let which = match team {
@@ -464,6 +469,12 @@ impl ClientError {
                 );
                 if let Some(o) = other_side_team {
                     s.push_str(&format!(" (the server's other team is `{o}`)"));
+                }
+                if !before.is_empty() {
+                    s.push_str(&format!(
+                        "; already there before the dribbler connected, so not taken for it: {}",
+                        before.join(", ")
+                    ));
                 }
                 s
             }
@@ -504,16 +515,17 @@ impl ClientError {
             }
             ClientError::Io { .. } | ClientError::Encode(_) => return None,
             ClientError::NoServer { port, role, .. } => format!(
-                "start rcssserver with {SERVER_OPTIONS} (player port server::port, trainer port \
-                 server::coach_port), or give the host and the {role} port ({port}) it listens on"
+                "start rcssserver with {SERVER_OPTIONS}, or give the host and ports it listens \
+                 on (this {role} port was {port}; rcssserver's are server::port and \
+                 server::coach_port)"
             ),
             ClientError::ServerGone { .. } => format!(
                 "rcssserver exited or crashed (it also exits after more than 20 cycles in a row \
                  that a client missed): {restart}"
             ),
             ClientError::Timeout { .. } => format!(
-                "rcssserver stopped or hangs (in synch mode it steps by itself after about \
-                 1.25 s; without server::synch_mode=true no (think) ever comes): {restart}"
+                "rcssserver stopped or hangs (in synch mode it steps by itself within about \
+                 1.25 s): {restart}"
             ),
             ClientError::Refused { code, .. } => match code.hint() {
                 Some(h) => h.to_owned(),
@@ -559,15 +571,17 @@ impl ClientError {
                 team,
                 port,
                 other_side_team,
+                before,
                 ..
             } => {
                 let name = team
                     .as_deref()
                     .or(other_side_team.as_deref())
                     .unwrap_or("Adversary");
+                let again = if before.is_empty() { "" } else { "(again) " };
                 let mut s = format!(
-                    "start the adversary once the dribbler is connected, as the second team \
-                     (right side), e.g. `keepaway_player -p {port} -t {name} -j 2 -k 3`"
+                    "start the adversary {again}once the dribbler is connected, as the second \
+                     team (right side), e.g. `keepaway_player -p {port} -t {name} -j 2 -k 3`"
                 );
                 if let (Some(t), Some(o)) = (team, other_side_team) {
                     if t != o {

@@ -62,7 +62,7 @@ use crate::client::{
 };
 use crate::command::{PlayerInit, TrainerCommand};
 use crate::error::ClientError;
-use crate::message::OkReply;
+use crate::message::{Fullstate, OkReply, SeeGlobal};
 use crate::params::Requirements;
 use crate::protocol::{PlayMode, Side};
 
@@ -314,6 +314,57 @@ fn with_retry<T>(
     }
 }
 
+/// The external adversary among the players of a round: a player of another team than
+/// `me`'s (of `team`, if given) listed in both the trainer's `see_global` and `me`'s
+/// `fullstate` (on the other side), and not among `before` (the players listed when the
+/// wait began, such as players of earlier runs that a server still lists). At most one
+/// may be there.
+fn find_external(
+    sg: &SeeGlobal,
+    fs: &Fullstate,
+    me: &PlayerRef,
+    team: Option<&str>,
+    before: &[(String, u8)],
+) -> Result<Option<PlayerRef>, ClientError> {
+    let other_side = match me.side {
+        Side::Left => Side::Right,
+        Side::Right => Side::Left,
+    };
+    let found: Vec<PlayerRef> = sg
+        .players
+        .iter()
+        .filter(|p| p.team != me.team && team.is_none_or(|t| p.team == t))
+        .filter(|p| !before.iter().any(|(t, u)| *t == p.team && *u == p.unum))
+        .filter(|p| fs.player(other_side, p.unum).is_some())
+        .map(|p| PlayerRef {
+            team: p.team.clone(),
+            unum: p.unum,
+            side: other_side,
+            external: true,
+        })
+        .collect();
+    match found.as_slice() {
+        [] => Ok(None),
+        [one] => Ok(Some(one.clone())),
+        [first, ..] => Err(ClientError::AdversaryAmbiguous {
+            team: first.team.clone(),
+            unums: found.iter().map(|p| p.unum).collect(),
+        }),
+    }
+}
+
+/// The players of other teams than `me`'s in a `see_global`.
+fn others(sg: Option<&SeeGlobal>, me: &PlayerRef) -> Vec<(String, u8)> {
+    sg.map(|sg| {
+        sg.players
+            .iter()
+            .filter(|p| p.team != me.team)
+            .map(|p| (p.team.clone(), p.unum))
+            .collect()
+    })
+    .unwrap_or_default()
+}
+
 /// This program's player as its init reply placed it.
 fn own_player(client: &PlayerClient) -> PlayerRef {
     PlayerRef {
@@ -453,44 +504,6 @@ impl Session {
         })
     }
 
-    /// The players of the other team listed in both this round's `see_global` and the
-    /// left player's `fullstate` (on the other side): at most one may be there.
-    fn find_external(
-        &self,
-        team: Option<&str>,
-        t: &TrainerCycle,
-        l: &PlayerCycle,
-    ) -> Result<Option<PlayerRef>, ClientError> {
-        let me = self.left_player();
-        let other_side = match me.side {
-            Side::Left => Side::Right,
-            Side::Right => Side::Left,
-        };
-        let (Some(sg), Some(fs)) = (&t.see_global, &l.fullstate) else {
-            return Ok(None);
-        };
-        let found: Vec<PlayerRef> = sg
-            .players
-            .iter()
-            .filter(|p| p.team != me.team && team.is_none_or(|t| p.team == t))
-            .filter(|p| fs.player(other_side, p.unum).is_some())
-            .map(|p| PlayerRef {
-                team: p.team.clone(),
-                unum: p.unum,
-                side: other_side,
-                external: true,
-            })
-            .collect();
-        match found.as_slice() {
-            [] => Ok(None),
-            [one] => Ok(Some(one.clone())),
-            [first, ..] => Err(ClientError::AdversaryAmbiguous {
-                team: first.team.clone(),
-                unums: found.iter().map(|p| p.unum).collect(),
-            }),
-        }
-    }
-
     /// `(team_names)`: the left and right teams' names.
     fn team_names(&mut self) -> Result<(Option<String>, Option<String>), ClientError> {
         match self.trainer.command(&TrainerCommand::TeamNames)? {
@@ -513,8 +526,13 @@ impl Session {
         mut l: PlayerCycle,
     ) -> Result<PlayerRef, ClientError> {
         let deadline = Instant::now() + wait;
+        let before = others(t.see_global.as_ref(), self.left_player());
         loop {
-            if let Some(found) = self.find_external(team, &t, &l)? {
+            let found = match (&t.see_global, &l.fullstate) {
+                (Some(sg), Some(fs)) => find_external(sg, fs, self.left_player(), team, &before)?,
+                _ => None,
+            };
+            if let Some(found) = found {
                 let (left_name, right_name) = self.team_names()?;
                 let named = match found.side {
                     Side::Left => left_name,
@@ -536,6 +554,7 @@ impl Session {
                     port: config.player_port,
                     waited: wait,
                     other_side_team: other,
+                    before: before.iter().map(|(t, u)| format!("{t} {u}")).collect(),
                 });
             }
             self.trainer.done()?;
@@ -724,6 +743,86 @@ mod tests {
             }
         });
         assert_eq!(r.ok(), Some(3));
+    }
+
+    fn messages(sg: &str, fs: &str) -> (SeeGlobal, Fullstate) {
+        let sg = match crate::parse_str(sg) {
+            Ok(crate::ServerMessage::SeeGlobal(sg)) => *sg,
+            other => panic!("{other:?}"),
+        };
+        let fs = match crate::parse_str(fs) {
+            Ok(crate::ServerMessage::Fullstate(fs)) => *fs,
+            other => panic!("{other:?}"),
+        };
+        (sg, fs)
+    }
+
+    #[test]
+    fn the_external_adversary_is_a_new_player_of_the_other_team_in_both_views() {
+        let me = PlayerRef {
+            team: "Dribbler".into(),
+            unum: 2,
+            side: Side::Left,
+            external: false,
+        };
+        let fs_head = "(fullstate 0 (pmode before_kick_off) (vmode high normal) \
+            (count 0 0 0 0 0 0 0 0) (arm (movable 0) (expires 0) (target 0 0) (count 0)) \
+            (score 0 0) ((b) 0 0 0 0)";
+        let entry =
+            |s: &str, u: u8| format!(" ((p {s} {u} 0) 3 -37 0 0 0 0 (stamina 8000 1 1 130600))");
+        let sg_entry = |t: &str, u: u8| format!(" ((p \"{t}\" {u}) 3 -37 0 0 0 0)");
+        // An earlier run's players (Dribbler 1, Adversary 1) are listed from the start.
+        let before = vec![("Adversary".to_owned(), 1u8)];
+        let sg0 = format!(
+            "(see_global 0 ((b) 0 0 0 0){}{}{})",
+            sg_entry("Dribbler", 1),
+            sg_entry("Dribbler", 2),
+            sg_entry("Adversary", 1)
+        );
+        let fs0 = format!(
+            "{fs_head}{}{}{})",
+            entry("l", 1),
+            entry("l", 2),
+            entry("r", 1)
+        );
+        let (sg, fs) = messages(&sg0, &fs0);
+        assert_eq!(others(Some(&sg), &me), before);
+        assert_eq!(find_external(&sg, &fs, &me, None, &before).unwrap(), None);
+        // The new client appears first in the fullstate, then in the see_global.
+        let fs1 = format!(
+            "{fs_head}{}{}{}{})",
+            entry("l", 1),
+            entry("l", 2),
+            entry("r", 1),
+            entry("r", 2)
+        );
+        let (sg, fs) = messages(&sg0, &fs1);
+        assert_eq!(find_external(&sg, &fs, &me, None, &before).unwrap(), None);
+        let sg1 = format!("{}{})", &sg0[..sg0.len() - 1], sg_entry("Adversary", 2));
+        let (sg, fs) = messages(&sg1, &fs1);
+        let found = find_external(&sg, &fs, &me, None, &before)
+            .unwrap()
+            .expect("Adversary 2");
+        assert_eq!(
+            (found.team.as_str(), found.unum, found.side, found.external),
+            ("Adversary", 2, Side::Right, true)
+        );
+        assert_eq!(found.to_string(), "Adversary 2 (external)");
+        // Another team than the one asked for does not count.
+        assert_eq!(
+            find_external(&sg, &fs, &me, Some("Taker"), &before).unwrap(),
+            None
+        );
+        // Two new ones: the task has one adversary.
+        let sg2 = format!("{}{})", &sg1[..sg1.len() - 1], sg_entry("Adversary", 3));
+        let fs2 = format!("{}{})", &fs1[..fs1.len() - 1], entry("r", 3));
+        let (sg, fs) = messages(&sg2, &fs2);
+        match find_external(&sg, &fs, &me, None, &before) {
+            Err(ClientError::AdversaryAmbiguous { team, unums }) => {
+                assert_eq!((team.as_str(), unums), ("Adversary", vec![2, 3]));
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -18,16 +18,19 @@ fn check(bytes: &[u8]) {
     }
 }
 
-fn samples() -> Vec<Vec<u8>> {
-    // One message of every kind from the transcripts, as mutation seeds.
-    let mut seen = std::collections::BTreeMap::new();
-    for name in common::TRANSCRIPTS {
-        for l in common::load(name).into_iter().filter(|l| !l.to_server) {
-            seen.entry(common::head(&l.msg).to_owned())
-                .or_insert(l.msg.into_bytes());
+/// One message of every kind from the transcripts, as mutation seeds (read once).
+fn samples() -> &'static [Vec<u8>] {
+    static SAMPLES: std::sync::OnceLock<Vec<Vec<u8>>> = std::sync::OnceLock::new();
+    SAMPLES.get_or_init(|| {
+        let mut seen = std::collections::BTreeMap::new();
+        for name in common::TRANSCRIPTS {
+            for l in common::load(name).into_iter().filter(|l| !l.to_server) {
+                seen.entry(common::head(&l.msg).to_owned())
+                    .or_insert(l.msg.into_bytes());
+            }
         }
-    }
-    seen.into_values().collect()
+        seen.into_values().collect()
+    })
 }
 
 proptest! {

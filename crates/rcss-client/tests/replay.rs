@@ -11,10 +11,11 @@ mod common;
 use std::time::Duration;
 
 use common::{index, load, FakeServer, Line, Options};
-use rcss_client::message::{HearSender, ServerErrorCode};
+use rcss_client::live::read_cycle;
+use rcss_client::message::{Fullstate, HearSender, ServerErrorCode};
 use rcss_client::{
-    ClientError, Cycle, MoveTarget, OkReply, PlayMode, PlayerClient, PlayerCommand, PlayerConfig,
-    PlayerCycle, Session, SessionConfig, Side, Timeouts, TrainerCommand,
+    Adversary, ClientError, Cycle, MoveTarget, OkReply, PlayMode, PlayerClient, PlayerCommand,
+    PlayerConfig, PlayerCycle, PlayerRef, Session, SessionConfig, Side, Timeouts, TrainerCommand,
 };
 
 fn timeouts() -> Timeouts {
@@ -47,23 +48,24 @@ fn last_cycle(lines: &[Line]) -> u32 {
     lines.iter().map(|l| l.cycle).max().unwrap_or(0)
 }
 
-/// Every message of the cycle parsed.
+/// Every message of the cycle parsed, no `(error …)`.
 fn assert_parsed(c: &Cycle) {
-    for (who, unparsed) in [
-        ("l1", &c.left.unparsed),
-        ("r1", &right(&c).unparsed),
-        ("trainer", &c.trainer.unparsed),
-    ] {
+    let clients = [("l1", Some(&c.left)), ("r1", c.right.as_ref())];
+    for (who, pc) in clients.into_iter().filter_map(|(w, p)| Some((w, p?))) {
         assert!(
-            unparsed.is_empty(),
-            "cycle {}: {who} could not parse {unparsed:?}",
-            c.time
+            pc.unparsed.is_empty() && pc.errors.is_empty(),
+            "cycle {}: {who} could not parse {:?} / errors {:?}",
+            c.time,
+            pc.unparsed,
+            pc.errors
         );
     }
     assert!(
-        c.left.errors.is_empty() && right(&c).errors.is_empty() && c.trainer.errors.is_empty(),
-        "cycle {}: errors",
-        c.time
+        c.trainer.unparsed.is_empty() && c.trainer.errors.is_empty(),
+        "cycle {}: trainer {:?} {:?}",
+        c.time,
+        c.trainer.unparsed,
+        c.trainer.errors
     );
 }
 
@@ -173,6 +175,31 @@ fn norm180(mut a: f64) -> f64 {
 
 const KICKABLE: f64 = 1.085;
 
+/// The recorder's dribbler (README "The scripted dribbling loop"), from its fullstate:
+/// `(kick 40 D)` toward +x when the ball is within reach, else a turn toward the ball if
+/// it is more than 12 degrees off, else `(dash 80)`.
+fn dribbler_command(fs: &Fullstate, unum: u8) -> PlayerCommand {
+    let me = fs
+        .player(Side::Left, unum)
+        .expect("the dribbler in its fullstate");
+    let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
+    if dx.hypot(dy) <= KICKABLE {
+        return PlayerCommand::Kick {
+            power: 40.0,
+            direction: norm180(-me.body_deg),
+        };
+    }
+    let a = norm180(dy.atan2(dx).to_degrees() - me.body_deg);
+    if a.abs() > 12.0 {
+        PlayerCommand::Turn { moment: a }
+    } else {
+        PlayerCommand::Dash {
+            power: 80.0,
+            direction: None,
+        }
+    }
+}
+
 /// The recorder's dribbling loop (README "The scripted dribbling loop"), computed from
 /// the parsed messages: the coach ends episodes from `see_global`, the dribbler acts on
 /// its `fullstate`, the adversary kicks when its `fullstate` says the ball is kickable.
@@ -229,25 +256,7 @@ fn dribble_replay(name: &str, version: u32) {
         }
         // Dribbler.
         let fs = c.left.fullstate.as_ref().expect("fullstate");
-        let me = fs.player(Side::Left, 1).expect("l1");
-        let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
-        let cmd = if dx.hypot(dy) <= KICKABLE {
-            PlayerCommand::Kick {
-                power: 40.0,
-                direction: norm180(-me.body_deg),
-            }
-        } else {
-            let a = norm180(dy.atan2(dx).to_degrees() - me.body_deg);
-            if a.abs() > 12.0 {
-                PlayerCommand::Turn { moment: a }
-            } else {
-                PlayerCommand::Dash {
-                    power: 80.0,
-                    direction: None,
-                }
-            }
-        };
-        s.left.send(&cmd).expect("send");
+        s.left.send(&dribbler_command(fs, 1)).expect("send");
         // Adversary.
         let fs = right(&c).fullstate.as_ref().expect("fullstate");
         let me = fs.player(Side::Right, 1).expect("r1");
@@ -596,4 +605,158 @@ fn fake_server_reports_wrong_commands() {
         "{report:#?}"
     );
     assert!(!report.unfinished.is_empty());
+}
+
+/// `external_taker_v14`: this program's trainer and dribbler (team `Dribbler`) with an
+/// external right-side player (keepaway's taker, team `Adversary`) that is seen only
+/// through the trainer's `see_global` and the dribbler's `fullstate`. The session waits
+/// for it through time-0 rounds in which `see_global` lists the dribbler alone (it
+/// appears in the fourth after it was started), confirms its team with `(team_names)`,
+/// and never sends it anything. The recorder's loop runs on it: the coach's episode ends
+/// are recomputed from the world view that `read_cycle` builds (the adversary from
+/// `see_global`, its stamina from the dribbler's fullstate), the dribbler acts on its
+/// fullstate. The taker is killed during cycle 151: listed at 152, gone at 153, which
+/// `read_cycle` reports as `AdversaryLeft`. At 161 the dribbler says `(bye)` and a new
+/// one connects: the server numbers it 2 (`(init l 2 play_on)`) and it is found by that
+/// number.
+#[test]
+fn external_taker_v14() {
+    let name = "external_taker_v14";
+    let lines = load(name);
+    let idx = index();
+    let episodes = idx[name]["episodes"].as_array().expect("episodes").clone();
+    let server = FakeServer::start(lines, Options::default());
+    let cfg = SessionConfig {
+        left_team: "Dribbler".into(),
+        adversary: Adversary::External {
+            team: Some("Adversary".into()),
+            wait: Duration::from_secs(10),
+        },
+        ..config(&server, 14)
+    };
+    let mut waits = 0;
+    let mut s = Session::connect_with(&cfg, &mut |w| {
+        waits += 1;
+        assert_eq!((w.dribbler.team.as_str(), w.dribbler.unum), ("Dribbler", 1));
+    })
+    .expect("connects and sees the external player appear");
+    assert_eq!(waits, 1);
+    assert!(s.right.is_none(), "this program connects no right player");
+    let adversary = PlayerRef {
+        team: "Adversary".into(),
+        unum: 1,
+        side: Side::Right,
+        external: true,
+    };
+    assert_eq!(s.right_player(), &adversary);
+    let players = s.players().clone();
+    s.kick_off().expect("kick off");
+    let (mut episode, mut start, mut close) = (0usize, 0u32, 0u32);
+    let mut resets = Vec::new();
+    let mut adversary_stamina = Vec::new();
+    for t in 1..=161u32 {
+        let c = s.wait_cycle().expect("cycle");
+        assert_eq!(c.time, t);
+        assert!(c.right.is_none());
+        assert_parsed(&c);
+        let view = read_cycle(&c, &players);
+        match (&view, t) {
+            (Ok(_), ..=152) => {}
+            (Err(ClientError::AdversaryLeft { time, team, unum }), 153..) => {
+                assert_eq!((*time, team.as_str(), *unum), (t, "Adversary", 1));
+            }
+            (other, _) => panic!("cycle {t}: {other:?}"),
+        }
+        if t == 161 {
+            break;
+        }
+        let fs = c.left.fullstate.as_ref().expect("fullstate");
+        if t <= 151 {
+            // Coach: episode end from the world view.
+            let (ball, views) = view.expect("both players listed");
+            adversary_stamina.push(views[1].stamina);
+            close = if (ball.pos - views[1].pos).r() <= KICKABLE {
+                close + 1
+            } else {
+                0
+            };
+            let end = t == 1
+                || close >= 2
+                || ball.pos.x.abs() > 10.0
+                || ball.pos.y.abs() > 10.0
+                || t - start >= 25;
+            if end {
+                resets.push(t);
+                for text in episodes[episode]["trainer"].as_array().expect("commands") {
+                    let cmd = trainer_command(text.as_str().expect("text"));
+                    let ok = s.trainer.command(&cmd).expect("trainer reply");
+                    assert!(matches!(ok, OkReply::Move | OkReply::Recover), "{ok:?}");
+                }
+                episode += 1;
+                start = t;
+                close = 0;
+                s.done().expect("done");
+                continue;
+            }
+        }
+        s.left.send(&dribbler_command(fs, 1)).expect("send");
+        s.done().expect("done");
+    }
+    let recorded: Vec<u32> = episodes
+        .iter()
+        .map(|e| e["reset_cycle"].as_u64().expect("cycle") as u32)
+        .collect();
+    assert_eq!(
+        resets, recorded,
+        "episode ends detected from the world view"
+    );
+    // The taker's stamina comes from the dribbler's fullstate: it ran, and (recover)
+    // restored it.
+    assert!(adversary_stamina.iter().any(|&x| x < 8000.0));
+    assert!(adversary_stamina.iter().all(|&x| x > 0.0 && x <= 8000.0));
+    // Cycle 161: the dribbler leaves, a new one joins and is numbered 2.
+    s.left.bye().expect("bye");
+    assert!(s.left.has_left());
+    let mut again = PlayerClient::connect(&PlayerConfig {
+        timeouts: timeouts(),
+        ..PlayerConfig::new("127.0.0.1", server.player_port, "Dribbler", 14)
+    })
+    .expect("a second init");
+    assert_eq!(
+        (
+            again.side(),
+            again.unum(),
+            again.initial_play_mode().as_str()
+        ),
+        (Side::Left, 2, "play_on")
+    );
+    s.trainer.done().expect("done");
+    for t in 162..=164u32 {
+        let lc = again.wait_think().expect("l1b cycle");
+        let tc = s.trainer.wait_think().expect("trainer cycle");
+        assert_eq!((lc.time, tc.time), (t, t));
+        let sg = tc.require_see_global().expect("see_global");
+        let listed: Vec<(&str, u8)> = sg
+            .players
+            .iter()
+            .map(|p| (p.team.as_str(), p.unum))
+            .collect();
+        assert_eq!(listed, [("Dribbler", 2)], "cycle {t}");
+        let me = lc
+            .require_fullstate()
+            .expect("fullstate")
+            .player(Side::Left, again.unum())
+            .expect("found by its own number");
+        assert_eq!(me.pos, (-6.0, -37.0));
+        if t < 164 {
+            s.trainer.done().expect("done");
+            again.done().expect("done");
+        }
+    }
+    again.bye().expect("bye");
+    s.trainer.done().expect("done");
+    let last = s.trainer.wait_think().expect("cycle 165");
+    assert_eq!(last.time, 165);
+    assert!(last.see_global.expect("see_global").players.is_empty());
+    server.finish().assert_clean(name);
 }

@@ -62,8 +62,10 @@ fn connect_succeeds_and_reports_parameter_differences() {
         (Vec2::new(-3.0, -37.0), Vec2::new(3.0, -37.0))
     );
     assert_eq!((left.stamina, left.capacity), (8000.0, 130_600.0));
-    drop(live);
+    // The server's view of the run, before the world's drop leaves the server (after which
+    // it steps on by itself).
     let report = server.finish();
+    drop(live);
     assert!(
         report.protocol_errors.is_empty(),
         "{:?}",
@@ -234,8 +236,10 @@ fn scripted_cycles_match_the_embedded_world_within_printing() {
     let bodies: Vec<f64> = b.iter().map(|s| s.players[1].body_deg).collect();
     assert!(bodies.iter().any(|&d| d.fract().abs() > 1e-3), "{bodies:?}");
     assert!(max_body <= 1e-3);
-    drop(live);
+    // The server's view of the run, before the world's drop leaves the server (after which
+    // it steps on by itself).
     let report = server.finish();
+    drop(live);
     assert!(
         report.protocol_errors.is_empty(),
         "{:?}",
@@ -379,8 +383,8 @@ fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
     assert_eq!(*agree, EPISODES, "{name}: {differing:#?}");
     let (name, agree, differing) = &agreement[1];
     assert!(*agree >= EPISODES * 97 / 100, "{name}: {differing:#?}");
-    drop(live_env);
     let report = server.finish();
+    drop(live_env);
     assert!(
         report.protocol_errors.is_empty(),
         "{:?}",

@@ -41,15 +41,17 @@ fn every_server_message_parses() {
             total += 1;
         }
     }
-    // index.json → from_server_nul_terminators: 2,708 server datagrams in all.
-    assert_eq!(total, 164 + 1522 + 386 + 164 + 472);
+    // index.json → from_server_nul_terminators: 2,708 server datagrams in the first five,
+    // 1,229 in external_taker_v14.
+    assert_eq!(total, 164 + 1522 + 386 + 164 + 472 + 1229);
 }
 
-/// fullstate (l1, r1) and see_global (trainer) of the same cycle carry the same exact
-/// ball and player positions: a cross-check of three parsers on real data.
+/// fullstate (l1, r1, l1b) and see_global (trainer) of the same cycle carry the same exact
+/// ball and player positions: a cross-check of three parsers on real data, including the
+/// external player of `external_taker_v14` (team `Adversary`, side `r`).
 #[test]
 fn fullstate_and_see_global_agree() {
-    for name in ["dribble_v14", "dribble_v9"] {
+    for name in ["dribble_v14", "dribble_v9", "external_taker_v14"] {
         let lines = load(name);
         let mut compared = 0;
         let mut last_fs = std::collections::HashMap::new();
@@ -59,13 +61,13 @@ fn fullstate_and_see_global_agree() {
                     last_fs.insert((l.client.clone(), fs.time), fs);
                 }
                 ServerMessage::SeeGlobal(sg) => {
-                    for client in ["l1", "r1"] {
+                    for client in ["l1", "r1", "l1b"] {
                         let Some(fs) = last_fs.get(&(client.to_owned(), sg.time)) else {
                             continue;
                         };
                         assert_eq!(Some(fs.ball), sg.ball, "{name} cycle {}", sg.time);
                         for p in &sg.players {
-                            let side = if p.team == "L" {
+                            let side = if p.team == "L" || p.team == "Dribbler" {
                                 Side::Left
                             } else {
                                 Side::Right

@@ -18,13 +18,14 @@ pub fn protocol_dir() -> PathBuf {
     }
 }
 
-/// The five transcripts.
-pub const TRANSCRIPTS: [&str; 5] = [
+/// The six transcripts.
+pub const TRANSCRIPTS: [&str; 6] = [
     "connect_v14",
     "dribble_v14",
     "errors_v14",
     "connect_v9",
     "dribble_v9",
+    "external_taker_v14",
 ];
 
 /// One datagram of a transcript.
@@ -79,7 +80,14 @@ pub fn head(msg: &str) -> &str {
     &body[..end]
 }
 
-const CLIENTS: [&str; 3] = ["l1", "r1", "trainer"];
+/// The clients of the transcripts: `l1b` is the second left-player socket of
+/// `external_taker_v14` (a new init after `(bye)`). The external player of that transcript
+/// has no lines: its datagrams went over its own sockets.
+const CLIENTS: [&str; 4] = ["l1", "r1", "trainer", "l1b"];
+/// The trainer's index in [`CLIENTS`].
+const TRAINER: usize = 2;
+/// The players' indices in [`CLIENTS`].
+const PLAYERS: [usize; 3] = [0, 1, 3];
 
 fn client_index(name: &str) -> usize {
     CLIENTS
@@ -99,6 +107,10 @@ fn is_reply(msg: &str) -> bool {
             | "player_type"
             | "warning"
     )
+}
+
+fn is_param(msg: &str) -> bool {
+    matches!(head(msg), "server_param" | "player_param" | "player_type")
 }
 
 fn is_init(msg: &str) -> bool {
@@ -168,7 +180,7 @@ impl FakeServer {
         let trainer_wk = bind();
         let player_port = player_wk.local_addr().expect("addr").port();
         let trainer_port = trainer_wk.local_addr().expect("addr").port();
-        let replies = [bind(), bind(), bind()];
+        let replies = [bind(), bind(), bind(), bind()];
         let handle =
             std::thread::spawn(move || replay(&lines, options, &player_wk, &trainer_wk, &replies));
         FakeServer {
@@ -203,26 +215,37 @@ fn replay(
     options: Options,
     player_wk: &UdpSocket,
     trainer_wk: &UdpSocket,
-    replies: &[UdpSocket; 3],
+    replies: &[UdpSocket; 4],
 ) -> Report {
     let start = Instant::now();
     let mut report = Report::default();
     let n = lines.len();
     let mut received = vec![false; n];
     let mut sent = vec![false; n];
-    let mut expected: [VecDeque<usize>; 3] = Default::default();
-    let mut outgoing: [VecDeque<usize>; 3] = Default::default();
+    let mut expected: [VecDeque<usize>; 4] = Default::default();
+    let mut outgoing: [VecDeque<usize>; 4] = Default::default();
     // own_needed[s]: how many to_server lines of s's client precede s.
     let mut own_needed = vec![0usize; n];
-    let mut own_count = [0usize; 3];
+    let mut own_count = [0usize; 4];
+    // Own lines up to the client's latest init: the parameter messages that follow an
+    // init reply are caused by the init alone (a client may send its next command before
+    // they have all arrived, as the recorder's trainer did with `(eye on)`).
+    let mut init_count = [0usize; 4];
     for l in lines {
         let c = client_index(&l.client);
         if l.to_server {
             expected[c].push_back(l.seq);
             own_count[c] += 1;
+            if is_init(&l.msg) {
+                init_count[c] = own_count[c];
+            }
         } else {
             outgoing[c].push_back(l.seq);
-            own_needed[l.seq] = own_count[c];
+            own_needed[l.seq] = if is_param(&l.msg) {
+                init_count[c]
+            } else {
+                own_count[c]
+            };
         }
     }
     let to_server: Vec<usize> = lines
@@ -236,21 +259,22 @@ fn replay(
         .map(|l| l.seq)
         .collect();
     let (mut all_ptr, mut done_ptr) = (0usize, 0usize);
-    let mut own_received = [0usize; 3];
-    let mut addr: [Option<SocketAddr>; 3] = [None; 3];
-    let mut connected = [false; 3];
-    let mut awaiting_done = [false; 3];
+    let mut own_received = [0usize; 4];
+    let mut addr: [Option<SocketAddr>; 4] = [None; 4];
+    let mut connected = [false; 4];
+    let mut awaiting_done = [false; 4];
     let mut current_cycle = 0u32;
     let mut buf = vec![0u8; 65_536];
     loop {
         let mut progress = false;
         // 1. Receive everything waiting on the five sockets.
-        let sockets: [(&UdpSocket, Option<usize>); 5] = [
+        let sockets: [(&UdpSocket, Option<usize>); 6] = [
             (player_wk, None),
-            (trainer_wk, Some(2)),
+            (trainer_wk, Some(TRAINER)),
             (&replies[0], Some(0)),
             (&replies[1], Some(1)),
             (&replies[2], Some(2)),
+            (&replies[3], Some(3)),
         ];
         for (sock, fixed) in sockets {
             while let Ok((len, from)) = sock.recv_from(&mut buf) {
@@ -259,7 +283,8 @@ fn replay(
                 let c = match fixed {
                     Some(c) => c,
                     // The player port: the player whose next expected line is the earliest init.
-                    None => match (0..2)
+                    None => match PLAYERS
+                        .into_iter()
                         .filter(|&c| expected[c].front().is_some_and(|&s| is_init(&lines[s].msg)))
                         .min_by_key(|&c| expected[c].front().copied())
                     {
@@ -325,13 +350,13 @@ fn replay(
                 if awaiting_done.iter().any(|&a| a) {
                     std::thread::sleep(options.stall);
                     report.stalls += 1;
-                    awaiting_done = [false; 3];
+                    awaiting_done = [false; 4];
                 }
                 current_cycle = l.cycle;
             }
             let from_wk = !connected[c] && head(&l.msg) == "error";
             let sock = if from_wk {
-                if c == 2 {
+                if c == TRAINER {
                     trainer_wk
                 } else {
                     player_wk
@@ -364,6 +389,7 @@ fn replay(
                 (&replies[0], "l1"),
                 (&replies[1], "r1"),
                 (&replies[2], "trainer"),
+                (&replies[3], "l1b"),
                 (player_wk, "player port"),
                 (trainer_wk, "trainer port"),
             ] {
@@ -377,7 +403,7 @@ fn replay(
             return report;
         }
         if start.elapsed() > options.deadline {
-            for c in 0..3 {
+            for c in 0..CLIENTS.len() {
                 if let Some(&s) = expected[c].front() {
                     report.unfinished.push(format!(
                         "{} still expected to send seq {s} `{}`",

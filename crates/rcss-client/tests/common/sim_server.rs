@@ -7,8 +7,18 @@
 //!
 //! * inits: a trainer `(init (version 14))` is answered from a fresh port by `(init ok)`,
 //!   `server_param`, `player_param` and every `player_type`; a player `(init TEAM (version
-//!   14))` by `(init l 1 before_kick_off)` (first team left, second right) and the same
-//!   parameters. Refused inits are answered from the well-known port.
+//!   14))` by `(init SIDE UNUM MODE)` (first team left, second right; each team's numbers
+//!   handed out once, from 1, at most 11) and the same parameters. Refused inits are
+//!   answered from the well-known port: a second trainer while one is connected
+//!   (`already_have_offline_coach`), any trainer without coach mode
+//!   (`connected_offline_coach_without_coach_mode`), a third team or a twelfth player of a
+//!   team (`no_more_team_or_player_or_goalie`), another protocol version.
+//! * reuse, as rcssserver does it: a player leaves with `(bye)`, or when a message to it
+//!   fails (its socket is closed: ICMP port unreachable on the connected server-side
+//!   socket); a trainer only in the second way. Its number stays used. Teams of earlier
+//!   runs can be set up front ([`SimServerConfig::ghosts`]), and the players that left can
+//!   be kept listed in `see_global` and `fullstate` ([`SimServerConfig::list_ghosts`],
+//!   off-pitch at rest), the worst case a reused server can show.
 //! * `server_param` is the real transcript's line (when the transcript directory is there)
 //!   with every `ServerParams` field replaced by the value the fake server runs; player type
 //!   0 is generated from the same parameters, types 1–17 and `player_param` are the
@@ -18,9 +28,10 @@
 //!   to left, right, trainer; it steps when every client that got `(think)` sent `(done)`
 //!   (or after `step_timeout`, like the real server's ~1.25 s). Time stays 0 before
 //!   `play_on`; in `play_on` every step is one `World::step`.
-//! * trainer: `move` (ball / player), `recover`, `change_mode` (with the referee's `hear`),
-//!   `eye`, `ear`, `look`, `done`; players: `dash`, `turn`, `kick`, `turn_neck`, `done`,
-//!   `bye` (other known commands are accepted and ignored; see is never sent).
+//! * trainer: `move` (ball / player by team and number), `recover`, `change_mode` (with
+//!   the referee's `hear`), `eye`, `ear`, `look`, `team_names`, `done`; players: `dash`,
+//!   `turn`, `kick`, `turn_neck`, `done`, `bye` (other known commands are accepted and
+//!   ignored; see is never sent).
 //!
 //! Numbers are printed as the server prints them (C++ ostream defaults: `%g`, 6
 //! significant digits); see_global's body and neck are rounded integer degrees.
@@ -292,6 +303,13 @@ pub struct SimServerConfig {
     pub stop_at_cycle: Option<u32>,
     /// How it stops there.
     pub stop_mode: StopMode,
+    /// `server::coach`: without it every trainer init is refused.
+    pub coach_mode: bool,
+    /// Teams of earlier runs and how many uniform numbers each used (the next player of
+    /// such a team gets the next number).
+    pub ghosts: Vec<(String, u8)>,
+    /// List the players that left in `see_global` and `fullstate` (off-pitch, at rest).
+    pub list_ghosts: bool,
 }
 
 impl SimServerConfig {
@@ -305,6 +323,9 @@ impl SimServerConfig {
             idle_limit: Duration::from_secs(5),
             stop_at_cycle: None,
             stop_mode: StopMode::Silent,
+            coach_mode: true,
+            ghosts: Vec::new(),
+            list_ghosts: false,
         }
     }
 }
@@ -337,8 +358,15 @@ pub struct SimReport {
     pub commands: u32,
     /// Trainer commands answered with `ok`.
     pub trainer_oks: u32,
-    /// Anything the clients sent that the fake server refused or did not understand.
+    /// Anything the clients sent that the fake server refused or did not understand
+    /// (refused inits excepted).
     pub protocol_errors: Vec<String>,
+    /// Inits refused, with the code.
+    pub refused_inits: Vec<String>,
+    /// Main commands applied, per player: team, number, count.
+    pub commands_by_player: Vec<(String, u8, u32)>,
+    /// Trainers connected over the server's life.
+    pub trainers: u32,
     /// Why it ended.
     pub end: EndReason,
 }
@@ -487,28 +515,45 @@ fn version_of(items: &[Node]) -> Option<f64> {
     })
 }
 
+/// A server-side socket connected to one client (so that a closed client port shows up
+/// as `ConnectionRefused`, as on the real server).
 struct Conn {
     sock: UdpSocket,
     addr: SocketAddr,
 }
 
 impl Conn {
+    /// Sends one datagram; false when the client's port is closed.
     fn send(&self, text: &str) -> bool {
         let mut b = Vec::with_capacity(text.len() + 1);
         b.extend_from_slice(text.as_bytes());
         b.push(0);
-        self.sock.send_to(&b, self.addr).is_ok()
+        self.sock.send(&b).is_ok()
     }
 }
 
 struct PlayerConn {
-    conn: Conn,
+    /// `None` for a player of an earlier run set up by [`SimServerConfig::ghosts`].
+    conn: Option<Conn>,
     team: String,
+    unum: u8,
     side: Side,
     id: PlayerId,
     /// kick, dash, turn, catch, move, turn_neck, change_view, say (fullstate's order).
     count: [u32; 8],
+    /// Main commands applied.
+    commands: u32,
+    /// Left the game (bye or a failed message): disabled, off-pitch, number kept.
     gone: bool,
+    /// Got `(think)` and owes a `(done)`.
+    awaiting: bool,
+}
+
+/// A team slot: name, side, numbers used.
+struct Team {
+    name: String,
+    side: Side,
+    used: u8,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -527,20 +572,26 @@ struct Server {
     trainer_wk: UdpSocket,
     stop: Arc<AtomicBool>,
     trainer: Option<Conn>,
+    trainer_awaiting: bool,
     eye: bool,
     ear: bool,
+    teams: Vec<Team>,
     players: Vec<PlayerConn>,
     play_on: bool,
     time: u32,
     in_think: bool,
     think_since: Instant,
-    /// left, right, trainer: got `(think)` and owe a `(done)`.
-    awaiting: [bool; 3],
     silent: bool,
     report: SimReport,
 }
 
 const MODE_NAMES: [&str; 2] = ["play_on", "before_kick_off"];
+
+/// Where a player that left stands: off the pitch, clear of everything.
+fn ghost_pos(side: Side, unum: u8) -> Vec2 {
+    let x = 3.0 * f64::from(unum);
+    Vec2::new(if side == Side::Left { -x } else { x }, -45.0)
+}
 
 impl Server {
     fn new(
@@ -551,22 +602,22 @@ impl Server {
         stop: Arc<AtomicBool>,
     ) -> Server {
         let params = param_messages(&cfg.params, &cfg.param_overrides);
-        Server {
-            cfg,
+        let mut s = Server {
             params,
             world,
             player_wk,
             trainer_wk,
             stop,
             trainer: None,
+            trainer_awaiting: false,
             eye: false,
             ear: false,
+            teams: Vec::new(),
             players: Vec::new(),
             play_on: false,
             time: 0,
             in_think: false,
             think_since: Instant::now(),
-            awaiting: [false; 3],
             silent: false,
             report: SimReport {
                 time: 0,
@@ -575,14 +626,52 @@ impl Server {
                 commands: 0,
                 trainer_oks: 0,
                 protocol_errors: Vec::new(),
+                refused_inits: Vec::new(),
+                commands_by_player: Vec::new(),
+                trainers: 0,
                 end: EndReason::Stopped,
             },
+            cfg,
+        };
+        for (team, used) in s.cfg.ghosts.clone() {
+            let side = if s.teams.is_empty() {
+                Side::Left
+            } else {
+                Side::Right
+            };
+            s.teams.push(Team {
+                name: team.clone(),
+                side,
+                used,
+            });
+            for unum in 1..=used {
+                if let Ok(id) = s.world.add_player(side, unum, ghost_pos(side, unum), 0.0) {
+                    s.players.push(PlayerConn {
+                        conn: None,
+                        team: team.clone(),
+                        unum,
+                        side,
+                        id,
+                        count: [0; 8],
+                        commands: 0,
+                        gone: true,
+                        awaiting: false,
+                    });
+                }
+            }
         }
+        s
     }
 
     fn finish(mut self, end: EndReason) -> SimReport {
         self.report.end = end;
         self.report.time = self.time;
+        self.report.commands_by_player = self
+            .players
+            .iter()
+            .filter(|p| p.conn.is_some())
+            .map(|p| (p.team.clone(), p.unum, p.commands))
+            .collect();
         self.report
     }
 
@@ -614,8 +703,9 @@ impl Server {
                     progress = true;
                 }
             }
-            // 2. Everything that arrived.
+            // 2. Everything that arrived; a closed client port disconnects that client.
             let mut got: Vec<(Source, SocketAddr, String)> = Vec::new();
+            let mut refused: Vec<Source> = Vec::new();
             {
                 let mut sockets: Vec<(Source, &UdpSocket)> = vec![
                     (Source::PlayerWk, &self.player_wk),
@@ -625,7 +715,9 @@ impl Server {
                     sockets.push((Source::Trainer, &t.sock));
                 }
                 for (k, p) in self.players.iter().enumerate() {
-                    sockets.push((Source::Player(k), &p.conn.sock));
+                    if let (Some(c), false) = (&p.conn, p.gone) {
+                        sockets.push((Source::Player(k), &c.sock));
+                    }
                 }
                 for (src, sock) in sockets {
                     for _ in 0..256 {
@@ -635,11 +727,17 @@ impl Server {
                                 got.push((src, from, text));
                             }
                             Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
-                            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => break,
+                            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
+                                refused.push(src);
+                                break;
+                            }
                             Err(_) => return self.finish(EndReason::SocketError),
                         }
                     }
                 }
+            }
+            for src in refused {
+                self.disconnect(src);
             }
             if !got.is_empty() {
                 progress = true;
@@ -653,16 +751,12 @@ impl Server {
                     Source::PlayerWk => self.player_init(from, &text),
                     Source::TrainerWk => self.trainer_init(from, &text),
                     Source::Trainer => self.trainer_command(&text),
-                    Source::Player(k) => {
-                        if self.players[k].conn.addr == from {
-                            self.player_command(k, &text);
-                        }
-                    }
+                    Source::Player(k) => self.player_command(k, &text),
                 }
             }
             // 3. Step when every (done) is in, or after the step timeout.
             if self.in_think && !self.silent {
-                let all = !self.awaiting.iter().any(|&a| a);
+                let all = !self.trainer_awaiting && !self.players.iter().any(|p| p.awaiting);
                 if all || self.think_since.elapsed() > self.cfg.step_timeout {
                     if !all {
                         self.report.stalls += 1;
@@ -677,9 +771,38 @@ impl Server {
         }
     }
 
+    /// A client whose port is closed: the trainer is dropped, a player disabled.
+    fn disconnect(&mut self, src: Source) {
+        match src {
+            Source::Trainer => {
+                self.trainer = None;
+                self.trainer_awaiting = false;
+                self.eye = false;
+                self.ear = false;
+            }
+            Source::Player(k) => self.leave(k),
+            Source::PlayerWk | Source::TrainerWk => {}
+        }
+    }
+
+    /// Disables player `k`: off the pitch, at rest, its number kept.
+    fn leave(&mut self, k: usize) {
+        let p = &mut self.players[k];
+        if p.gone {
+            return;
+        }
+        p.gone = true;
+        p.awaiting = false;
+        let (id, pos) = (p.id, ghost_pos(p.side, p.unum));
+        let _ = self.world.move_player(id, pos, Some(0.0), Some(Vec2::ZERO));
+    }
+
     fn step(&mut self) {
         self.in_think = false;
-        self.awaiting = [false; 3];
+        self.trainer_awaiting = false;
+        for p in &mut self.players {
+            p.awaiting = false;
+        }
         if self.play_on {
             self.world.step();
             self.time += 1;
@@ -710,17 +833,29 @@ impl Server {
         };
         let _ = sock.send_to(format!("(error {code})\0").as_bytes(), to);
         self.report
-            .protocol_errors
-            .push(format!("{what}: (error {code})"));
+            .refused_inits
+            .push(format!("{}: (error {code})", what.trim_end_matches('\0')));
     }
 
     fn new_conn(&mut self, to: SocketAddr) -> Option<Conn> {
         let sock = UdpSocket::bind("127.0.0.1:0").ok()?;
         sock.set_nonblocking(true).ok()?;
+        sock.connect(to).ok()?;
         Some(Conn { sock, addr: to })
     }
 
     fn trainer_init(&mut self, from: SocketAddr, text: &str) {
+        if !self.cfg.coach_mode {
+            return self.refuse_on(
+                true,
+                from,
+                "connected_offline_coach_without_coach_mode",
+                text,
+            );
+        }
+        if self.trainer.is_some() {
+            return self.refuse_on(true, from, "already_have_offline_coach", text);
+        }
         let Some(Node::List(items)) = parse_command(text) else {
             return self.refuse_on(true, from, "illegal_command_form", text);
         };
@@ -731,15 +866,13 @@ impl Server {
             Some(v) if (14.0..15.0).contains(&v) => {}
             _ => return self.refuse_on(true, from, "illegal_client_version", text),
         }
-        if self.trainer.is_some() {
-            return self.refuse_on(true, from, "no_more_trainer", text);
-        }
         let Some(conn) = self.new_conn(from) else {
             return self.refuse_on(true, from, "cannot_bind", text);
         };
         conn.send("(init ok)");
         self.send_params(&conn);
         self.trainer = Some(conn);
+        self.report.trainers += 1;
     }
 
     fn player_init(&mut self, from: SocketAddr, text: &str) {
@@ -763,35 +896,61 @@ impl Server {
                 )
             }
         }
-        if self.players.len() >= 2 || self.players.iter().any(|p| p.team == team) {
+        let slot = match self.teams.iter().position(|t| t.name == team) {
+            Some(i) => i,
+            None if self.teams.len() < 2 => {
+                let side = if self.teams.is_empty() {
+                    Side::Left
+                } else {
+                    Side::Right
+                };
+                self.teams.push(Team {
+                    name: team.clone(),
+                    side,
+                    used: 0,
+                });
+                self.teams.len() - 1
+            }
+            None => return self.refuse_on(false, from, "no_more_team_or_player_or_goalie", text),
+        };
+        if self.teams[slot].used >= 11 {
             return self.refuse_on(false, from, "no_more_team_or_player_or_goalie", text);
         }
-        let (side, x) = if self.players.is_empty() {
-            (Side::Left, -3.0)
-        } else {
-            (Side::Right, 3.0)
-        };
-        let Ok(id) = self.world.add_player(side, 1, Vec2::new(x, -37.0), 0.0) else {
+        let side = self.teams[slot].side;
+        let unum = self.teams[slot].used + 1;
+        let x = 3.0 * f64::from(unum);
+        let start = Vec2::new(if side == Side::Left { -x } else { x }, -37.0);
+        let Ok(id) = self.world.add_player(side, unum, start, 0.0) else {
             return self.refuse_on(false, from, "no_more_team_or_player_or_goalie", text);
         };
         let Some(conn) = self.new_conn(from) else {
             return self.refuse_on(false, from, "cannot_bind", text);
         };
-        conn.send(&format!("(init {} 1 {})", side.letter(), self.mode_name()));
+        self.teams[slot].used = unum;
+        conn.send(&format!(
+            "(init {} {unum} {})",
+            side.letter(),
+            self.mode_name()
+        ));
         self.send_params(&conn);
         self.players.push(PlayerConn {
-            conn,
+            conn: Some(conn),
             team,
+            unum,
             side,
             id,
             count: [0; 8],
+            commands: 0,
             gone: false,
+            awaiting: false,
         });
     }
 
     fn trainer_reply(&mut self, text: &str) {
         if let Some(t) = &self.trainer {
-            t.send(text);
+            if !t.send(text) {
+                self.disconnect(Source::Trainer);
+            }
         }
     }
 
@@ -813,7 +972,7 @@ impl Server {
         };
         let head = items.first().and_then(Node::atom).unwrap_or("");
         match head {
-            "done" => self.awaiting[2] = false,
+            "done" => self.trainer_awaiting = false,
             "eye" | "ear" => {
                 let on = match items.get(1).and_then(Node::atom) {
                     Some("on") => true,
@@ -841,7 +1000,9 @@ impl Server {
                 self.play_on = mode == "play_on";
                 let mode = mode.to_owned();
                 for p in self.players.iter().filter(|p| !p.gone) {
-                    p.conn.send(&format!("(hear {} referee {mode})", self.time));
+                    if let Some(c) = &p.conn {
+                        c.send(&format!("(hear {} referee {mode})", self.time));
+                    }
                 }
                 if self.ear {
                     self.trainer_reply(&format!("(hear referee {} {mode})", self.time));
@@ -851,6 +1012,14 @@ impl Server {
             "look" => {
                 let sg = self.see_global_body();
                 self.trainer_ok(&format!("(ok look {} {sg})", self.time));
+            }
+            "team_names" => {
+                let mut s = String::from("(ok team_names");
+                for t in &self.teams {
+                    s.push_str(&format!(" (team {} {})", t.side.letter(), t.name));
+                }
+                s.push_str(")\n");
+                self.trainer_ok(&s);
             }
             "move" => self.trainer_move(&items, text),
             _ => self.trainer_error("unknown_command", text),
@@ -879,7 +1048,7 @@ impl Server {
                 let found = self
                     .players
                     .iter()
-                    .find(|c| &c.team == team && unum == "1")
+                    .find(|c| !c.gone && &c.team == team && unum.parse() == Ok(c.unum))
                     .map(|c| c.id);
                 match found {
                     Some(id) => self.world.move_player(id, pos, body, vel).is_ok(),
@@ -896,11 +1065,20 @@ impl Server {
         }
     }
 
+    /// Sends to player `k`; a closed port disables it.
+    fn send_to_player(&mut self, k: usize, text: &str) {
+        let sent = self.players[k].conn.as_ref().is_none_or(|c| c.send(text));
+        if !sent {
+            self.leave(k);
+        }
+    }
+
     fn player_error(&mut self, k: usize, text: &str) {
-        self.players[k].conn.send("(error illegal_command_form)");
+        self.send_to_player(k, "(error illegal_command_form)");
         self.report.protocol_errors.push(format!(
-            "player {} `{}`: (error illegal_command_form)",
+            "player {} {} `{}`: (error illegal_command_form)",
             self.players[k].team,
+            self.players[k].unum,
             text.trim_end_matches('\0')
         ));
     }
@@ -917,14 +1095,10 @@ impl Server {
         let id = self.players[k].id;
         let main = match head.as_str() {
             "done" => {
-                self.awaiting[k] = false;
+                self.players[k].awaiting = false;
                 return;
             }
-            "bye" => {
-                self.players[k].gone = true;
-                self.awaiting[k] = false;
-                return;
-            }
+            "bye" => return self.leave(k),
             "dash" => match (arg(1), items.len()) {
                 (Some(power), 2) => Some((1, Command::Dash { power, dir: 0.0 })),
                 (Some(power), 3) => match arg(2) {
@@ -964,6 +1138,7 @@ impl Server {
             };
             if let Some(counted) = applied {
                 self.report.commands += 1;
+                self.players[k].commands += 1;
                 if counted {
                     self.players[k].count[counter] += 1;
                 }
@@ -988,16 +1163,24 @@ impl Server {
             .is_some_and(|p| p.last_command() == Some(CommandKind::Kick))
     }
 
+    /// The players `see_global` and `fullstate` list: the connected ones, and the ones
+    /// that left when ghosts are listed.
+    fn listed(&self) -> impl Iterator<Item = &PlayerConn> {
+        let ghosts = self.cfg.list_ghosts;
+        self.players.iter().filter(move |p| ghosts || !p.gone)
+    }
+
     /// see_global's content after the time.
     fn see_global_body(&self) -> String {
         let mut s = format!("((g r) 52.5 0) ((g l) -52.5 0) {}", self.ball_text());
-        for pc in self.players.iter().filter(|p| !p.gone) {
+        for pc in self.listed() {
             let Some(p) = self.world.player(pc.id) else {
                 continue;
             };
             s.push_str(&format!(
-                " ((p \"{}\" 1) {} {} {} {} {} {}{})",
+                " ((p \"{}\" {}) {} {} {} {} {} {}{})",
                 pc.team,
+                pc.unum,
                 fmt_g(p.pos().x),
                 fmt_g(p.pos().y),
                 fmt_g(p.vel().x),
@@ -1066,13 +1249,14 @@ impl Server {
             c[7],
             self.ball_text()
         );
-        for other in self.players.iter().filter(|p| !p.gone) {
+        for other in self.listed() {
             let Some(p) = self.world.player(other.id) else {
                 continue;
             };
             s.push_str(&format!(
-                " ((p {} 1 0) {} {} {} {} {} {} (stamina {} {} {} {}){})",
+                " ((p {} {} 0) {} {} {} {} {} {} (stamina {} {} {} {}){})",
                 other.side.letter(),
+                other.unum,
                 fmt_g(p.pos().x),
                 fmt_g(p.pos().y),
                 fmt_g(p.vel().x),
@@ -1094,37 +1278,32 @@ impl Server {
     fn send_cycle(&mut self) {
         // The real server shuffles its players each cycle; alternate the order here.
         let mut order: Vec<usize> = (0..self.players.len())
-            .filter(|&k| !self.players[k].gone)
+            .filter(|&k| !self.players[k].gone && self.players[k].conn.is_some())
             .collect();
         if self.time % 2 == 1 {
             order.reverse();
         }
         for &k in &order {
-            let pc = &self.players[k];
-            pc.conn.send(&self.sense_body(pc));
-            pc.conn.send(&self.fullstate(pc));
+            let (sb, fs) = (
+                self.sense_body(&self.players[k]),
+                self.fullstate(&self.players[k]),
+            );
+            self.send_to_player(k, &sb);
+            self.send_to_player(k, &fs);
         }
         if self.eye {
-            if let Some(t) = &self.trainer {
-                t.send(&format!(
-                    "(see_global {} {})",
-                    self.time,
-                    self.see_global_body()
-                ));
-            }
+            let sg = format!("(see_global {} {})", self.time, self.see_global_body());
+            self.trainer_reply(&sg);
         }
-        self.awaiting = [false; 3];
         for k in 0..self.players.len() {
-            if !self.players[k].gone {
-                self.players[k].conn.send("(think)");
-                self.awaiting[k] = true;
+            if !self.players[k].gone && self.players[k].conn.is_some() {
+                self.send_to_player(k, "(think)");
+                self.players[k].awaiting = !self.players[k].gone;
             }
         }
         if self.eye {
-            if let Some(t) = &self.trainer {
-                t.send("(think)");
-                self.awaiting[2] = true;
-            }
+            self.trainer_reply("(think)");
+            self.trainer_awaiting = self.trainer.is_some();
         }
         self.in_think = true;
         self.think_since = Instant::now();
