@@ -67,6 +67,8 @@ fn offline() -> Result<(), Box<dyn Error>> {
 
 fn live(host: &str, port: u16) -> Result<(), Box<dyn Error>> {
     let mut s = Session::connect(&SessionConfig::new(host, port))?;
+    // A server that served earlier runs numbers the players 2, 3, …
+    println!("connected: {} and {}", s.left_player(), s.right_player());
     s.kick_off()?;
     for _ in 0..10 {
         let c = s.wait_cycle()?;
@@ -77,14 +79,22 @@ fn live(host: &str, port: u16) -> Result<(), Box<dyn Error>> {
         );
         s.done()?;
     }
-    s.bye()?;
+    s.close()?; // (bye) for both players, the trainer's last (done)
     Ok(())
 }
 
-fn main() -> Result<(), Box<dyn Error>> {
+fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.as_slice() {
-        [flag, host, port] if flag == "--live" => live(host, port.parse()?),
+    let result = match args.as_slice() {
+        [flag, host, port] if flag == "--live" => match port.parse() {
+            Ok(port) => live(host, port),
+            Err(e) => Err(format!("bad port `{port}`: {e}").into()),
+        },
         _ => offline(),
+    };
+    if let Err(e) = result {
+        // A ClientError's text names the cause and the fix.
+        eprintln!("error: {e}");
+        std::process::exit(1);
     }
 }

@@ -6,8 +6,17 @@
 //! init reply, `server_param`, `player_param` and one `player_type` per type. The server
 //! answers from a new port for this client; the socket is then *connected* to that port,
 //! so every later command goes there and a vanished server shows up as
-//! [`ClientError::ServerGone`] or [`ClientError::Timeout`], never as a hang. The
-//! `server_param` is checked against [`Requirements`] (synch mode, coach, fullstate).
+//! [`ClientError::ServerGone`] or [`ClientError::Timeout`], never as a hang (no answer to
+//! the init at all: [`ClientError::NoServer`], naming the host, the port and the server
+//! options to start rcssserver with). The `server_param` is checked against
+//! [`Requirements`] (synch mode, coach, fullstate). The init reply gives the player's side
+//! and uniform number, by which it finds itself in `fullstate` and `see_global`.
+//!
+//! # Leaving
+//! A player leaves with `(bye)` ([`PlayerClient::bye`], or its drop); a trainer, which has
+//! no `(bye)` in rcssserver 14, with the `(done)` of its current think phase and the close
+//! of its socket ([`TrainerClient::close`], or its drop). A [`ByeHandle`] does either from
+//! another thread.
 //!
 //! # Synch-mode cycle
 //! [`PlayerClient::wait_think`] / [`TrainerClient::wait_think`] read everything up to the

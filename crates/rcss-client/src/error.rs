@@ -201,10 +201,26 @@ pub const SERVER_OPTIONS: &str =
 /// What went wrong while talking to the server.
 ///
 /// Every error names its cause and what to do about it: the text ([`std::fmt::Display`])
-/// is [`ClientError::cause`] followed by [`ClientError::hint`] (the fix alone, for a
-/// program that prints it on a line of its own), e.g.
-/// `the server refused `(init (version 14))`: connected_offline_coach_without_coach_mode:
-/// start rcssserver with server::coach=true (the trainer needs coach mode)`.
+/// is [`ClientError::cause`], `": "`, then [`ClientError::hint`] (the fix alone, for a
+/// program that prints it on a line of its own).
+///
+/// ```
+/// use rcss_client::{ClientError, ServerErrorCode};
+/// let e = ClientError::Refused {
+///     command: "(init (version 14))".into(),
+///     code: ServerErrorCode::ConnectedOfflineCoachWithoutCoachMode,
+///     attempts: 1,
+/// };
+/// assert_eq!(
+///     e.to_string(),
+///     "the server refused `(init (version 14))`: connected_offline_coach_without_coach_mode: \
+///      start rcssserver with server::coach=true (the trainer needs coach mode)"
+/// );
+/// assert_eq!(
+///     e.hint().as_deref(),
+///     Some("start rcssserver with server::coach=true (the trainer needs coach mode)")
+/// );
+/// ```
 #[derive(Debug)]
 #[non_exhaustive]
 pub enum ClientError {

@@ -14,8 +14,18 @@
 //!   [`soccer_sim::ServerParams`] / [`soccer_sim::PlayerType`], differences from what a
 //!   caller expects, and the synch / coach / fullstate checks.
 //! * [`client`]: [`PlayerClient`] and [`TrainerClient`] (connect, `wait_think`, `send`,
-//!   `command`, `done`), every wait bounded by [`Timeouts`].
-//! * [`session`]: [`Session`], two players and a trainer in lock step.
+//!   `command`, `done`, `bye` / `close`), every wait bounded by [`Timeouts`]; a
+//!   [`ByeHandle`] leaves from another thread.
+//! * [`session`]: [`Session`], a trainer and two players in lock step; the right player is
+//!   this program's or an external client the user starts ([`Adversary::External`]).
+//!   Players are found by the uniform number of their init reply ([`PlayerRef`]), so a
+//!   server can serve run after run.
+//! * [`live`]: [`LiveWorld`], a session behind `soccer_sim::SoccerWorld`.
+//! * [`error`]: [`ClientError`], whose text names the cause and the fix
+//!   ([`ClientError::hint`]), and the parse / encode / mapping errors.
+//!
+//! No module of the crate imports another that imports it back: [`protocol`] imports
+//! none, [`error`] only [`protocol`], and each layer above only those below it.
 //!
 //! Frame and units are the server's everywhere: metres, metres per cycle, cycles,
 //! degrees; +x toward the right goal, +y toward the bottom touch line, directions

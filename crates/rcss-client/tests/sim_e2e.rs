@@ -357,9 +357,10 @@ fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
         );
         // Agreeing episodes end in nearly the same state. The 6-digit rounding (~1e-5 m)
         // feeds into every command computed from it, and a long tussle for the ball (both
-        // players kicking in turn) amplifies it: over 2,000 starts of the first policy the
-        // final ball is within 3e-5 m (median), 3e-3 m (99th percentile), 0.44 m (worst,
-        // start 938: same outcome, same cycle, a different last kick).
+        // players kicking in turn) amplifies it: over 2,000 starts (this test with
+        // EPISODES = 2000) the final ball is within 1 cm in 1996 of the first policy's
+        // 2000 agreeing episodes (at most 0.88 m apart: same outcome, same cycle, a
+        // different last kick) and in all 1998 of the second's (at most 3.9e-3 m).
         assert!(
             near * 100 >= agree * 95,
             "{name}: only {near}/{agree} end within 1 cm"
