@@ -10,16 +10,17 @@
 mod external;
 #[path = "common/sim_server.rs"]
 mod sim_server;
+#[path = "common/task.rs"]
+mod task;
 
 use std::time::{Duration, Instant};
 
-use dribble_task::{
-    generate_start_configs, DribbleAction, DribbleConfig, DribbleEnv, Outcome, Placement,
-};
+use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Outcome};
 use external::{ExternalPlayer, Policy};
 use rcss_client::{Adversary, ClientError, LiveWorld, SessionConfig, Side};
 use sim_server::{SimServer, SimServerConfig};
 use soccer_sim::{Command, PlayerId, ServerParams, SoccerWorld, Vec2, WorldError};
+use task::{dribble_config, placement};
 
 fn start(config: SimServerConfig) -> SimServer {
     SimServer::start(config).expect("the fake server binds 127.0.0.1")
@@ -134,48 +135,17 @@ fn an_external_adversary_is_placed_read_and_never_commanded() {
     std::thread::sleep(Duration::from_millis(200)); // the server reads what it sent
     let report = server.finish();
     drop(live);
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(
-        report.stalls, 0,
-        "every cycle got every (done), the external's included"
-    );
-    let by = |team: &str| {
-        report
-            .commands_by_player
-            .iter()
-            .find(|(t, _, _)| t == team)
-            .map(|(_, _, n)| *n)
-    };
+    report.assert_clean();
     // The server applied this program's dashes, and for the adversary exactly what the
     // external client itself sent: nothing came from this program.
-    assert_eq!(by("Dribbler"), Some(10));
-    assert_eq!(by("Adversary"), Some(ext.commands));
+    assert_eq!(report.commands_of("Dribbler"), Some(10));
+    assert_eq!(report.commands_of("Adversary"), Some(ext.commands));
     assert!(ext.commands >= 21, "{ext:?}");
-}
-
-fn dribble_config() -> DribbleConfig {
-    DribbleConfig {
-        server: ServerParams::noiseless(),
-        record: true,
-        ..DribbleConfig::default()
-    }
-}
-
-fn placement(config: &DribbleConfig) -> Placement {
-    Placement {
-        dribbler_jitter: config.dribbler_jitter,
-        min_distance_m: config.adversary_min_distance_m,
-        faces_ball: config.adversary_faces_ball,
-    }
 }
 
 #[test]
 fn dribble_episodes_run_against_an_external_chaser() {
-    let config = dribble_config();
+    let config = dribble_config(true);
     let sp = config.effective_server();
     let server = start(SimServerConfig::new(sp.clone()));
     let (live, ext) = connect(&server, &sp, Policy::Chase);
@@ -219,25 +189,13 @@ fn dribble_episodes_run_against_an_external_chaser() {
     std::thread::sleep(Duration::from_millis(200));
     let report = server.finish();
     drop(env);
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(report.stalls, 0);
-    let by = |team: &str| {
-        report
-            .commands_by_player
-            .iter()
-            .find(|(t, _, _)| t == team)
-            .map(|(_, _, n)| *n)
-    };
+    report.assert_clean();
     assert_eq!(
-        by("Dribbler"),
+        report.commands_of("Dribbler"),
         Some(cycles),
         "one dribbler command per cycle"
     );
-    assert_eq!(by("Adversary"), Some(ext.commands));
+    assert_eq!(report.commands_of("Adversary"), Some(ext.commands));
     // What the task judged from the trainer's view, the external client saw in its own
     // fullstate: the ball within its reach for the possession cycles of every episode
     // it won.
@@ -254,7 +212,7 @@ fn dribble_episodes_run_against_an_external_chaser() {
 
 #[test]
 fn an_external_adversary_that_is_killed_gives_a_clear_error() {
-    let config = dribble_config();
+    let config = dribble_config(true);
     let sp = config.effective_server();
     let server = start(SimServerConfig {
         step_timeout: Duration::from_millis(300),

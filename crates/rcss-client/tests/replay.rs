@@ -175,6 +175,79 @@ fn norm180(mut a: f64) -> f64 {
 
 const KICKABLE: f64 = 1.085;
 
+/// The recorder's coach (README "The scripted dribbling loop"): an episode ends at cycle
+/// 1, when the adversary was within reach of the ball for two cycles, when the ball left
+/// [-10, 10]², or after `cut` cycles; the next episode's recorded trainer commands are
+/// then sent (each acknowledged) and the think phase ends with `(done)`.
+struct RecorderCoach {
+    name: &'static str,
+    episodes: Vec<serde_json::Value>,
+    cut: u32,
+    episode: usize,
+    start: u32,
+    close: u32,
+    resets: Vec<u32>,
+}
+
+impl RecorderCoach {
+    fn new(name: &'static str, cut: u32) -> RecorderCoach {
+        let episodes = index()[name]["episodes"]
+            .as_array()
+            .expect("episodes")
+            .clone();
+        RecorderCoach {
+            name,
+            episodes,
+            cut,
+            episode: 0,
+            start: 0,
+            close: 0,
+            resets: Vec::new(),
+        }
+    }
+
+    /// True when cycle `t` ended an episode (the reset is sent, and `(done)`).
+    fn judge(&mut self, s: &mut Session, t: u32, ball: (f64, f64), adv: (f64, f64)) -> bool {
+        self.close = if (ball.0 - adv.0).hypot(ball.1 - adv.1) <= KICKABLE {
+            self.close + 1
+        } else {
+            0
+        };
+        let end = t == 1
+            || self.close >= 2
+            || ball.0.abs() > 10.0
+            || ball.1.abs() > 10.0
+            || t - self.start >= self.cut;
+        if !end {
+            return false;
+        }
+        self.resets.push(t);
+        let commands = self.episodes[self.episode]["trainer"]
+            .as_array()
+            .expect("commands");
+        for text in commands {
+            let cmd = trainer_command(text.as_str().expect("text"));
+            let ok = s.trainer.command(&cmd).expect("trainer reply");
+            assert!(matches!(ok, OkReply::Move | OkReply::Recover), "{ok:?}");
+        }
+        self.episode += 1;
+        self.start = t;
+        self.close = 0;
+        s.done().expect("done");
+        true
+    }
+
+    /// The episode ends it saw are the recorder's (`index.json`).
+    fn assert_recorded(&self) {
+        let recorded: Vec<u32> = self
+            .episodes
+            .iter()
+            .map(|e| e["reset_cycle"].as_u64().expect("cycle") as u32)
+            .collect();
+        assert_eq!(self.resets, recorded, "{}: episode ends", self.name);
+    }
+}
+
 /// The recorder's dribbler (README "The scripted dribbling loop"), from its fullstate:
 /// `(kick 40 D)` toward +x when the ball is within reach, else a turn toward the ball if
 /// it is more than 12 degrees off, else `(dash 80)`.
@@ -206,11 +279,10 @@ fn dribbler_command(fs: &Fullstate, unum: u8) -> PlayerCommand {
 /// Only two things come from the recording: the adversary's start positions (random in
 /// the recorder) and its turn-or-dash choice when not kickable (its intercept forecast is
 /// not specified in enough detail to recompute).
-fn dribble_replay(name: &str, version: u32) {
+fn dribble_replay(name: &'static str, version: u32) {
     let lines = load(name);
     let last = last_cycle(&lines);
-    let idx = index();
-    let episodes = idx[name]["episodes"].as_array().expect("episodes").clone();
+    let mut coach = RecorderCoach::new(name, 45);
     let adversary: std::collections::HashMap<u32, String> = lines
         .iter()
         .filter(|l| {
@@ -221,8 +293,6 @@ fn dribble_replay(name: &str, version: u32) {
     let server = FakeServer::start(lines, Options::default());
     let mut s = Session::connect(&config(&server, version)).expect("connect");
     s.kick_off().expect("kick off");
-    let (mut episode, mut start, mut close) = (0usize, 0u32, 0u32);
-    let mut resets = Vec::new();
     for t in 1..=last {
         let c = s.wait_cycle().expect("cycle");
         assert_eq!(c.time, t);
@@ -234,24 +304,7 @@ fn dribble_replay(name: &str, version: u32) {
         let sg = c.trainer.see_global.as_ref().expect("see_global");
         let ball = sg.ball.expect("ball").pos;
         let adv = sg.player("R", 1).expect("adversary").pos;
-        close = if (ball.0 - adv.0).hypot(ball.1 - adv.1) <= KICKABLE {
-            close + 1
-        } else {
-            0
-        };
-        let end =
-            t == 1 || close >= 2 || ball.0.abs() > 10.0 || ball.1.abs() > 10.0 || t - start >= 45;
-        if end {
-            resets.push(t);
-            for text in episodes[episode]["trainer"].as_array().expect("commands") {
-                let cmd = trainer_command(text.as_str().expect("text"));
-                let ok = s.trainer.command(&cmd).expect("trainer reply");
-                assert!(matches!(ok, OkReply::Move | OkReply::Recover), "{ok:?}");
-            }
-            episode += 1;
-            start = t;
-            close = 0;
-            s.done().expect("done");
+        if coach.judge(&mut s, t, ball, adv) {
             continue;
         }
         // Dribbler.
@@ -276,11 +329,7 @@ fn dribble_replay(name: &str, version: u32) {
         right_client(&mut s).send(&cmd).expect("send");
         s.done().expect("done");
     }
-    let recorded: Vec<u32> = episodes
-        .iter()
-        .map(|e| e["reset_cycle"].as_u64().expect("cycle") as u32)
-        .collect();
-    assert_eq!(resets, recorded, "episode ends detected from see_global");
+    coach.assert_recorded();
     server.finish().assert_clean(name);
 }
 
@@ -623,8 +672,7 @@ fn fake_server_reports_wrong_commands() {
 fn external_taker_v14() {
     let name = "external_taker_v14";
     let lines = load(name);
-    let idx = index();
-    let episodes = idx[name]["episodes"].as_array().expect("episodes").clone();
+    let mut coach = RecorderCoach::new(name, 25);
     let server = FakeServer::start(lines, Options::default());
     let cfg = SessionConfig {
         left_team: "Dribbler".into(),
@@ -651,8 +699,6 @@ fn external_taker_v14() {
     assert_eq!(s.right_player(), &adversary);
     let players = s.players().clone();
     s.kick_off().expect("kick off");
-    let (mut episode, mut start, mut close) = (0usize, 0u32, 0u32);
-    let mut resets = Vec::new();
     let mut adversary_stamina = Vec::new();
     for t in 1..=161u32 {
         let c = s.wait_cycle().expect("cycle");
@@ -675,41 +721,15 @@ fn external_taker_v14() {
             // Coach: episode end from the world view.
             let (ball, views) = view.expect("both players listed");
             adversary_stamina.push(views[1].stamina);
-            close = if (ball.pos - views[1].pos).r() <= KICKABLE {
-                close + 1
-            } else {
-                0
-            };
-            let end = t == 1
-                || close >= 2
-                || ball.pos.x.abs() > 10.0
-                || ball.pos.y.abs() > 10.0
-                || t - start >= 25;
-            if end {
-                resets.push(t);
-                for text in episodes[episode]["trainer"].as_array().expect("commands") {
-                    let cmd = trainer_command(text.as_str().expect("text"));
-                    let ok = s.trainer.command(&cmd).expect("trainer reply");
-                    assert!(matches!(ok, OkReply::Move | OkReply::Recover), "{ok:?}");
-                }
-                episode += 1;
-                start = t;
-                close = 0;
-                s.done().expect("done");
+            let (b, a) = (ball.pos, views[1].pos);
+            if coach.judge(&mut s, t, (b.x, b.y), (a.x, a.y)) {
                 continue;
             }
         }
         s.left.send(&dribbler_command(fs, 1)).expect("send");
         s.done().expect("done");
     }
-    let recorded: Vec<u32> = episodes
-        .iter()
-        .map(|e| e["reset_cycle"].as_u64().expect("cycle") as u32)
-        .collect();
-    assert_eq!(
-        resets, recorded,
-        "episode ends detected from the world view"
-    );
+    coach.assert_recorded();
     // The taker's stamina comes from the dribbler's fullstate: it ran, and (recover)
     // restored it.
     assert!(adversary_stamina.iter().any(|&x| x < 8000.0));

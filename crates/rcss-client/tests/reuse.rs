@@ -8,16 +8,19 @@
 
 #[path = "common/sim_server.rs"]
 mod sim_server;
+#[path = "common/task.rs"]
+mod task;
 
 use std::time::{Duration, Instant};
 
-use dribble_task::{generate_start_configs, DribbleAction, DribbleConfig, DribbleEnv, Placement};
+use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Placement};
 use rcss_client::{
     ClientError, LiveWorld, ServerErrorCode, SessionConfig, Timeouts, TrainerClient,
     TrainerCommand, TrainerConfig,
 };
 use sim_server::{SimServer, SimServerConfig};
 use soccer_sim::{PlayerId, ServerParams, SoccerWorld, Vec2};
+use task::{dribble_config, placement};
 
 fn start(config: SimServerConfig) -> SimServer {
     SimServer::start(config).expect("the fake server binds 127.0.0.1")
@@ -32,22 +35,11 @@ fn session(server: &SimServer) -> SessionConfig {
     }
 }
 
-fn dribble_config() -> DribbleConfig {
-    DribbleConfig {
-        server: ServerParams::noiseless(),
-        ..DribbleConfig::default()
-    }
-}
-
 /// Two episodes of Dribble(0,10) on `live`, then the environment (and the world) is
 /// dropped, after leaving through a `ByeHandle` if `handle`.
 fn two_episodes(live: LiveWorld, seed: u64, handle: bool) {
-    let config = dribble_config();
-    let placement = Placement {
-        dribbler_jitter: config.dribbler_jitter,
-        min_distance_m: config.adversary_min_distance_m,
-        faces_ball: config.adversary_faces_ball,
-    };
+    let config = dribble_config(false);
+    let placement = placement(&config);
     let mut env = DribbleEnv::with_world(config, live, PlayerId(0), PlayerId(1), 0).expect("env");
     for s in &generate_start_configs(seed, 2, &placement) {
         env.try_reset_to(s).expect("reset");

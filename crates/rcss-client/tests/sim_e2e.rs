@@ -4,13 +4,12 @@
 
 #[path = "common/sim_server.rs"]
 mod sim_server;
+#[path = "common/task.rs"]
+mod task;
 
 use std::time::{Duration, Instant};
 
-use dribble_task::{
-    generate_start_configs, DribbleAction, DribbleConfig, DribbleEnv, Outcome, Placement,
-    StartConfig,
-};
+use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Outcome, StartConfig};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use rcss_client::{LiveWorld, SessionConfig, Timeouts};
@@ -19,6 +18,7 @@ use soccer_sim::{
     BallView, Command, PlayerId, PlayerView, ServerParams, Side, SoccerWorld, Vec2, World,
     WorldError,
 };
+use task::{dribble_config, placement};
 
 fn session(server: &SimServer, timeouts: Timeouts) -> SessionConfig {
     SessionConfig {
@@ -66,12 +66,7 @@ fn connect_succeeds_and_reports_parameter_differences() {
     // it steps on by itself).
     let report = server.finish();
     drop(live);
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(report.stalls, 0, "every (done) arrived");
+    report.assert_clean();
 
     // The server runs another ball decay: reported, and the world mirrors the server.
     let changed = ServerParams {
@@ -240,12 +235,7 @@ fn scripted_cycles_match_the_embedded_world_within_printing() {
     // it steps on by itself).
     let report = server.finish();
     drop(live);
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(report.stalls, 0);
+    report.assert_clean();
     assert_eq!(report.time, 1 + 12, "kick-off step + the script's 12 steps");
 }
 
@@ -288,28 +278,13 @@ fn every_action(k: u32) -> DribbleAction {
     DribbleAction::ALL[(k as usize + 3) % DribbleAction::COUNT]
 }
 
-fn dribble_config() -> DribbleConfig {
-    DribbleConfig {
-        server: ServerParams::noiseless(),
-        ..DribbleConfig::default()
-    }
-}
-
-fn placement(config: &DribbleConfig) -> Placement {
-    Placement {
-        dribbler_jitter: config.dribbler_jitter,
-        min_distance_m: config.adversary_min_distance_m,
-        faces_ball: config.adversary_faces_ball,
-    }
-}
-
 /// Episodes per policy, run on the fake server (through `LiveWorld`) and on the embedded
 /// simulator.
 const EPISODES: usize = 100;
 
 #[test]
 fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
-    let config = dribble_config();
+    let config = dribble_config(false);
     let sp = config.effective_server();
     let server = start(SimServerConfig::new(sp.clone()));
     let live = LiveWorld::connect(&session(&server, Timeouts::default()), &sp).expect("connect");
@@ -386,12 +361,7 @@ fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
     assert!(*agree >= EPISODES * 97 / 100, "{name}: {differing:#?}");
     let report = server.finish();
     drop(live_env);
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(report.stalls, 0, "every cycle got its three (done)");
+    report.assert_clean();
     // Both players commanded in every live cycle, and the server applied every command.
     assert_eq!(report.commands, 2 * live_cycles);
     assert_eq!(
@@ -403,7 +373,7 @@ fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
 
 #[test]
 fn a_server_that_stops_answering_gives_an_error_not_a_hang() {
-    let config = dribble_config();
+    let config = dribble_config(false);
     let sp = config.effective_server();
     let timeouts = Timeouts {
         reply: Duration::from_millis(300),
@@ -627,12 +597,8 @@ fn the_fake_server_prints_what_the_real_one_printed() {
     assert_eq!(rc, want_r);
     assert_eq!(tc, real1(&real_t));
     let report = server.finish();
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!((report.stalls, report.time), (0, 1));
+    report.assert_clean();
+    assert_eq!(report.time, 1);
 }
 
 #[test]

@@ -381,6 +381,26 @@ pub struct SimServer {
     handle: Option<JoinHandle<SimReport>>,
 }
 
+impl SimReport {
+    /// No command refused or misunderstood, and every cycle got every `(done)` in time.
+    pub fn assert_clean(&self) {
+        assert!(
+            self.protocol_errors.is_empty(),
+            "protocol errors: {:?}",
+            self.protocol_errors
+        );
+        assert_eq!(self.stalls, 0, "cycles that waited the step timeout");
+    }
+
+    /// The main commands applied for the (connected) player of `team`.
+    pub fn commands_of(&self, team: &str) -> Option<u32> {
+        self.commands_by_player
+            .iter()
+            .find(|(t, _, _)| t == team)
+            .map(|(_, _, n)| *n)
+    }
+}
+
 impl SimServer {
     /// Binds the two ports and starts the server thread.
     pub fn start(config: SimServerConfig) -> std::io::Result<SimServer> {
@@ -634,16 +654,8 @@ impl Server {
             cfg,
         };
         for (team, used) in s.cfg.ghosts.clone() {
-            let side = if s.teams.is_empty() {
-                Side::Left
-            } else {
-                Side::Right
-            };
-            s.teams.push(Team {
-                name: team.clone(),
-                side,
-                used,
-            });
+            let slot = s.add_team(&team, used);
+            let side = s.teams[slot].side;
             for unum in 1..=used {
                 if let Ok(id) = s.world.add_player(side, unum, ghost_pos(side, unum), 0.0) {
                     s.players.push(PlayerConn {
@@ -661,6 +673,21 @@ impl Server {
             }
         }
         s
+    }
+
+    /// A new team slot (the first team is left, the second right); its index.
+    fn add_team(&mut self, name: &str, used: u8) -> usize {
+        let side = if self.teams.is_empty() {
+            Side::Left
+        } else {
+            Side::Right
+        };
+        self.teams.push(Team {
+            name: name.to_owned(),
+            side,
+            used,
+        });
+        self.teams.len() - 1
     }
 
     fn finish(mut self, end: EndReason) -> SimReport {
@@ -898,19 +925,7 @@ impl Server {
         }
         let slot = match self.teams.iter().position(|t| t.name == team) {
             Some(i) => i,
-            None if self.teams.len() < 2 => {
-                let side = if self.teams.is_empty() {
-                    Side::Left
-                } else {
-                    Side::Right
-                };
-                self.teams.push(Team {
-                    name: team.clone(),
-                    side,
-                    used: 0,
-                });
-                self.teams.len() - 1
-            }
+            None if self.teams.len() < 2 => self.add_team(&team, 0),
             None => return self.refuse_on(false, from, "no_more_team_or_player_or_goalie", text),
         };
         if self.teams[slot].used >= 11 {
