@@ -1040,32 +1040,22 @@ struct ByeEntry {
 /// ```
 #[derive(Debug, Clone)]
 pub struct ByeHandle {
-    entries: Arc<Vec<ByeEntry>>,
+    entries: Vec<Arc<ByeEntry>>,
 }
 
 impl ByeHandle {
     fn new(entries: Vec<ByeEntry>) -> ByeHandle {
         ByeHandle {
-            entries: Arc::new(entries),
+            entries: entries.into_iter().map(Arc::new).collect(),
         }
     }
 
     /// One handle for the clients of several.
     #[must_use]
     pub fn join(handles: &[ByeHandle]) -> ByeHandle {
-        let entries = handles
-            .iter()
-            .flat_map(|h| h.entries.iter())
-            .filter_map(|e| {
-                Some(ByeEntry {
-                    socket: e.socket.try_clone().ok()?,
-                    connected: e.connected,
-                    left: Arc::clone(&e.left),
-                    text: e.text,
-                })
-            })
-            .collect();
-        ByeHandle::new(entries)
+        ByeHandle {
+            entries: handles.iter().flat_map(|h| h.entries.clone()).collect(),
+        }
     }
 
     /// Sends each client's last datagram, unless it left already.

@@ -514,7 +514,7 @@ impl ClientError {
                 ),
             },
             ClientError::InvalidConfig { reason } => format!("invalid configuration: {reason}"),
-            ClientError::Closed => "the client is closed (it sent its (bye))".to_owned(),
+            ClientError::Closed => "the client has left the server (its bye or close)".to_owned(),
         }
     }
 

@@ -64,7 +64,7 @@ fn two_episodes(live: LiveWorld, seed: u64, handle: bool) {
         let e = env
             .try_reset_to(&generate_start_configs(seed, 1, &Placement::default())[0])
             .expect_err("the clients left");
-        assert!(e.to_string().contains("closed"), "{e}");
+        assert!(e.to_string().contains("has left the server"), "{e}");
     }
 }
 
