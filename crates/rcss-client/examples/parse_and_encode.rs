@@ -10,7 +10,7 @@
 use std::error::Error;
 
 use rcss_client::message::ServerMessage;
-use rcss_client::{compare_server_params, parse, PlayerCommand, Session, SessionConfig};
+use rcss_client::{compare_server_params, parse, PlayerCommand, Session, SessionConfig, Side};
 use soccer_sim::ServerParams;
 
 fn offline() -> Result<(), Box<dyn Error>> {
@@ -37,7 +37,7 @@ fn offline() -> Result<(), Box<dyn Error>> {
     let ServerMessage::Fullstate(fs) = parse(fullstate)? else {
         return Err("not a fullstate".into());
     };
-    let me = fs.player('l', 1).ok_or("no l1")?;
+    let me = fs.player(Side::Left, 1).ok_or("no l1")?;
     let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
     println!(
         "cycle {}: ball {:.2} m away at {:.1} degrees",
@@ -67,6 +67,8 @@ fn offline() -> Result<(), Box<dyn Error>> {
 
 fn live(host: &str, port: u16) -> Result<(), Box<dyn Error>> {
     let mut s = Session::connect(&SessionConfig::new(host, port))?;
+    // A server that served earlier runs numbers the players 2, 3, …
+    println!("connected: {} and {}", s.left_player(), s.right_player());
     s.kick_off()?;
     for _ in 0..10 {
         let c = s.wait_cycle()?;
@@ -77,14 +79,22 @@ fn live(host: &str, port: u16) -> Result<(), Box<dyn Error>> {
         );
         s.done()?;
     }
-    s.bye()?;
+    s.close()?; // (bye) for both players, the trainer's last (done)
     Ok(())
 }
 
-fn main() -> Result<(), Box<dyn Error>> {
+fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.as_slice() {
-        [flag, host, port] if flag == "--live" => live(host, port.parse()?),
+    let result = match args.as_slice() {
+        [flag, host, port] if flag == "--live" => match port.parse() {
+            Ok(port) => live(host, port),
+            Err(e) => Err(format!("bad port `{port}`: {e}").into()),
+        },
         _ => offline(),
+    };
+    if let Err(e) = result {
+        // A ClientError's text names the cause and the fix.
+        eprintln!("error: {e}");
+        std::process::exit(1);
     }
 }

@@ -4,6 +4,8 @@
 //! 14) for a player and a trainer, and blocking std UDP clients that drive them through
 //! synchronous-mode cycles. It knows nothing of learning.
 //!
+//! * [`protocol`]: the values every layer shares ([`Side`], which is soccer-sim's,
+//!   [`PlayMode`], [`ServerErrorCode`], [`ParamList`]); a leaf module.
 //! * [`message`]: typed server messages and [`parse`], total over arbitrary bytes
 //!   (a message or a [`ParseError`], never a panic).
 //! * [`command`]: [`PlayerCommand`], [`TrainerCommand`] and the init / reconnect
@@ -12,8 +14,18 @@
 //!   [`soccer_sim::ServerParams`] / [`soccer_sim::PlayerType`], differences from what a
 //!   caller expects, and the synch / coach / fullstate checks.
 //! * [`client`]: [`PlayerClient`] and [`TrainerClient`] (connect, `wait_think`, `send`,
-//!   `command`, `done`), every wait bounded by [`Timeouts`].
-//! * [`session`]: [`Session`], two players and a trainer in lock step.
+//!   `command`, `done`, `bye` / `close`), every wait bounded by [`Timeouts`]; a
+//!   [`ByeHandle`] leaves from another thread.
+//! * [`session`]: [`Session`], a trainer and two players in lock step; the right player is
+//!   this program's or an external client the user starts ([`Adversary::External`]).
+//!   Players are found by the uniform number of their init reply ([`PlayerRef`]), so a
+//!   server can serve run after run.
+//! * [`live`]: [`LiveWorld`], a session behind `soccer_sim::SoccerWorld`.
+//! * [`error`]: [`ClientError`], whose text names the cause and the fix
+//!   ([`ClientError::hint`]), and the parse / encode / mapping errors.
+//!
+//! No module of the crate imports another that imports it back: [`protocol`] imports
+//! none, [`error`] only [`protocol`], and each layer above only those below it.
 //!
 //! Frame and units are the server's everywhere: metres, metres per cycle, cycles,
 //! degrees; +x toward the right goal, +y toward the bottom touch line, directions
@@ -40,22 +52,23 @@ pub mod error;
 pub mod live;
 pub mod message;
 pub mod params;
+pub mod protocol;
 pub mod session;
 pub mod sexp;
 
 pub use client::{
-    PlayerClient, PlayerConfig, PlayerCycle, ServerInfo, Timeouts, TrainerClient, TrainerConfig,
-    TrainerCycle,
+    ByeHandle, PlayerClient, PlayerConfig, PlayerCycle, ServerInfo, Timeouts, TrainerClient,
+    TrainerConfig, TrainerCycle,
 };
 pub use command::{
     MoveTarget, PlayerCommand, PlayerInit, PlayerReconnect, TrainerCommand, TrainerInit,
 };
 pub use error::{
     ClientError, EncodeError, ModeProblem, ParamMapError, ParseError, ServerModeError,
+    SERVER_OPTIONS,
 };
 pub use live::LiveWorld;
-pub use message::{parse, parse_str, OkReply, PlayMode, ServerErrorCode, ServerMessage, Side};
-pub use params::{
-    check_server_mode, compare_server_params, ParamList, Requirements, ServerParamsReport,
-};
-pub use session::{Cycle, Session, SessionConfig};
+pub use message::{parse, parse_str, OkReply, ServerMessage};
+pub use params::{check_server_mode, compare_server_params, Requirements, ServerParamsReport};
+pub use protocol::{ParamList, ParamValue, PlayMode, PlayerTypeParams, ServerErrorCode, Side};
+pub use session::{Adversary, Cycle, PlayerRef, Session, SessionConfig, WaitingForAdversary};

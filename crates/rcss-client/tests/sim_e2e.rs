@@ -4,13 +4,12 @@
 
 #[path = "common/sim_server.rs"]
 mod sim_server;
+#[path = "common/task.rs"]
+mod task;
 
 use std::time::{Duration, Instant};
 
-use dribble_task::{
-    generate_start_configs, DribbleAction, DribbleConfig, DribbleEnv, Outcome, Placement,
-    StartConfig,
-};
+use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Outcome, StartConfig};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use rcss_client::{LiveWorld, SessionConfig, Timeouts};
@@ -19,6 +18,7 @@ use soccer_sim::{
     BallView, Command, PlayerId, PlayerView, ServerParams, Side, SoccerWorld, Vec2, World,
     WorldError,
 };
+use task::{dribble_config, placement};
 
 fn session(server: &SimServer, timeouts: Timeouts) -> SessionConfig {
     SessionConfig {
@@ -62,14 +62,11 @@ fn connect_succeeds_and_reports_parameter_differences() {
         (Vec2::new(-3.0, -37.0), Vec2::new(3.0, -37.0))
     );
     assert_eq!((left.stamina, left.capacity), (8000.0, 130_600.0));
-    drop(live);
+    // The server's view of the run, before the world's drop leaves the server (after which
+    // it steps on by itself).
     let report = server.finish();
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(report.stalls, 0, "every (done) arrived");
+    drop(live);
+    report.assert_clean();
 
     // The server runs another ball decay: reported, and the world mirrors the server.
     let changed = ServerParams {
@@ -234,14 +231,11 @@ fn scripted_cycles_match_the_embedded_world_within_printing() {
     let bodies: Vec<f64> = b.iter().map(|s| s.players[1].body_deg).collect();
     assert!(bodies.iter().any(|&d| d.fract().abs() > 1e-3), "{bodies:?}");
     assert!(max_body <= 1e-3);
-    drop(live);
+    // The server's view of the run, before the world's drop leaves the server (after which
+    // it steps on by itself).
     let report = server.finish();
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(report.stalls, 0);
+    drop(live);
+    report.assert_clean();
     assert_eq!(report.time, 1 + 12, "kick-off step + the script's 12 steps");
 }
 
@@ -284,28 +278,13 @@ fn every_action(k: u32) -> DribbleAction {
     DribbleAction::ALL[(k as usize + 3) % DribbleAction::COUNT]
 }
 
-fn dribble_config() -> DribbleConfig {
-    DribbleConfig {
-        server: ServerParams::noiseless(),
-        ..DribbleConfig::default()
-    }
-}
-
-fn placement(config: &DribbleConfig) -> Placement {
-    Placement {
-        dribbler_jitter: config.dribbler_jitter,
-        min_distance_m: config.adversary_min_distance_m,
-        faces_ball: config.adversary_faces_ball,
-    }
-}
-
 /// Episodes per policy, run on the fake server (through `LiveWorld`) and on the embedded
 /// simulator.
 const EPISODES: usize = 100;
 
 #[test]
 fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
-    let config = dribble_config();
+    let config = dribble_config(false);
     let sp = config.effective_server();
     let server = start(SimServerConfig::new(sp.clone()));
     let live = LiveWorld::connect(&session(&server, Timeouts::default()), &sp).expect("connect");
@@ -353,9 +332,10 @@ fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
         );
         // Agreeing episodes end in nearly the same state. The 6-digit rounding (~1e-5 m)
         // feeds into every command computed from it, and a long tussle for the ball (both
-        // players kicking in turn) amplifies it: over 2,000 starts of the first policy the
-        // final ball is within 3e-5 m (median), 3e-3 m (99th percentile), 0.44 m (worst,
-        // start 938: same outcome, same cycle, a different last kick).
+        // players kicking in turn) amplifies it: over 2,000 starts (this test with
+        // EPISODES = 2000) the final ball is within 1 cm in 1996 of the first policy's
+        // 2000 agreeing episodes (at most 0.88 m apart: same outcome, same cycle, a
+        // different last kick) and in all 1998 of the second's (at most 3.9e-3 m).
         assert!(
             near * 100 >= agree * 95,
             "{name}: only {near}/{agree} end within 1 cm"
@@ -379,14 +359,9 @@ fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
     assert_eq!(*agree, EPISODES, "{name}: {differing:#?}");
     let (name, agree, differing) = &agreement[1];
     assert!(*agree >= EPISODES * 97 / 100, "{name}: {differing:#?}");
-    drop(live_env);
     let report = server.finish();
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!(report.stalls, 0, "every cycle got its three (done)");
+    drop(live_env);
+    report.assert_clean();
     // Both players commanded in every live cycle, and the server applied every command.
     assert_eq!(report.commands, 2 * live_cycles);
     assert_eq!(
@@ -398,7 +373,7 @@ fn dribble_episodes_on_the_live_path_match_the_embedded_simulator() {
 
 #[test]
 fn a_server_that_stops_answering_gives_an_error_not_a_hang() {
-    let config = dribble_config();
+    let config = dribble_config(false);
     let sp = config.effective_server();
     let timeouts = Timeouts {
         reply: Duration::from_millis(300),
@@ -622,12 +597,8 @@ fn the_fake_server_prints_what_the_real_one_printed() {
     assert_eq!(rc, want_r);
     assert_eq!(tc, real1(&real_t));
     let report = server.finish();
-    assert!(
-        report.protocol_errors.is_empty(),
-        "{:?}",
-        report.protocol_errors
-    );
-    assert_eq!((report.stalls, report.time), (0, 1));
+    report.assert_clean();
+    assert_eq!(report.time, 1);
 }
 
 #[test]
