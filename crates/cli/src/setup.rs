@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use dribble_learn::{ConfigSet, TrainConfig};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use crate::cli::{AdversaryKind, BackendArgs, ConfigSetArgs, LearnerArgs};
 
@@ -96,11 +96,13 @@ pub fn config_set(a: &ConfigSetArgs, placement: dribble_task::Placement) -> Resu
 }
 
 /// Connects to the live server: the trainer, then the dribbler (team `Dribbler`, left)
-/// and the adversary (team `Adversary`, right, or an external client); reports every
-/// server parameter that differs from the task's.
+/// and the adversary (team `Adversary`, right, or an external client the user starts when
+/// told); reports every server parameter that differs from the task's. The connection
+/// leaves the server (`(bye)`) when dropped, and at once on a second Ctrl-C.
 pub fn connect(
     b: &BackendArgs,
     expected: &soccer_sim::ServerParams,
+    stop: &Stop,
 ) -> Result<rcss_client::LiveWorld> {
     let mut cfg = rcss_client::SessionConfig::new(&b.host, b.port);
     if let Some(p) = b.coach_port {
@@ -109,14 +111,34 @@ pub fn connect(
     cfg.left_team = "Dribbler".into();
     cfg.right_team = "Adversary".into();
     if b.adversary == AdversaryKind::External {
-        bail!("--adversary external is not available in this build");
+        if !(b.adversary_wait.is_finite() && b.adversary_wait > 0.0) {
+            bail!(
+                "--adversary-wait {} must be a positive number of seconds",
+                b.adversary_wait
+            );
+        }
+        cfg.adversary = rcss_client::Adversary::External {
+            team: b.adversary_team.clone(),
+            wait: std::time::Duration::from_secs_f64(b.adversary_wait),
+        };
+    } else if b.adversary_team.is_some() {
+        bail!("--adversary-team needs --adversary external");
     }
-    let w = rcss_client::LiveWorld::connect(&cfg, expected).with_context(|| {
+    let w = rcss_client::LiveWorld::connect_with(&cfg, expected, &mut |waiting| {
+        eprintln!("dribble: {waiting}");
+    })
+    .with_context(|| {
         format!(
             "cannot run on the rcssserver at {}:{} (trainer port {})",
             b.host, b.port, cfg.trainer_port
         )
     })?;
+    if let Ok(h) = w.bye_handle() {
+        stop.on_exit(h);
+    }
+    if b.adversary == AdversaryKind::External {
+        eprintln!("dribble: the adversary is {}", w.adversary());
+    }
     for d in w.differences() {
         eprintln!("dribble: warning: the server's parameters differ from the task's: {d}");
     }
@@ -124,18 +146,30 @@ pub fn connect(
 }
 
 /// The flag that Ctrl-C (SIGINT) and SIGTERM set: commands stop at their next safe point.
-/// A second signal exits at once with status 130.
+/// A second signal exits at once with status 130, after the live connections registered
+/// with [`on_exit`](Self::on_exit) have left the server.
 #[derive(Debug, Clone)]
-pub struct Stop(Arc<AtomicBool>);
+pub struct Stop {
+    flag: Arc<AtomicBool>,
+    leave: Arc<Mutex<Vec<rcss_client::ByeHandle>>>,
+}
 
 impl Stop {
-    /// Installs the handler (once per process; later calls return an unset flag that the
-    /// first handler does not know, which only tests do).
+    /// Installs the handler (once per process; a later call returns a flag the first
+    /// handler does not set, which only tests do).
     pub fn install() -> Stop {
-        let flag = Arc::new(AtomicBool::new(false));
-        let f = flag.clone();
+        let stop = Stop {
+            flag: Arc::new(AtomicBool::new(false)),
+            leave: Arc::new(Mutex::new(Vec::new())),
+        };
+        let s = stop.clone();
         let _ = ctrlc::set_handler(move || {
-            if f.swap(true, Ordering::SeqCst) {
+            if s.flag.swap(true, Ordering::SeqCst) {
+                if let Ok(v) = s.leave.lock() {
+                    for h in v.iter() {
+                        let _ = h.bye();
+                    }
+                }
                 eprintln!(
                     "\ndribble: stopped at once (second interrupt); the last checkpoint is kept"
                 );
@@ -145,21 +179,28 @@ impl Stop {
                 "\ndribble: interrupted: finishing up to the next safe point (Ctrl-C again to quit at once)"
             );
         });
-        Stop(flag)
+        stop
     }
 
     /// True once a signal arrived.
     pub fn requested(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
+        self.flag.load(Ordering::Relaxed)
     }
 
     /// The flag itself.
     pub fn flag(&self) -> &AtomicBool {
-        &self.0
+        &self.flag
     }
 
     /// A shared handle of the flag.
     pub fn shared(&self) -> Arc<AtomicBool> {
-        self.0.clone()
+        self.flag.clone()
+    }
+
+    /// Makes a live connection leave the server if a second signal exits at once.
+    pub fn on_exit(&self, h: rcss_client::ByeHandle) {
+        if let Ok(mut v) = self.leave.lock() {
+            v.push(h);
+        }
     }
 }

@@ -25,12 +25,19 @@ pub fn run(a: &EvalArgs, stop: &Stop) -> Result<Finish> {
     let pb = crate::progress::bar(configs.len() as u64, "eval");
     let start = Instant::now();
     let progress = |n| pb.inc(n);
-    let result = match a.backend.backend {
-        BackendKind::Sim => pool(a.threads)?
-            .install(|| policy.evaluate_with_progress(&configs, &options, &progress)),
+    let (result, adversary) = match a.backend.backend {
+        BackendKind::Sim => (
+            pool(a.threads)?
+                .install(|| policy.evaluate_with_progress(&configs, &options, &progress)),
+            "the embedded simulator's adversary".to_string(),
+        ),
         BackendKind::Rcss => {
-            let world = connect(&a.backend, &task.effective_server())?;
-            policy.evaluate_on(world, &configs, &options, &progress)
+            let world = connect(&a.backend, &task.effective_server(), stop)?;
+            let who = world.adversary().to_string();
+            (
+                policy.evaluate_on(world, &configs, &options, &progress),
+                who,
+            )
         }
     };
     pb.finish_and_clear();
@@ -49,6 +56,7 @@ pub fn run(a: &EvalArgs, stop: &Stop) -> Result<Finish> {
             "mean_cycles": r.mean_cycles,
             "complete": r.complete,
             "configs": configs.describe(),
+            "adversary": adversary,
             "task": task,
         });
         println!("{j}");
@@ -59,7 +67,7 @@ pub fn run(a: &EvalArgs, stop: &Stop) -> Result<Finish> {
             format!(" (PARTIAL: {} of {} episodes)", r.episodes, configs.len())
         };
         println!(
-            "{} on {}: win rate {:.2}% ({} of {}), timeouts {:.2}%, {:.1} s{partial}",
+            "{} on {} against {adversary}: win rate {:.2}% ({} of {}), timeouts {:.2}%, {:.1} s{partial}",
             a.weights.display(),
             configs.describe(),
             100.0 * r.win_rate(),

@@ -55,7 +55,7 @@ pub fn run(a: &TrainArgs, stop: &Stop) -> Result<Finish> {
     match sim {
         Some(t) => train_in(&run, t, Vec::new(), stop),
         None => {
-            let world = connect(&a.backend, &c.task.effective_server())?;
+            let world = connect(&a.backend, &c.task.effective_server(), stop)?;
             train_in(&run, Trainer::with_world(c, world)?, Vec::new(), stop)
         }
     }
@@ -109,7 +109,7 @@ fn resume(a: &TrainArgs, run: &RunDir, stop: &Stop) -> Result<Finish> {
             train_in(run, t, rows, stop)
         }
         BackendKind::Rcss => {
-            let world = connect(&a.backend, &config.task.effective_server())?;
+            let world = connect(&a.backend, &config.task.effective_server(), stop)?;
             let mut t = Trainer::resume_with(cp, world)?;
             t.set_episodes(config.episodes)?;
             train_in(run, t, rows, stop)
