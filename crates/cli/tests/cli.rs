@@ -604,3 +604,202 @@ fn ctrl_c_during_eval_prints_the_partial_result_and_memory_does_not_grow_with_th
         n
     );
 }
+
+fn dribble_in(dir: &Path, args: &[&str]) -> Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_dribble"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    assert!(
+        o.status.success(),
+        "dribble {args:?} failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// summary.json without what depends on how the jobs ran.
+fn summary_without_timings(p: &Path) -> serde_json::Value {
+    let mut j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+    for k in ["wall_seconds", "threads", "reused_runs"] {
+        j.as_object_mut().unwrap().remove(k);
+    }
+    j
+}
+
+#[test]
+fn sweep_sharded_over_processes_or_listed_jobs_equals_the_unsharded_sweep() {
+    let root = tempfile::tempdir().unwrap();
+    let holder = root.path().join("holder_on.toml");
+    std::fs::write(&holder, "[task.skills]\nholder_rule = true\n").unwrap();
+    let h = s(&holder).to_string();
+    let base = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "sweep",
+            &h,
+            "--out",
+            "out",
+            "--episodes",
+            "20",
+            "--runs",
+            "2",
+            "--config-seed",
+            "1",
+            "--configs",
+            "30",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(extra.iter().map(|x| x.to_string()));
+        v
+    };
+    let run = |dir: &Path, extra: &[&str]| {
+        let args = base(extra);
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        dribble_in(dir, &refs)
+    };
+    let (a, b, c) = (
+        root.path().join("a"),
+        root.path().join("b"),
+        root.path().join("c"),
+    );
+    for d in [&a, &b, &c] {
+        std::fs::create_dir(d).unwrap();
+    }
+    run(&a, &["--threads", "2"]);
+    // Three shards as three processes at once, then a run without --shard collects.
+    let shards: Vec<_> = (0..3)
+        .map(|k| {
+            let args = base(&["--threads", "1", "--shard", &format!("{k}/3")]);
+            Command::new(env!("CARGO_BIN_EXE_dribble"))
+                .current_dir(&b)
+                .args(&args)
+                .output()
+        })
+        .collect();
+    for o in shards {
+        let o = o.unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("without --shard"));
+    }
+    assert!(!b.join("out/sweep.md").exists(), "a shard writes no table");
+    run(&b, &[]);
+    // The listed `dribble train` commands, run one by one, then a collecting run.
+    let listed = String::from_utf8(run(&c, &["--list-jobs"]).stdout).unwrap();
+    let lines: Vec<&str> = listed.lines().collect();
+    assert_eq!(
+        lines.len(),
+        8,
+        "2 experiments × 2 variants × 2 runs:\n{listed}"
+    );
+    for l in &lines {
+        let args: Vec<&str> = l.split_whitespace().collect();
+        assert_eq!(args[..2], ["dribble", "train"]);
+        dribble_in(&c, &args[1..]);
+    }
+    let collected = String::from_utf8(run(&c, &[]).stdout).unwrap();
+    assert!(collected.contains("| default |"), "{collected}");
+    let md = std::fs::read_to_string(a.join("out/sweep.md")).unwrap();
+    assert!(md.starts_with("`dribble sweep "), "{md}");
+    assert!(md.contains("`task.skills.holder_rule = true`"), "{md}");
+    for d in [&b, &c] {
+        assert_eq!(std::fs::read_to_string(d.join("out/sweep.md")).unwrap(), md);
+        assert_eq!(
+            std::fs::read(d.join("out/sweep.csv")).unwrap(),
+            std::fs::read(a.join("out/sweep.csv")).unwrap()
+        );
+        for x in ["default", "holder_on"] {
+            let p = format!("out/{x}/summary.json");
+            assert_eq!(
+                summary_without_timings(&d.join(&p)),
+                summary_without_timings(&a.join(&p))
+            );
+        }
+    }
+}
+
+/// Runs a script of docs/cluster as one Slurm array task would (or the collecting job).
+fn slurm(script: &str, task: Option<(usize, usize)>, env: &[(&str, &str)], args: &[&str]) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../docs/cluster")
+        .join(script);
+    let mut c = Command::new("bash");
+    c.arg(&path)
+        .args(args)
+        .env("DRIBBLE", env!("CARGO_BIN_EXE_dribble"));
+    if let Some((k, n)) = task {
+        c.env("SLURM_ARRAY_TASK_ID", k.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", n.to_string());
+    }
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let o = c.output().expect("bash runs");
+    assert!(
+        o.status.success(),
+        "{script} {task:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn the_cluster_scripts_work_as_written() {
+    let d = tempfile::tempdir().unwrap();
+    let small = [
+        "--episodes",
+        "15",
+        "--runs",
+        "2",
+        "--config-seed",
+        "2",
+        "--configs",
+        "20",
+    ];
+    let (sharded, whole) = (d.path().join("sharded"), d.path().join("whole"));
+    let env = [("OUT", s(&sharded))];
+    for k in 0..3 {
+        slurm("reproduce-array.slurm", Some((k, 3)), &env, &small);
+    }
+    slurm(
+        "collect.slurm",
+        None,
+        &env,
+        &[
+            "reproduce",
+            &small[0],
+            &small[1],
+            &small[2],
+            &small[3],
+            &small[4],
+            &small[5],
+            &small[6],
+            &small[7],
+        ],
+    );
+    let mut direct = vec!["reproduce", "--out", s(&whole)];
+    direct.extend(small);
+    ok(&direct);
+    assert_eq!(
+        summary_without_timings(&sharded.join("summary.json")),
+        summary_without_timings(&whole.join("summary.json"))
+    );
+    // The sweep's scripts, on one experiment file besides the default.
+    let x = d.path().join("c7_hold4.toml");
+    std::fs::write(&x, "[task]\nadversary_hold_cycles = 4\n").unwrap();
+    let out = d.path().join("sweep");
+    let env = [("OUT", s(&out)), ("EXPERIMENTS", s(&x))];
+    for k in 0..2 {
+        slurm("sweep-array.slurm", Some((k, 2)), &env, &small);
+    }
+    let mut args = vec!["sweep"];
+    args.extend(small);
+    slurm("collect.slurm", None, &env, &args);
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(
+        md.contains("| default |") && md.contains("adversary_hold_cycles = 4"),
+        "{md}"
+    );
+}

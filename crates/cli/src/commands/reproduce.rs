@@ -144,14 +144,19 @@ fn write_results(
     Ok(summary)
 }
 
-/// The command line as the user typed it, with the program called `dribble`.
+/// The command line as the user typed it, with the program called `dribble` and without
+/// the flags that only say how the jobs ran (`--threads`, `--shard`), which change no result.
 fn command_line() -> String {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    args.insert(0, "dribble".into());
-    args.iter()
-        .map(|a| quote(Path::new(a)))
-        .collect::<Vec<_>>()
-        .join(" ")
+    let mut out = vec!["dribble".to_string()];
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        if a == "--threads" || a == "--shard" {
+            args.next();
+        } else if !(a.starts_with("--threads=") || a.starts_with("--shard=")) {
+            out.push(quote(Path::new(&a)));
+        }
+    }
+    out.join(" ")
 }
 
 /// Runs `dribble reproduce`.
