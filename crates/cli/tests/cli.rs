@@ -763,22 +763,9 @@ fn the_cluster_scripts_work_as_written() {
     for k in 0..3 {
         slurm("reproduce-array.slurm", Some((k, 3)), &env, &small);
     }
-    slurm(
-        "collect.slurm",
-        None,
-        &env,
-        &[
-            "reproduce",
-            &small[0],
-            &small[1],
-            &small[2],
-            &small[3],
-            &small[4],
-            &small[5],
-            &small[6],
-            &small[7],
-        ],
-    );
+    let mut args = vec!["reproduce"];
+    args.extend(small);
+    slurm("collect.slurm", None, &env, &args);
     let mut direct = vec!["reproduce", "--out", s(&whole)];
     direct.extend(small);
     ok(&direct);
