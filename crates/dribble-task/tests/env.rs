@@ -346,39 +346,288 @@ fn action_indices_follow_the_spec() {
     assert_eq!(DribbleAction::HoldBall.dribble_params(), None);
 }
 
+/// Plays `episodes` episodes from the first test configurations with `policy` and returns
+/// their records (every cycle of both players) and summaries.
+fn records(
+    cfg: &DribbleConfig,
+    episodes: usize,
+    policy: &dyn Fn(usize) -> DribbleAction,
+) -> Vec<(dribble_task::EpisodeRecord, dribble_task::EpisodeSummary)> {
+    records_from(cfg, &test_configs_v1()[..episodes], policy)
+}
+
+fn records_from(
+    cfg: &DribbleConfig,
+    configs: &[StartConfig],
+    policy: &dyn Fn(usize) -> DribbleAction,
+) -> Vec<(dribble_task::EpisodeRecord, dribble_task::EpisodeSummary)> {
+    let mut env = DribbleEnv::new(
+        DribbleConfig {
+            record: true,
+            ..cfg.clone()
+        },
+        4,
+    )
+    .unwrap();
+    let mut out = Vec::new();
+    for (i, c) in configs.iter().enumerate() {
+        env.reset_to(c);
+        let mut k = 0;
+        let last = loop {
+            let st = env.step(policy(i + k));
+            k += 1;
+            if st.terminated || st.truncated {
+                break st;
+            }
+        };
+        out.push((env.take_record().unwrap(), last.info.summary.unwrap()));
+    }
+    out
+}
+
+/// Every alternative of the C-table is wired in: it changes what it should, and the
+/// episodes differ from the default's on the same configurations, seeds and actions.
 #[test]
-fn alternatives_run() {
+fn every_alternative_changes_what_it_says() {
+    use dribble_task::config::*;
+    let cycle = |i: usize| DribbleAction::ALL[i % DribbleAction::COUNT];
+    let hold = |_: usize| DribbleAction::HoldBall;
+    let dribble = |i: usize| [DribbleAction::Dribble30Deg5m, DribbleAction::Dribble0Deg10m][i % 2];
+    let default = DribbleConfig::default();
+    let with_skills = |f: &dyn Fn(&mut SkillConfig)| {
+        let mut c = DribbleConfig::default();
+        f(&mut c.skills);
+        c
+    };
+    type Policy<'a> = &'a dyn Fn(usize) -> DribbleAction;
+    let cases: Vec<(&str, DribbleConfig, Policy<'_>)> = vec![
+        (
+            "C25 random order",
+            DribbleConfig {
+                command_order: CommandOrder::Random,
+                ..default.clone()
+            },
+            &cycle,
+        ),
+        (
+            "C13 after kick",
+            DribbleConfig {
+                dribble_end: DribbleEnd::AfterKick,
+                ..default.clone()
+            },
+            &dribble,
+        ),
+        (
+            "C7 hold 4",
+            DribbleConfig {
+                adversary_hold_cycles: 4,
+                ..default.clone()
+            },
+            &cycle,
+        ),
+        (
+            "C15 reference spot",
+            with_skills(&|s| s.hold_placed_test = HoldPlacedTest::ReferenceSpot),
+            &hold,
+        ),
+        (
+            "C16 exact",
+            with_skills(&|s| s.dribble_kick_dir = DribbleKickDir::Exact),
+            &dribble,
+        ),
+        (
+            "C17 face ball",
+            with_skills(&|s| s.preferred_heading = PreferredHeading::FaceBall),
+            &cycle,
+        ),
+        (
+            "C26 angle",
+            with_skills(&|s| s.turn_form = TurnForm::Angle),
+            &dribble,
+        ),
+        (
+            "C24 literal",
+            with_skills(&|s| s.move_turn_test = MoveTurnTest::Literal),
+            &cycle,
+        ),
+        (
+            "C28 holder rule",
+            with_skills(&|s| s.holder_rule = true),
+            &hold,
+        ),
+        (
+            "C18 hysteresis",
+            with_skills(&|s| s.intercept_choice = InterceptChoice::KeepawayHysteresis),
+            &cycle,
+        ),
+        (
+            "intercept 30",
+            with_skills(&|s| s.intercept_max_cycles = 30),
+            &cycle,
+        ),
+        (
+            "C27 no regeneration",
+            DribbleConfig {
+                stamina_regeneration: false,
+                ..default.clone()
+            },
+            &cycle,
+        ),
+        (
+            "C2 quantised",
+            DribbleConfig {
+                observation_noise: ObservationNoise::ServerQuantisation,
+                ..default.clone()
+            },
+            &cycle,
+        ),
+    ];
+    let n = 100;
+    let base = records(&default, n, &cycle);
+    let base_hold = records(&default, n, &hold);
+    let base_dribble = records(&default, n, &dribble);
+    let differs =
+        |name: &str,
+         got: &[(dribble_task::EpisodeRecord, dribble_task::EpisodeSummary)],
+         reference: &[(dribble_task::EpisodeRecord, dribble_task::EpisodeSummary)]| {
+            let differ = got
+                .iter()
+                .zip(reference)
+                .filter(|(a, b)| a.0.frames != b.0.frames)
+                .count();
+            assert!(differ > 0, "{name}: no episode differs from the default's");
+            for (r, s) in got {
+                assert_eq!(r.frames.len() as u32, s.cycles, "{name}");
+            }
+        };
+    for (name, cfg, policy) in &cases {
+        let got = records(cfg, n, *policy);
+        let reference = match policy(0) {
+            DribbleAction::HoldBall if policy(1) == DribbleAction::HoldBall => &base_hold,
+            DribbleAction::Dribble30Deg5m => &base_dribble,
+            _ => &base,
+        };
+        differs(name, &got, reference);
+    }
+    // C14's turn target only differs off the midline: compared on jittered starts.
+    let jittered = dribble_task::generate_start_configs(
+        9,
+        n,
+        &dribble_task::Placement {
+            dribbler_jitter: true,
+            ..Default::default()
+        },
+    );
+    let line_middle = with_skills(&|s| s.hold_turn_target = HoldTurnTarget::LineMiddle);
+    let mostly_hold = |i: usize| {
+        if i % 7 == 6 {
+            DribbleAction::Dribble0Deg5m
+        } else {
+            DribbleAction::HoldBall
+        }
+    };
+    differs(
+        "C14 line middle",
+        &records_from(&line_middle, &jittered, &mostly_hold),
+        &records_from(&default, &jittered, &mostly_hold),
+    );
+    // Specific effects.
+    let after_kick = records(&cases[1].1, n, &dribble);
+    let decisions = |v: &[(dribble_task::EpisodeRecord, dribble_task::EpisodeSummary)]| {
+        v.iter().map(|x| x.1.decision_points).sum::<u32>() as f64
+            / v.iter().map(|x| x.1.cycles).sum::<u32>() as f64
+    };
+    assert!(
+        decisions(&after_kick) > decisions(&base_dribble),
+        "C13 after kick decides more often"
+    );
+    let holder = records(&cases[8].1, n, &hold);
+    let timeouts = |v: &[(dribble_task::EpisodeRecord, dribble_task::EpisodeSummary)]| {
+        v.iter().filter(|x| x.1.outcome == Outcome::Timeout).count()
+    };
+    assert!(timeouts(&base_hold) > 60 && timeouts(&holder) == 0, "C28");
+    let hold4 = records(&cases[2].1, n, &cycle);
+    assert!(
+        hold4.iter().map(|x| x.1.cycles).sum::<u32>()
+            > base.iter().map(|x| x.1.cycles).sum::<u32>(),
+        "four cycles of possession make episodes longer"
+    );
+    // C7's keepaway reset (a cycle in which nobody has the ball keeps the count) shows
+    // with keepaway's 4 cycles: it ends some episodes earlier than the plain 4-cycle rule.
+    let keepaway = records(
+        &DribbleConfig {
+            hold_counter_reset: HoldCounterReset::WhenDribblerAloneHasBall,
+            ..cases[2].1.clone()
+        },
+        n,
+        &cycle,
+    );
+    let shorter = keepaway
+        .iter()
+        .zip(&hold4)
+        .filter(|(k, h)| k.1.cycles < h.1.cycles)
+        .count();
+    let longer = keepaway
+        .iter()
+        .zip(&hold4)
+        .filter(|(k, h)| {
+            k.1.cycles > h.1.cycles && k.0.frames[..h.0.frames.len()] == h.0.frames[..]
+        })
+        .count();
+    assert!(
+        shorter > 0 && longer == 0,
+        "C7 keepaway: {shorter} shorter, {longer} longer"
+    );
+    let no_regen = records(&cases[11].1, n, &cycle);
+    let last_stamina = |v: &[(dribble_task::EpisodeRecord, dribble_task::EpisodeSummary)]| {
+        v[4].0.frames.last().unwrap().dribbler.stamina
+    };
+    assert!(
+        last_stamina(&no_regen) < last_stamina(&base),
+        "C27: less stamina at the block's end"
+    );
+}
+
+#[test]
+fn start_alternatives_place_as_they_say() {
     use dribble_task::config::*;
     let cfg = DribbleConfig {
         dribbler_jitter: true,
         adversary_faces_ball: true,
         adversary_min_distance_m: K + 0.01,
-        command_order: CommandOrder::Random,
-        dribble_end: DribbleEnd::AfterKick,
         angle_frame: AngleFrame::BodyRelative,
-        hold_counter_reset: HoldCounterReset::WhenDribblerAloneHasBall,
-        skills: SkillConfig {
-            hold_turn_target: HoldTurnTarget::LineMiddle,
-            hold_placed_test: HoldPlacedTest::ReferenceSpot,
-            dribble_kick_dir: DribbleKickDir::Exact,
-            preferred_heading: PreferredHeading::FaceBall,
-            turn_form: TurnForm::Angle,
-            move_turn_test: MoveTurnTest::Literal,
-            holder_rule: false,
-            ..Default::default()
-        },
         ..Default::default()
     };
     let mut env = DribbleEnv::new(cfg, 4).unwrap();
     let mut rng = Pcg64Mcg::seed_from_u64(4);
-    for _ in 0..30 {
+    let mut close = 0;
+    let mut moved = 0;
+    for _ in 0..200 {
         let (obs, _) = env.reset(None);
-        let d = env.start_config().unwrap().dribbler();
+        let c = *env.start_config().unwrap();
+        let d = c.dribbler();
         assert!((-9.0..=-7.0).contains(&d.x) && (-1.0..=1.0).contains(&d.y));
-        assert!(obs.to_array().iter().all(|v| v.is_finite()));
+        moved += usize::from(d != Vec2::new(-8.0, 0.0));
+        let (a, b) = (c.adversary(), c.ball());
+        assert!((a - b).r() >= K + 0.01 - 1e-12 && (a - d).r() >= K + 0.01 - 1e-12);
+        close += usize::from((a - b).r() < 3.0);
+        // Faces the ball.
+        let want = (b.y - a.y).atan2(b.x - a.x).to_degrees();
+        assert!(
+            (c.adv_body_deg - want).abs() < 1e-9,
+            "{} vs {want}",
+            c.adv_body_deg
+        );
+        // Body-relative angles: the global direction minus the body (0 at the start).
+        let global = dribble_task::Observation::from_state(d, 0.0, b, a, AngleFrame::Global);
+        assert_eq!(obs.ang_dribbler_adversary, global.ang_dribbler_adversary);
         let last = play(&mut env, &mut rng).pop().unwrap();
         assert!(last.info.outcome.is_some());
     }
+    assert!(
+        moved == 200 && close > 0,
+        "jitter moved {moved}, {close} closer than 3 m"
+    );
 }
 
 /// Both players' true state as the observation would see it without noise.
