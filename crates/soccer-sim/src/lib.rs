@@ -7,9 +7,12 @@
 //!
 //! * [`ServerParams`]: the server's parameters with the 14.0.3 defaults (serde).
 //! * [`World`]: the ball and players; main commands [`World::dash`], [`World::turn`],
-//!   [`World::kick`] executed on arrival as the server does; the trainer's
-//!   [`World::move_ball`], [`World::move_player`], [`World::recover`]; and
-//!   [`World::step`], one 100 ms cycle.
+//!   [`World::kick`] executed on arrival as the server does, [`World::turn_neck`] and
+//!   [`World::change_view`]; the trainer's [`World::move_ball`], [`World::move_player`],
+//!   [`World::recover`]; and [`World::step`], one 100 ms cycle.
+//! * [`vision`]: the server's senses, computed only when asked: a player's `see` message
+//!   (view cone, quantisation, changes, close objects, random dropping of far fields),
+//!   `sense_body`, the see timing of synchronous mode, and the protocol text of both.
 //!
 //! Frame: metres, cycles, velocities per cycle; +x towards the right goal, +y towards the
 //! bottom touch line; angles in degrees at the API (bodies also in radians), measured
@@ -36,16 +39,19 @@
 //!
 //! Not modelled: play modes other than `play_on` and the referees (the server's coach
 //! mode, in which a trainer alone controls the game), tackles, catches, heterogeneous
-//! player types, vision and hearing.
+//! player types and hearing.
 
 pub mod backend;
 pub mod error;
 pub mod geom;
 pub mod params;
+pub mod vision;
 pub mod world;
 
 pub use backend::{BallView, PlayerView, SoccerWorld, WorldError};
 pub use error::{CommandError, ParamError};
 pub use geom::Vec2;
 pub use params::{Noise, PlayerType, ServerParams};
-pub use world::{Ball, Command, CommandKind, Player, PlayerId, PlayerState, Side, World};
+pub use world::{
+    Ball, Command, CommandCounts, CommandKind, Player, PlayerId, PlayerState, Side, World,
+};

@@ -8,6 +8,7 @@ use std::hint::select_unpredictable;
 use crate::error::{CommandError, ParamError};
 use crate::geom::{clip, deg_to_rad, max, min, normalize_angle, rad_to_deg, Vec2, EPS};
 use crate::params::{PlayerType, ServerParams};
+use crate::vision::{ViewMode, ViewQuality, ViewWidth};
 
 /// Pitch length, m (a constant of the server, not a parameter).
 pub const PITCH_LENGTH: f64 = 105.0;
@@ -206,10 +207,45 @@ pub struct Player {
     last_command: Option<CommandKind>,
     collided_ball: bool,
     collided_player: bool,
+    /// View width and quality (`change_view`), used only by the visual sensor.
+    #[serde(default)]
+    view: ViewMode,
+    /// True after `(synch_see)`.
+    #[serde(default)]
+    synch_see: bool,
+    /// Commands executed so far, as `sense_body` counts them.
+    #[serde(default)]
+    counts: CommandCounts,
+    /// The cycle of the last kick command (successful or not).
+    #[serde(default)]
+    last_kick: Option<u64>,
     #[serde(skip)]
     coll_sum: Vec2,
     #[serde(skip)]
     coll_count: u32,
+}
+
+/// How many commands of each kind a player has executed, as the server counts them for
+/// `sense_body` (`Player::kickCount` … `changeViewCount`). `say`, `catch` and `move` are
+/// not commands of this simulator and stay 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct CommandCounts {
+    /// Kicks that reached the ball (a kick out of reach is not counted).
+    pub kick: u32,
+    /// Dashes.
+    pub dash: u32,
+    /// Turns.
+    pub turn: u32,
+    /// Messages said (always 0 here).
+    pub say: u32,
+    /// Accepted `turn_neck` commands.
+    pub turn_neck: u32,
+    /// Catches (always 0 here).
+    pub catch: u32,
+    /// Player moves (always 0 here).
+    pub r#move: u32,
+    /// Accepted `change_view` commands.
+    pub change_view: u32,
 }
 
 /// Which main command a player executed in a cycle.
@@ -292,6 +328,22 @@ impl Player {
     /// True when the player collided with another player in the last step or trainer move.
     pub fn collided_with_player(&self) -> bool {
         self.collided_player
+    }
+    /// View width and quality (`change_view`; normal, high at the start).
+    pub fn view(&self) -> ViewMode {
+        self.view
+    }
+    /// True after `(synch_see)`: one `see` per cycle at most, cones of 60°/120°/180°.
+    pub fn synch_see(&self) -> bool {
+        self.synch_see
+    }
+    /// Commands executed so far (the counts of `sense_body`).
+    pub fn counts(&self) -> CommandCounts {
+        self.counts
+    }
+    /// The cycle (world time) of the last kick command, successful or not.
+    pub fn last_kick(&self) -> Option<u64> {
+        self.last_kick
     }
 }
 
@@ -525,6 +577,10 @@ impl<R: Rng> World<R> {
             last_command: None,
             collided_ball: false,
             collided_player: false,
+            view: ViewMode::default(),
+            synch_see: false,
+            counts: CommandCounts::default(),
+            last_kick: None,
             coll_sum: Vec2::ZERO,
             coll_count: 0,
         });
@@ -618,6 +674,7 @@ impl<R: Rng> World<R> {
         let pt = &self.ptype;
         let p = &mut self.players[id.0];
         p.last_command = Some(CommandKind::Dash);
+        p.counts.dash += 1;
         let mut power = clip(sp.min_dash_power, power, sp.max_dash_power);
         let mut dir = clip(sp.min_dash_angle, dir, sp.max_dash_angle);
         if sp.dash_angle_step >= EPS {
@@ -668,6 +725,7 @@ impl<R: Rng> World<R> {
         let noise = 1.0 + drand(&mut self.rng, -randp, randp);
         let p = &mut self.players[id.0];
         p.last_command = Some(CommandKind::Turn);
+        p.counts.turn += 1;
         p.body_next = normalize_angle(
             p.body + noise * moment / (1.0 + self.ptype.inertia_moment * p.vel.r()),
         );
@@ -689,6 +747,7 @@ impl<R: Rng> World<R> {
             return Err(CommandError::AlreadyActed(id.0));
         }
         p.neck_done = true;
+        p.counts.turn_neck += 1;
         let m = deg_to_rad(clip(sp.minneckmoment, moment, sp.maxneckmoment));
         p.neck_next = clip(
             deg_to_rad(sp.minneckang),
@@ -696,6 +755,62 @@ impl<R: Rng> World<R> {
             deg_to_rad(sp.maxneckang),
         );
         Ok(())
+    }
+
+    /// `(change_view width quality)` (`Player::change_view`), applied at once: a `see`
+    /// still sent in this cycle already uses the new cone and interval (see
+    /// [`crate::vision`]). No once-per-cycle limit. Returns `Ok(false)` when the server
+    /// ignores the command: low quality after [`World::synch_see`].
+    pub fn change_view(
+        &mut self,
+        id: PlayerId,
+        width: ViewWidth,
+        quality: ViewQuality,
+    ) -> Result<bool, CommandError> {
+        let p = self
+            .players
+            .get_mut(id.0)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?;
+        if p.synch_see && quality == ViewQuality::Low {
+            return Ok(false);
+        }
+        p.view = ViewMode { width, quality };
+        p.counts.change_view += 1;
+        Ok(true)
+    }
+
+    /// `(synch_see)` (`Player::synch_see`): from now on the player gets at most one `see`
+    /// per cycle, right after the step, with the cones of [`crate::vision::ViewMode`]'s
+    /// synch form (60°, 120°, 180° by default); the quality becomes high, the width stays.
+    pub fn synch_see(&mut self, id: PlayerId) -> Result<(), CommandError> {
+        let p = self
+            .players
+            .get_mut(id.0)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?;
+        p.synch_see = true;
+        p.view.quality = ViewQuality::High;
+        Ok(())
+    }
+
+    /// Sets a player's committed neck angle (degrees relative to the body, clipped to
+    /// [`minneckang`, `maxneckang`]) with no command: for mirroring a state observed
+    /// elsewhere, like [`World::set_player_state`]. Not a server operation.
+    pub fn set_neck(&mut self, id: PlayerId, neck_deg: f64) -> Result<(), CommandError> {
+        check_finite("set_neck", &[("neck", neck_deg)])?;
+        let sp = &self.params;
+        let p = self
+            .players
+            .get_mut(id.0)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?;
+        p.neck = deg_to_rad(clip(sp.minneckang, neck_deg, sp.maxneckang));
+        p.neck_next = p.neck;
+        Ok(())
+    }
+
+    /// Sets the cycle counter (the time stamp of `see` and `sense_body`), for mirroring a
+    /// server whose clock is elsewhere. Not a server operation; the physics never reads it.
+    pub fn set_time(&mut self, time: u64) {
+        self.time = time;
     }
 
     /// `(kick power dir)` (`Player::kick`). Returns whether the ball was kickable.
@@ -713,12 +828,14 @@ impl<R: Rng> World<R> {
         let pt = &self.ptype;
         let p = &mut self.players[id.0];
         p.last_command = Some(CommandKind::Kick);
+        p.last_kick = Some(self.time);
         let power = clip(sp.minpower, power, sp.maxpower);
         let dir = deg_to_rad(clip(sp.minmoment, dir, sp.maxmoment));
         let rel = self.ball.pos - p.pos;
         if rel.r2() > self.kickable_area * self.kickable_area {
             return Ok(false);
         }
+        p.counts.kick += 1;
         let dir_diff = normalize_angle(rel.th() - p.body).abs();
         let dist_ball = rel.r() - pt.player_size - sp.ball_size;
         let eff = power
