@@ -26,6 +26,11 @@ pub const COLLISION_VELOCITY_FACTOR: f64 = -0.1;
 /// Largest number of players per side.
 pub const MAX_PLAYERS_PER_SIDE: u8 = 11;
 
+/// [`Player`] collision bit: with the ball.
+const TOUCH_BALL: u8 = 1;
+/// [`Player`] collision bit: with another player.
+const TOUCH_PLAYER: u8 = 2;
+
 /// `drand(a, b)` of `src/random.h`: a uniform draw in [a, b), or the midpoint **without
 /// drawing** when `b − a < 1e−10`.
 #[inline]
@@ -219,6 +224,14 @@ pub struct Player {
     /// The cycle of the last kick command (successful or not).
     #[serde(default)]
     last_kick: Option<u64>,
+    /// Collisions (`TOUCH_*` bits) since the last step ended: trainer moves of this cycle,
+    /// then the step's own.
+    #[serde(default)]
+    touch: u8,
+    /// The collisions `sense_body` reports in this cycle: those of the last cycle's trainer
+    /// moves and of the last step.
+    #[serde(default)]
+    touch_sensed: u8,
     #[serde(skip)]
     coll_sum: Vec2,
     #[serde(skip)]
@@ -344,6 +357,16 @@ impl Player {
     /// The cycle (world time) of the last kick command, successful or not.
     pub fn last_kick(&self) -> Option<u64> {
         self.last_kick
+    }
+    /// The collisions the server reports in this cycle's `sense_body`, (with the ball, with
+    /// a player): those of the trainer moves of the previous cycle and of the last step
+    /// (the server sets its flags at every collision and clears them when it sends
+    /// `sense_body`).
+    pub fn sensed_collisions(&self) -> (bool, bool) {
+        (
+            self.touch_sensed & TOUCH_BALL != 0,
+            self.touch_sensed & TOUCH_PLAYER != 0,
+        )
     }
 }
 
@@ -581,6 +604,8 @@ impl<R: Rng> World<R> {
             synch_see: false,
             counts: CommandCounts::default(),
             last_kick: None,
+            touch: 0,
+            touch_sensed: 0,
             coll_sum: Vec2::ZERO,
             coll_count: 0,
         });
@@ -1005,6 +1030,8 @@ impl<R: Rng> World<R> {
         self.resolve_collisions();
         for p in &mut self.players {
             update_stamina(p, &self.params, &self.ptype, &self.consts);
+            p.touch_sensed = p.touch;
+            p.touch = 0;
         }
         self.time += 1;
     }
@@ -1042,6 +1069,7 @@ impl<R: Rng> World<R> {
                     p.coll_sum += pp;
                     p.coll_count += 1;
                     p.collided_ball = true;
+                    p.touch |= TOUCH_BALL;
                     found = true;
                 }
             }
@@ -1056,6 +1084,7 @@ impl<R: Rng> World<R> {
                             p.coll_sum += np;
                             p.coll_count += 1;
                             p.collided_player = true;
+                            p.touch |= TOUCH_PLAYER;
                         }
                         found = true;
                     }

@@ -9,7 +9,8 @@ use crate::error::CommandError;
 use crate::geom::{normalize_angle, rad_to_deg};
 use crate::world::{CommandCounts, PlayerId, World};
 
-/// Collisions of the last step (or trainer move) reported by `sense_body`.
+/// Collisions reported by `sense_body`: those of the previous cycle's trainer moves and of
+/// the last step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Collision {
     /// With the ball.
@@ -41,7 +42,7 @@ pub struct SenseBody {
     pub head_angle: i32,
     /// Commands executed so far.
     pub counts: CommandCounts,
-    /// Collisions of the last step.
+    /// Collisions of the previous cycle's trainer moves and of the last step.
     pub collision: Collision,
 }
 
@@ -75,10 +76,13 @@ pub fn sense_body<R: Rng>(world: &World<R>, id: PlayerId) -> Result<SenseBody, C
         speed_dir: rad_to_deg(normalize_angle(v.th() - p.body() - p.neck())) as i32,
         head_angle: rad_to_deg(p.neck()) as i32,
         counts: p.counts(),
-        collision: Collision {
-            ball: p.collided_with_ball(),
-            player: p.collided_with_player(),
-            post: false,
+        collision: {
+            let (ball, player) = p.sensed_collisions();
+            Collision {
+                ball,
+                player,
+                post: false,
+            }
         },
     })
 }

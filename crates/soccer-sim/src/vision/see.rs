@@ -409,8 +409,8 @@ pub struct See {
     pub objects: Vec<SeenObject>,
 }
 
-/// What a [`Sighting`] is of.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// What a [`Sighting`] is of. Ordered as a `see` lists them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Subject {
     /// A flag or goal.
     Landmark(LandmarkId),
