@@ -30,6 +30,9 @@
 //!
 //! `sense_body` is compared as text with the simulator's.
 //!
+//! `RCSS_SEE_SHOW=<label prefix>` (a label is `t=30 l1 post`) prints, for the sees it
+//! names, the recorded message beside the simulator's and the one from the recorded truth.
+//!
 //! Nothing here knows a scenario or a file by name.
 
 use rand::SeedableRng;
@@ -38,8 +41,8 @@ use serde_json::Value;
 use soccer_sim::geom::{normalize_deg, rad_to_deg};
 use soccer_sim::vision::{
     self, change_rates, distance_range, fmt_g, line_sight, quantize_distance, relative_direction,
-    LandmarkKind, ObjectName, Scene, ScenePlayer, See, SeePhase, SeenObject, SenseBody,
-    Sighting, Subject, TeamNames, ViewMode, ViewQuality, ViewWidth, VisionParams, VisualClock,
+    LandmarkKind, ObjectName, Scene, ScenePlayer, See, SeePhase, SeenObject, SenseBody, Sighting,
+    Subject, TeamNames, ViewMode, ViewQuality, ViewWidth, VisionParams, VisualClock,
     TEAM_FAR_LENGTH, TEAM_TOO_FAR_LENGTH, UNUM_FAR_LENGTH, UNUM_TOO_FAR_LENGTH,
 };
 use soccer_sim::{PlayerId, PlayerState, ServerParams, Side, Vec2, World};
@@ -61,7 +64,7 @@ fn see_files() -> Result<Vec<PathBuf>, String> {
     let dir = see_dir();
     let entries = std::fs::read_dir(&dir).map_err(|e| {
         format!(
-            "set {VAR} to the folder of the see recordings (expected {}): {e}",
+            "cannot read the see recordings in {} ({VAR}, default ../shared/reference/rcss-see beside the workspace): {e}",
             dir.display()
         )
     })?;
@@ -117,9 +120,14 @@ fn load(path: &Path) -> Result<Rec, String> {
     let set = |map: &mut Value, key: &str, val: &Value| {
         if let Some(slot) = map.as_object_mut().and_then(|m| m.get_mut(key)) {
             *slot = match (&*slot, val) {
-                (Value::Bool(_), Value::String(s)) => Value::Bool(matches!(s.as_str(), "true" | "1" | "on")),
+                (Value::Bool(_), Value::String(s)) => {
+                    Value::Bool(matches!(s.as_str(), "true" | "1" | "on"))
+                }
                 (Value::Bool(_), n) => Value::Bool(n.as_f64().is_some_and(|x| x != 0.0)),
-                (_, Value::String(s)) => s.parse::<f64>().map(|x| serde_json::json!(x)).unwrap_or(Value::Null),
+                (_, Value::String(s)) => s
+                    .parse::<f64>()
+                    .map(|x| serde_json::json!(x))
+                    .unwrap_or(Value::Null),
                 (_, n) => n.clone(),
             };
             if slot.is_null() {
@@ -128,7 +136,10 @@ fn load(path: &Path) -> Result<Rec, String> {
         }
         Ok(())
     };
-    for s in v["command_line_params"].as_array().ok_or("no command_line_params")? {
+    for s in v["command_line_params"]
+        .as_array()
+        .ok_or("no command_line_params")?
+    {
         let s = s.as_str().ok_or("bad command_line_params")?;
         if let Some((key, val)) = s.strip_prefix("server::").and_then(|r| r.split_once('=')) {
             set(&mut pj, key, &Value::String(val.into()))?;
@@ -415,7 +426,6 @@ fn fraction(gap: f64, delta: f64) -> f64 {
 
 /// One compared number: `model` and `recorded` as printed, the unrounded quantity with its
 /// uncertainty, and the rounding intervals of the recorded value.
-#[allow(clippy::too_many_arguments)]
 fn value(
     st: &mut Stats,
     what: &str,
@@ -602,18 +612,19 @@ fn compare_see(
         let what = format!("{label} object {j} {}", o.name.to_text(names));
         let form = recorded_form(o);
         let fits = |k: usize| {
-            !used[k] && compatible(cands[k], &truth.scene, o) && c.allowed[&cands[k]].contains(&form)
+            !used[k]
+                && compatible(cands[k], &truth.scene, o)
+                && c.allowed[&cands[k]].contains(&form)
         };
         let found = if matches!(o.name, ObjectName::Player(_) | ObjectName::ClosePlayer) {
-            (0..cands.len())
-                .filter(|&k| fits(k))
-                .min_by(|&a, &b| {
-                    let off = |k: usize| {
-                        raw(&truth.scene, viewer, cands[k])
-                            .map_or(f64::INFINITY, |r| normalize_deg(r.dir - f64::from(o.dir)).abs())
-                    };
-                    off(a).total_cmp(&off(b))
-                })
+            (0..cands.len()).filter(|&k| fits(k)).min_by(|&a, &b| {
+                let off = |k: usize| {
+                    raw(&truth.scene, viewer, cands[k]).map_or(f64::INFINITY, |r| {
+                        normalize_deg(r.dir - f64::from(o.dir)).abs()
+                    })
+                };
+                off(a).total_cmp(&off(b))
+            })
         } else {
             (next..cands.len()).find(|&k| fits(k))
         };
@@ -634,7 +645,9 @@ fn compare_see(
         let subject = cands[k];
         // The model's entry in the recorded form: the nominal one, or, for a membership
         // tie, the one of a perturbed truth that gives that form.
-        let in_form = |s: &&Sighting| s.subject == subject && (if s.close { Form::Close } else { Form::InCone }) == form;
+        let in_form = |s: &&Sighting| {
+            s.subject == subject && (if s.close { Form::Close } else { Form::InCone }) == form
+        };
         let model = match c.nominal.iter().find(in_form) {
             Some(m) => Some(m.full),
             None => {
@@ -662,7 +675,12 @@ impl Check<'_> {
         }
     }
 
-    fn spread(&self, subject: Subject, f: impl Fn(&Raw) -> Option<f64>, angle: bool) -> Option<(f64, f64)> {
+    fn spread(
+        &self,
+        subject: Subject,
+        f: impl Fn(&Raw) -> Option<f64>,
+        angle: bool,
+    ) -> Option<(f64, f64)> {
         spread(
             &self.truth.scene,
             &self.perts,
@@ -680,7 +698,9 @@ impl Check<'_> {
             // A line appears or goes where the line of sight passes a corner or turns
             // parallel: the distance to the nearer of those boundaries.
             let s = self.spread(subject, |r| Some(r.dir), false);
-            let err = s.map_or(1.0, |(u, d)| fraction((90.0 - u.abs()).max(0.0), d).min(1.0));
+            let err = s.map_or(1.0, |(u, d)| {
+                fraction((90.0 - u.abs()).max(0.0), d).min(1.0)
+            });
             st.tie(format!("{what}: line membership"), err);
             return;
         }
@@ -907,8 +927,8 @@ impl Check<'_> {
 
 /// A world in the state of the first frame's game log.
 fn world_at(rec: &Rec, frame: &Value) -> Result<(Sim, Vec<PlayerId>), String> {
-    let mut w = World::new(rec.params.clone(), Pcg64Mcg::seed_from_u64(1))
-        .map_err(|e| e.to_string())?;
+    let mut w =
+        World::new(rec.params.clone(), Pcg64Mcg::seed_from_u64(1)).map_err(|e| e.to_string())?;
     let rcg = &frame["rcg"];
     let mut ids = Vec::new();
     for k in &rec.players {
@@ -978,7 +998,12 @@ fn apply_trainer(
     for c in frame["cmd"]["trainer"].as_array().into_iter().flatten() {
         let c = c.as_str().ok_or("bad trainer command")?;
         let t = tokens(c);
-        let nums = |from: usize| t[from..].iter().map(|s| f(s)).collect::<Result<Vec<_>, _>>();
+        let nums = |from: usize| {
+            t[from..]
+                .iter()
+                .map(|s| f(s))
+                .collect::<Result<Vec<_>, _>>()
+        };
         match t.first().map(String::as_str) {
             Some("move") if t.get(1).map(String::as_str) == Some("ball") => {
                 let n = nums(2)?;
@@ -1002,7 +1027,8 @@ fn apply_trainer(
                     .map_err(|e| e.to_string())?;
             }
             Some("recover") => w.recover(),
-            Some("change_mode" | "eye" | "ear" | "look" | "done" | "team_names" | "check_ball") => {}
+            Some("change_mode" | "eye" | "ear" | "look" | "done" | "team_names" | "check_ball") => {
+            }
             _ => return Ok(Some(c.to_string())),
         }
     }
@@ -1042,7 +1068,6 @@ fn apply_player(w: &mut Sim, id: PlayerId, c: &str) -> Result<bool, String> {
 }
 
 /// The recorded truth for a see of player `viewer` in `frame`.
-#[allow(clippy::too_many_arguments)]
 fn recorded_truth(
     rec: &Rec,
     frame: &Value,
@@ -1059,7 +1084,11 @@ fn recorded_truth(
         BTreeMap::new()
     };
     let mut prec = Vec::new();
-    let src_ball = if use_look { &look["ball"] } else { &rcg["ball"] };
+    let src_ball = if use_look {
+        &look["ball"]
+    } else {
+        &rcg["ball"]
+    };
     let prec_of = |v: f64| if use_look { sig6(v) } else { rcg_prec(v, 1e-4) };
     for i in 0..4 {
         prec.push(prec_of(num(&src_ball[i])?));
@@ -1127,10 +1156,13 @@ fn world_truth(rec: &Rec, w: &Sim) -> Truth {
     Truth { scene, prec }
 }
 
+/// A player's view mode and whether it sent `(synch_see)`.
+type View = (ViewMode, bool);
+
 /// Per player and cycle: the view before and after the cycle's commands and the recorded
 /// letters (P before the think, A after the done).
 struct Timing {
-    rows: Vec<(u64, (ViewMode, bool), (ViewMode, bool), String)>,
+    rows: Vec<(u64, View, View, String)>,
 }
 
 /// Every (phase, counter) of the clock that reproduces the letters.
@@ -1181,7 +1213,11 @@ fn resync(rec: &Rec, w: &mut Sim, ids: &[PlayerId], frame: &Value) -> Result<usi
         let (pos, vel) = (vec_at(l, 0)?, vec_at(l, 2)?);
         let p = w.player(ids[i]).unwrap();
         let off = |a: f64, b: f64| (a - b).abs() > 10.0 * sig6(b);
-        if off(p.pos().x, pos.x) || off(p.pos().y, pos.y) || off(p.vel().x, vel.x) || off(p.vel().y, vel.y) {
+        if off(p.pos().x, pos.x)
+            || off(p.pos().y, pos.y)
+            || off(p.vel().x, vel.x)
+            || off(p.vel().y, vel.y)
+        {
             let s = PlayerState {
                 pos,
                 vel,
@@ -1241,7 +1277,10 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
         // The marks: a tackle command makes a player tackling for `tackle_cycles` cycles,
         // a kick command marks it in that cycle and the next (`Player::isTackling`,
         // `Player::kicked`).
-        let actions = |t: u64, kicks: &[Option<u64>], tackles: &[Option<u64>]| -> Vec<Option<vision::PlayerAction>> {
+        let actions = |t: u64,
+                       kicks: &[Option<u64>],
+                       tackles: &[Option<u64>]|
+         -> Vec<Option<vision::PlayerAction>> {
             kicks
                 .iter()
                 .zip(tackles)
@@ -1282,10 +1321,25 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
                         ));
                     }
                     if SenseBody::parse(text).map(|b| b.to_text()).as_deref() != Ok(text) {
-                        res.body_failures.push(format!("{label}: sense_body does not round-trip"));
+                        res.body_failures
+                            .push(format!("{label}: sense_body does not round-trip"));
                     }
                 } else if text.starts_with("(see") {
-                    see_both(rec, &mut res, &label, text, t, frame, false, &before, &actions(t, &last_kick, &last_tackle), sim_live.then_some(&w), i)?;
+                    see_both(
+                        rec,
+                        &mut res,
+                        &label,
+                        text,
+                        &Moment {
+                            t,
+                            frame,
+                            after_done: false,
+                            views: &before,
+                            actions: &actions(t, &last_kick, &last_tackle),
+                            world: sim_live.then_some(&w),
+                        },
+                        i,
+                    )?;
                 }
             }
         }
@@ -1298,7 +1352,11 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
         }
         res.resyncs += resync(rec, &mut w, &ids, frame)?;
         for (i, k) in rec.players.iter().enumerate() {
-            for c in frame["cmd"][k.key.as_str()].as_array().into_iter().flatten() {
+            for c in frame["cmd"][k.key.as_str()]
+                .as_array()
+                .into_iter()
+                .flatten()
+            {
                 let c = c.as_str().ok_or("bad player command")?;
                 if c.starts_with("(kick") {
                     last_kick[i] = Some(t);
@@ -1321,7 +1379,21 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
                 };
                 if phase == "post" && text.starts_with("(see") {
                     let label = format!("t={t} {} post", k.key);
-                    see_both(rec, &mut res, &label, text, t, frame, true, &after, &actions(t, &last_kick, &last_tackle), sim_live.then_some(&w), i)?;
+                    see_both(
+                        rec,
+                        &mut res,
+                        &label,
+                        text,
+                        &Moment {
+                            t,
+                            frame,
+                            after_done: true,
+                            views: &after,
+                            actions: &actions(t, &last_kick, &last_tackle),
+                            world: sim_live.then_some(&w),
+                        },
+                        i,
+                    )?;
                 }
             }
         }
@@ -1333,7 +1405,9 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
             let mut letters = String::new();
             for ph in ["pre", "post"] {
                 for m in msgs[k.key.as_str()].as_array().into_iter().flatten() {
-                    if m[0].as_str() == Some(ph) && m[1].as_str().is_some_and(|s| s.starts_with("(see")) {
+                    if m[0].as_str() == Some(ph)
+                        && m[1].as_str().is_some_and(|s| s.starts_with("(see"))
+                    {
                         letters.push(if ph == "pre" { 'P' } else { 'A' });
                     }
                 }
@@ -1348,7 +1422,15 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
             let pattern: Vec<String> = timing[i]
                 .rows
                 .iter()
-                .map(|(t, b, a, l)| format!("{t}:{}{}/{}{}:{l}", b.0.width.name(), b.1, a.0.width.name(), a.1))
+                .map(|(t, b, a, l)| {
+                    format!(
+                        "{t}:{}{}/{}{}:{l}",
+                        b.0.width.name(),
+                        b.1,
+                        a.0.width.name(),
+                        a.1
+                    )
+                })
                 .collect();
             res.timing_failures.push(format!(
                 "{}: no clock phase gives the recorded see timing: {}",
@@ -1356,33 +1438,41 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
                 pattern.join(" ")
             ));
         } else {
+            let states = VisualClock::new(&rec.vparams, 0, 0).map_or(0, |c| c.period()) * 8;
             res.timing.push(format!(
-                "{} {sees} sees in {} cycles, phase (cycle, counter) {:?}",
+                "{} {sees} sees in {} cycles: {} of {states} clock states (cycle of the period, counter) fit, e.g. {:?}",
                 k.key,
                 timing[i].rows.len(),
-                fits
+                fits.len(),
+                fits[0]
             ));
         }
     }
     Ok(res)
 }
 
+/// When a see arrived: the cycle, before the think or after the done, the players' views
+/// and marks then, and the simulator while it follows the server.
+struct Moment<'a> {
+    t: u64,
+    frame: &'a Value,
+    after_done: bool,
+    views: &'a [View],
+    actions: &'a [Option<vision::PlayerAction>],
+    world: Option<&'a Sim>,
+}
+
 /// Compares one recorded see with the model from the recorded truth and with the
 /// simulator's.
-#[allow(clippy::too_many_arguments)]
 fn see_both(
     rec: &Rec,
     res: &mut FileResult,
     label: &str,
     text: &str,
-    t: u64,
-    frame: &Value,
-    after: bool,
-    views: &[(ViewMode, bool)],
-    actions: &[Option<vision::PlayerAction>],
-    w: Option<&Sim>,
+    m: &Moment<'_>,
     viewer: usize,
 ) -> Result<(), String> {
+    let (t, w) = (m.t, m.world);
     let see = match See::parse(text, &rec.names) {
         Ok(s) => s,
         Err(e) => {
@@ -1396,16 +1486,41 @@ fn see_both(
     if see.time != t {
         res.truth.fail(format!("{label}: stamped {}", see.time));
     }
-    let truth = recorded_truth(rec, frame, after, views, actions)?;
-    if std::env::var("SEE_DEBUG").is_ok_and(|d| label.starts_with(&d)) {
+    let truth = recorded_truth(rec, m.frame, m.after_done, m.views, m.actions)?;
+    // `RCSS_SEE_SHOW=<label prefix>` (e.g. `t=30 l1 post`) prints the recorded message, the
+    // simulator's and the one from the recorded truth.
+    if std::env::var("RCSS_SEE_SHOW").is_ok_and(|d| label.starts_with(&d)) {
         let mut r = Pcg64Mcg::seed_from_u64(1);
-        let ours = w.map(|w| vision::see_scene(&rec.vparams, t, &world_truth(rec, w).scene, viewer, &mut r).unwrap().to_text(&rec.names));
-        let tr = vision::see_scene(&rec.vparams, t, &truth.scene, viewer, &mut r).unwrap();
-        eprintln!("{label}\n rec {text}\n sim {ours:?}\n tru {}\n tru scene {:?}", tr.to_text(&rec.names), truth.scene);
+        let ours = w.map(|w| {
+            vision::see_scene(&rec.vparams, t, &world_truth(rec, w).scene, viewer, &mut r)
+                .map(|s| s.to_text(&rec.names))
+        });
+        let tr = vision::see_scene(&rec.vparams, t, &truth.scene, viewer, &mut r)
+            .map(|s| s.to_text(&rec.names));
+        eprintln!(
+            "{label}\n recorded  {text}\n simulator {ours:?}\n truth     {tr:?}\n truth scene {:?}",
+            truth.scene
+        );
     }
-    compare_see(&mut res.truth, &rec.vparams, &rec.names, label, &see, &truth, viewer);
+    compare_see(
+        &mut res.truth,
+        &rec.vparams,
+        &rec.names,
+        label,
+        &see,
+        &truth,
+        viewer,
+    );
     if let Some(w) = w {
-        compare_see(&mut res.sim, &rec.vparams, &rec.names, label, &see, &world_truth(rec, w), viewer);
+        compare_see(
+            &mut res.sim,
+            &rec.vparams,
+            &rec.names,
+            label,
+            &see,
+            &world_truth(rec, w),
+            viewer,
+        );
     }
     Ok(())
 }
@@ -1430,9 +1545,17 @@ fn replay_every_see_recording() -> Result<(), String> {
             tr.exact,
             tr.random,
             tr.worst,
-            if tr.worst_what.is_empty() { String::new() } else { format!(" ({})", tr.worst_what) },
+            if tr.worst_what.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", tr.worst_what)
+            },
             sm.worst,
-            if sm.worst_what.is_empty() { String::new() } else { format!(" ({})", sm.worst_what) },
+            if sm.worst_what.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", sm.worst_what)
+            },
             res.bodies,
         );
         if let Some(c) = &res.sim_stopped {
@@ -1519,7 +1642,12 @@ fn a_line_at_s_zero_is_a_tie() {
             bad.objects.last_mut().unwrap().dir = dir;
             let mut st = Stats::default();
             compare_see(&mut st, &vp, &names, "line", &bad, &truth, 0);
-            assert_eq!((st.ties.len(), st.failures.len()), (ties, fails), "{dir}: {:?}", st.failures);
+            assert_eq!(
+                (st.ties.len(), st.failures.len()),
+                (ties, fails),
+                "{dir}: {:?}",
+                st.failures
+            );
         }
     }
 }
@@ -1559,11 +1687,19 @@ fn the_checker_rejects_a_wrong_message() {
     let good = vision::see_scene(&vp, 1, &truth.scene, 0, &mut rng).unwrap();
     let mut st = Stats::default();
     compare_see(&mut st, &vp, &names, "good", &good, &truth, 0);
-    assert!(st.failures.is_empty() && st.ties.is_empty(), "{:?}", st.failures);
+    assert!(
+        st.failures.is_empty() && st.ties.is_empty(),
+        "{:?}",
+        st.failures
+    );
     assert!(st.values > 50, "{}", st.values);
     // A direction off by one degree.
     let mut bad = good.clone();
-    let ball = bad.objects.iter_mut().find(|o| o.name == ObjectName::Ball).unwrap();
+    let ball = bad
+        .objects
+        .iter_mut()
+        .find(|o| o.name == ObjectName::Ball)
+        .unwrap();
     ball.dir += 1;
     let mut st = Stats::default();
     compare_see(&mut st, &vp, &names, "dir", &bad, &truth, 0);

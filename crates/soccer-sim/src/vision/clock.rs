@@ -172,8 +172,7 @@ fn schedule(p: &VisionParams) -> Vec<CycleTicks> {
             c_sent = (lcmt / vis).floor() as u64;
             c_sent = if q_sent <= c_sent { 1 } else { c_sent + 1 };
         }
-        if !sent_synch_see
-            && lcmt >= sim * (c_synch_see - 1) as f64 + f64::from(p.synch_see_offset)
+        if !sent_synch_see && lcmt >= sim * (c_synch_see - 1) as f64 + f64::from(p.synch_see_offset)
         {
             tick(cycle, thought, true);
             c_synch_see += 1;

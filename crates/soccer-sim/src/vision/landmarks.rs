@@ -199,7 +199,11 @@ mod tests {
         for l in &LANDMARKS {
             let (x, y) = (l.pos.x.abs(), l.pos.y.abs());
             assert!(x <= 57.5 && y <= 39.0, "{}", l.name);
-            assert!(x == 57.5 || y == 39.0 || x <= 52.5 && y <= 34.0, "{}", l.name);
+            assert!(
+                x == 57.5 || y == 39.0 || x <= 52.5 && y <= 34.0,
+                "{}",
+                l.name
+            );
         }
     }
 }

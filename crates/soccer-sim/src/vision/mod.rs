@@ -70,10 +70,9 @@ pub use body::{sense_body, Collision, SenseBody};
 pub use clock::{CycleTicks, SeePhase, VisualClock};
 pub use landmarks::{Landmark, LandmarkId, LandmarkKind, LineId, LANDMARKS};
 pub use see::{
-    change_rates, decide, distance_range, line_sight, quantize, quantize_change,
-    quantize_distance, relative_direction, see, see_scene, sightings, Chance, Change, Facing,
-    LineSight, ObjectName, PlayerAction, PlayerName, Scene, ScenePlayer, See, SeenObject,
-    Sighting, Subject,
+    change_rates, decide, distance_range, line_sight, quantize, quantize_change, quantize_distance,
+    relative_direction, see, see_scene, sightings, Chance, Change, Facing, LineSight, ObjectName,
+    PlayerAction, PlayerName, Scene, ScenePlayer, See, SeenObject, Sighting, Subject,
 };
 pub use text::{fmt_g, TeamNames, TextError};
 
@@ -226,7 +225,9 @@ impl VisionParams {
             self.send_vi_step,
         ]
         .iter()
-        .fold(u64::from(self.simulator_step), |acc, &s| lcm(acc, u64::from(s)))
+        .fold(u64::from(self.simulator_step), |acc, &s| {
+            lcm(acc, u64::from(s))
+        })
     }
 }
 

@@ -73,7 +73,7 @@ pub fn distance_range(printed: f64, qstep: f64) -> Option<(f64, f64)> {
     let k_hi_guess = (((m + 0.5) * 0.1).ln() / qstep).ceil();
     let mut ks = (k_lo_guess as i64 - 1..=k_hi_guess as i64 + 1).filter(|&k| prints(k as f64));
     let first = ks.next()? as f64;
-    let last = ks.last().map_or(first, |k| k as f64);
+    let last = ks.next_back().map_or(first, |k| k as f64);
     let lo = (((first - 0.5) * qstep).exp() - EPS).max(0.0);
     let hi = ((last + 0.5) * qstep).exp() - EPS;
     Some((lo, hi))
@@ -533,13 +533,20 @@ pub fn sightings(
         let subject = Subject::Landmark(id);
         if ang.abs() < half_angle {
             if !high {
-                out.push(fixed(subject, false, base(ObjectName::Landmark(id), None, dir)));
+                out.push(fixed(
+                    subject,
+                    false,
+                    base(ObjectName::Landmark(id), None, dir),
+                ));
                 continue;
             }
             let d = d2.sqrt();
             let qd = quantize_distance(d, params.quantize_step_l);
             let mut full = base(ObjectName::Landmark(id), Some(qd), dir);
-            full.change = Some(quantize_change(change_rates(lm.pos - me.pos, Vec2::ZERO - me.vel), qd));
+            full.change = Some(quantize_change(
+                change_rates(lm.pos - me.pos, Vec2::ZERO - me.vel),
+                qd,
+            ));
             out.push(Sighting {
                 subject,
                 close: false,
@@ -581,11 +588,19 @@ pub fn sightings(
                     },
                 });
             } else {
-                out.push(fixed(Subject::Ball, false, base(ObjectName::Ball, None, dir)));
+                out.push(fixed(
+                    Subject::Ball,
+                    false,
+                    base(ObjectName::Ball, None, dir),
+                ));
             }
         } else if d2 <= vis2 {
             let dist = high.then(|| quantize_distance(d2.sqrt(), params.quantize_step));
-            out.push(fixed(Subject::Ball, true, base(ObjectName::CloseBall, dist, dir)));
+            out.push(fixed(
+                Subject::Ball,
+                true,
+                base(ObjectName::CloseBall, dist, dir),
+            ));
         }
     }
 
@@ -627,13 +642,16 @@ pub fn sightings(
             });
         } else if d2 <= vis2 {
             let dist = high.then(|| quantize_distance(d2.sqrt(), params.quantize_step));
-            out.push(fixed(subject, true, base(ObjectName::ClosePlayer, dist, dir)));
+            out.push(fixed(
+                subject,
+                true,
+                base(ObjectName::ClosePlayer, dist, dir),
+            ));
         }
     }
 
     // Lines: one on the pitch, up to two off it.
-    let on_pitch =
-        me.pos.x.abs() < PITCH_LENGTH * 0.5 && me.pos.y.abs() < PITCH_WIDTH * 0.5;
+    let on_pitch = me.pos.x.abs() < PITCH_LENGTH * 0.5 && me.pos.y.abs() < PITCH_WIDTH * 0.5;
     let max_lines = if on_pitch { 1 } else { 2 };
     let mut lines = 0;
     for line in LineId::ALL {
@@ -769,7 +787,13 @@ mod tests {
         assert!(s.iter().all(|s| s.subject != Subject::Ball));
         // The other player straight ahead, facing us.
         let other = s.iter().find(|s| s.subject == Subject::Player(1)).unwrap();
-        assert_eq!(other.full.facing, Some(Facing { body: 180, head: 180 }));
+        assert_eq!(
+            other.full.facing,
+            Some(Facing {
+                body: 180,
+                head: 180
+            })
+        );
         assert_eq!(
             other.chance,
             Chance::Name {
@@ -815,7 +839,12 @@ mod tests {
                 .iter()
                 .find(|o| matches!(o.name, ObjectName::Player(_)))
                 .unwrap();
-            if let ObjectName::Player(PlayerName { team: Some(_), unum, .. }) = o.name {
+            if let ObjectName::Player(PlayerName {
+                team: Some(_),
+                unum,
+                ..
+            }) = o.name
+            {
                 assert_eq!(unum, None);
                 teams += 1;
             }
@@ -877,7 +906,10 @@ mod tests {
                 name: ObjectName::Ball,
                 dist: Some(45.0),
                 dir: 0,
-                change: Some(Change { dist: 0.0, dir: 0.0 }),
+                change: Some(Change {
+                    dist: 0.0,
+                    dir: 0.0,
+                }),
                 facing: None,
                 point_dir: None,
                 action: None,

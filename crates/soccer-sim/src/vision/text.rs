@@ -241,7 +241,10 @@ fn parse_object(sx: &Sx<'_>, names: &TeamNames) -> Result<SeenObject, TextError>
     let name = parse_name(name_sx, names)?;
     let mut atoms: Vec<&str> = rest
         .iter()
-        .map(|a| a.atom().ok_or_else(|| malformed("see: nested list in an object")))
+        .map(|a| {
+            a.atom()
+                .ok_or_else(|| malformed("see: nested list in an object"))
+        })
         .collect::<Result<_, _>>()?;
     let action = match atoms.last() {
         Some(&"k") => Some(PlayerAction::Kick),
@@ -421,7 +424,11 @@ impl SenseBody {
         if !(k.ball || k.player || k.post) {
             s.push_str(" none");
         }
-        for (on, what) in [(k.ball, " (ball)"), (k.player, " (player)"), (k.post, " (post)")] {
+        for (on, what) in [
+            (k.ball, " (ball)"),
+            (k.player, " (player)"),
+            (k.post, " (post)"),
+        ] {
             if on {
                 s.push_str(what);
             }
@@ -521,7 +528,10 @@ impl SenseBody {
                 "change_view" => b.counts.change_view = count(1)?,
                 "collision" => {
                     for p in &parts[1..] {
-                        match (p.atom(), p.list().and_then(|l| l.first()).and_then(Sx::atom)) {
+                        match (
+                            p.atom(),
+                            p.list().and_then(|l| l.first()).and_then(Sx::atom),
+                        ) {
                             (Some("none"), _) => {}
                             (_, Some("ball")) => b.collision.ball = true,
                             (_, Some("player")) => b.collision.player = true,
