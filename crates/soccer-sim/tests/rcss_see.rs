@@ -484,6 +484,18 @@ fn value(
     );
 }
 
+/// The values that round to the multiple `centre` (± `half`); a printed zero keeps its
+/// sign, so `-0` comes from the negative half only.
+fn step_interval(centre: f64, half: f64, printed: f64) -> [(f64, f64); 1] {
+    if centre != 0.0 {
+        [(centre - half, centre + half)]
+    } else if printed.is_sign_negative() {
+        [(-half, 0.0)]
+    } else {
+        [(0.0, half)]
+    }
+}
+
 /// The interval of an integer-rounded angle.
 fn int_interval(p: i32) -> [(f64, f64); 1] {
     let p = f64::from(p);
@@ -771,7 +783,16 @@ impl Check<'_> {
         } else if model.is_some_and(|m| m.dist.is_some()) {
             st.fail(format!("{what}: distance missing"));
         }
-        // Changes.
+        // Changes, body and head: (field, model, recorded, quantity, interval, angle).
+        type Field = (
+            &'static str,
+            Option<String>,
+            String,
+            fn(&Raw) -> Option<f64>,
+            Vec<(f64, f64)>,
+            bool,
+        );
+        let mut fields: Vec<Field> = Vec::new();
         if let Some(ch) = o.change {
             let dist = o.dist.unwrap_or(0.0);
             let mc = model.and_then(|m| m.change);
@@ -780,63 +801,45 @@ impl Check<'_> {
             } else {
                 0.0
             };
-            let radial_iv = if k == 0.0 {
-                if ch.dist.is_sign_negative() {
-                    [(-0.01, 0.0)]
-                } else {
-                    [(0.0, 0.01)]
-                }
-            } else {
-                [((k - 0.5) * 0.02, (k + 0.5) * 0.02)]
-            };
-            value(
-                st,
-                &format!("{what} dist_chg"),
+            fields.push((
+                "dist_chg",
                 mc.map(|c| fmt_g(c.dist)),
                 fmt_g(ch.dist),
-                self.spread(subject, |r| r.rates.map(|x| x.0), false),
-                &radial_iv,
+                |r| r.rates.map(|x| x.0),
+                step_interval(k * 0.02, 0.01, ch.dist).to_vec(),
                 false,
-            );
-            let ang_iv = if ch.dir == 0.0 {
-                if ch.dir.is_sign_negative() {
-                    [(-0.05, 0.0)]
-                } else {
-                    [(0.0, 0.05)]
-                }
-            } else {
-                [(ch.dir - 0.05, ch.dir + 0.05)]
-            };
-            value(
-                st,
-                &format!("{what} dir_chg"),
+            ));
+            fields.push((
+                "dir_chg",
                 mc.map(|c| fmt_g(c.dir)),
                 fmt_g(ch.dir),
-                self.spread(subject, |r| r.rates.map(|x| x.1), false),
-                &ang_iv,
+                |r| r.rates.map(|x| x.1),
+                step_interval(ch.dir, 0.05, ch.dir).to_vec(),
                 false,
-            );
+            ));
         }
         if let Some(f) = o.facing {
             let mf = model.and_then(|m| m.facing);
-            value(
-                st,
-                &format!("{what} body"),
+            fields.push((
+                "body",
                 mf.map(|f| f.body.to_string()),
                 f.body.to_string(),
-                self.spread(subject, |r| Some(r.body), true),
-                &int_interval(f.body),
+                |r| Some(r.body),
+                int_interval(f.body).to_vec(),
                 true,
-            );
-            value(
-                st,
-                &format!("{what} head"),
+            ));
+            fields.push((
+                "head",
                 mf.map(|f| f.head.to_string()),
                 f.head.to_string(),
-                self.spread(subject, |r| Some(r.head), true),
-                &int_interval(f.head),
+                |r| Some(r.head),
+                int_interval(f.head).to_vec(),
                 true,
-            );
+            ));
+        }
+        for (name, m, rec, q, iv, angle) in fields {
+            let u = self.spread(subject, q, angle);
+            value(st, &format!("{what} {name}"), m, rec, u, &iv, angle);
         }
         // The kick / tackle mark, deterministic wherever it is printed: high quality, a
         // player in the cone named at least by its team.
@@ -1296,52 +1299,32 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
                 .collect()
         };
         let before = views(&w);
-        let msgs = &frame["msgs"];
         // Before the think: sense_body and sees on the state of the cycle.
         for (i, k) in rec.players.iter().enumerate() {
-            for m in msgs[k.key.as_str()].as_array().into_iter().flatten() {
-                let (Some(phase), Some(text)) = (m[0].as_str(), m[1].as_str()) else {
-                    return Err(format!("t={t}: bad message entry"));
-                };
-                if phase != "pre" {
+            for text in messages(frame, &k.key, "pre").filter(|m| m.starts_with("(sense_body")) {
+                started[i] = true;
+                if !sim_live {
                     continue;
                 }
-                let label = format!("t={t} {} pre", k.key);
-                if text.starts_with("(sense_body") {
-                    started[i] = true;
-                    if !sim_live {
-                        continue;
-                    }
-                    res.bodies += 1;
-                    let ours = vision::sense_body(&w, ids[i]).map_err(|e| e.to_string())?;
-                    if ours.to_text() != text {
-                        res.body_failures.push(format!(
-                            "{label}: recorded {text}\n    simulator {}",
-                            ours.to_text()
-                        ));
-                    }
-                    if SenseBody::parse(text).map(|b| b.to_text()).as_deref() != Ok(text) {
-                        res.body_failures
-                            .push(format!("{label}: sense_body does not round-trip"));
-                    }
-                } else if text.starts_with("(see") {
-                    see_both(
-                        rec,
-                        &mut res,
-                        &label,
-                        text,
-                        &Moment {
-                            t,
-                            frame,
-                            after_done: false,
-                            views: &before,
-                            actions: &actions(t, &last_kick, &last_tackle),
-                            world: sim_live.then_some(&w),
-                        },
-                        i,
-                    )?;
+                res.bodies += 1;
+                let ours = vision::sense_body(&w, ids[i]).map_err(|e| e.to_string())?;
+                if ours.to_text() != text {
+                    res.body_failures.push(format!(
+                        "t={t} {}: recorded {text}\n    simulator {}",
+                        k.key,
+                        ours.to_text()
+                    ));
+                }
+                if SenseBody::parse(text).map(|b| b.to_text()).as_deref() != Ok(text) {
+                    res.body_failures
+                        .push(format!("t={t} {}: sense_body does not round-trip", k.key));
                 }
             }
+        }
+        let marks = actions(t, &last_kick, &last_tackle);
+        let m = Moment::new(frame, false, &before, &marks, sim_live.then_some(&w))?;
+        for i in 0..n {
+            check_sees(rec, &mut res, i, "pre", &m)?;
         }
         // Commands: the trainer's, then each player's.
         if let Some(c) = apply_trainer(rec, &mut w, &ids, frame)? {
@@ -1372,46 +1355,22 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
         }
         let after = views(&w);
         // After the done.
-        for (i, k) in rec.players.iter().enumerate() {
-            for m in msgs[k.key.as_str()].as_array().into_iter().flatten() {
-                let (Some(phase), Some(text)) = (m[0].as_str(), m[1].as_str()) else {
-                    continue;
-                };
-                if phase == "post" && text.starts_with("(see") {
-                    let label = format!("t={t} {} post", k.key);
-                    see_both(
-                        rec,
-                        &mut res,
-                        &label,
-                        text,
-                        &Moment {
-                            t,
-                            frame,
-                            after_done: true,
-                            views: &after,
-                            actions: &actions(t, &last_kick, &last_tackle),
-                            world: sim_live.then_some(&w),
-                        },
-                        i,
-                    )?;
-                }
-            }
+        let marks = actions(t, &last_kick, &last_tackle);
+        let m = Moment::new(frame, true, &after, &marks, sim_live.then_some(&w))?;
+        for i in 0..n {
+            check_sees(rec, &mut res, i, "post", &m)?;
         }
         // Timing rows.
         for (i, k) in rec.players.iter().enumerate() {
             if !started[i] {
                 continue;
             }
-            let mut letters = String::new();
-            for ph in ["pre", "post"] {
-                for m in msgs[k.key.as_str()].as_array().into_iter().flatten() {
-                    if m[0].as_str() == Some(ph)
-                        && m[1].as_str().is_some_and(|s| s.starts_with("(see"))
-                    {
-                        letters.push(if ph == "pre" { 'P' } else { 'A' });
-                    }
-                }
-            }
+            let sees = |ph| {
+                messages(frame, &k.key, ph)
+                    .filter(|m| m.starts_with("(see"))
+                    .count()
+            };
+            let letters = "P".repeat(sees("pre")) + &"A".repeat(sees("post"));
             timing[i].rows.push((t, before[i], after[i], letters));
         }
     }
@@ -1451,6 +1410,31 @@ fn replay(rec: &Rec) -> Result<FileResult, String> {
     Ok(res)
 }
 
+/// The texts player `key` received in one phase of a frame (`pre`, `think`, `post`).
+fn messages<'a>(frame: &'a Value, key: &str, phase: &'a str) -> impl Iterator<Item = &'a str> {
+    frame["msgs"][key]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(move |m| m[0].as_str() == Some(phase))
+        .filter_map(|m| m[1].as_str())
+}
+
+/// Checks every see player `i` received in `phase` of the moment's frame.
+fn check_sees(
+    rec: &Rec,
+    res: &mut FileResult,
+    i: usize,
+    phase: &str,
+    m: &Moment<'_>,
+) -> Result<(), String> {
+    let key = &rec.players[i].key;
+    for text in messages(m.frame, key, phase).filter(|t| t.starts_with("(see")) {
+        see_both(rec, res, &format!("t={} {key} {phase}", m.t), text, m, i)?;
+    }
+    Ok(())
+}
+
 /// When a see arrived: the cycle, before the think or after the done, the players' views
 /// and marks then, and the simulator while it follows the server.
 struct Moment<'a> {
@@ -1460,6 +1444,25 @@ struct Moment<'a> {
     views: &'a [View],
     actions: &'a [Option<vision::PlayerAction>],
     world: Option<&'a Sim>,
+}
+
+impl<'a> Moment<'a> {
+    fn new(
+        frame: &'a Value,
+        after_done: bool,
+        views: &'a [View],
+        actions: &'a [Option<vision::PlayerAction>],
+        world: Option<&'a Sim>,
+    ) -> Result<Self, String> {
+        Ok(Moment {
+            t: frame["t"].as_u64().ok_or("frame without t")?,
+            frame,
+            after_done,
+            views,
+            actions,
+            world,
+        })
+    }
 }
 
 /// Compares one recorded see with the model from the recorded truth and with the
@@ -1601,17 +1604,14 @@ fn replay_every_see_recording() -> Result<(), String> {
     }
 }
 
-/// A line seen exactly perpendicular (s = 0) may be printed as +90 or −90 (the README's
-/// floating-point tie); any other line direction is an error.
-#[test]
-fn a_line_at_s_zero_is_a_tie() {
-    let vp = VisionParams::default();
-    let names = TeamNames::new("L", "R");
-    let me = ScenePlayer {
+/// A truth of two players and the ball, the viewer at `me` with body 0, exact or with
+/// precision `prec` on every coordinate.
+fn two_player_truth(me: Vec2, other: Vec2, ball: Vec2, prec: f64) -> Truth {
+    let viewer = ScenePlayer {
         side: Side::Left,
         unum: 1,
         goalie: false,
-        pos: Vec2::new(0.0, 10.0),
+        pos: me,
         vel: Vec2::ZERO,
         body: 0.0,
         neck: 0.0,
@@ -1621,18 +1621,32 @@ fn a_line_at_s_zero_is_a_tie() {
     };
     let other = ScenePlayer {
         side: Side::Right,
-        pos: Vec2::new(0.0, -30.0),
-        ..me
+        pos: other,
+        ..viewer
     };
+    Truth {
+        scene: Scene {
+            ball_pos: ball,
+            ball_vel: Vec2::ZERO,
+            players: vec![viewer, other],
+        },
+        prec: vec![prec; 16],
+    }
+}
+
+/// A line seen exactly perpendicular (s = 0) may be printed as +90 or −90 (the README's
+/// floating-point tie); any other line direction is an error.
+#[test]
+fn a_line_at_s_zero_is_a_tie() {
+    let vp = VisionParams::default();
+    let names = TeamNames::new("L", "R");
     for prec in [0.0, 0.5e-4] {
-        let truth = Truth {
-            scene: Scene {
-                ball_pos: Vec2::new(0.0, -20.0),
-                ball_vel: Vec2::ZERO,
-                players: vec![me, other],
-            },
-            prec: vec![prec; 16],
-        };
+        let truth = two_player_truth(
+            Vec2::new(0.0, 10.0),
+            Vec2::new(0.0, -30.0),
+            Vec2::new(0.0, -20.0),
+            prec,
+        );
         let mut rng = Pcg64Mcg::seed_from_u64(3);
         let good = vision::see_scene(&vp, 1, &truth.scene, 0, &mut rng).unwrap();
         let line = good.objects.last().unwrap();
@@ -1658,31 +1672,12 @@ fn a_line_at_s_zero_is_a_tie() {
 fn the_checker_rejects_a_wrong_message() {
     let vp = VisionParams::default();
     let names = TeamNames::new("L", "R");
-    let me = ScenePlayer {
-        side: Side::Left,
-        unum: 1,
-        goalie: false,
-        pos: Vec2::new(-10.0, 0.0),
-        vel: Vec2::ZERO,
-        body: 0.0,
-        neck: 0.0,
-        view: ViewMode::default(),
-        synch_see: false,
-        action: None,
-    };
-    let other = ScenePlayer {
-        side: Side::Right,
-        pos: Vec2::new(50.0, 0.0),
-        ..me
-    };
-    let truth = Truth {
-        scene: Scene {
-            ball_pos: Vec2::new(-5.0, 1.0),
-            ball_vel: Vec2::ZERO,
-            players: vec![me, other],
-        },
-        prec: vec![0.5e-4; 16],
-    };
+    let truth = two_player_truth(
+        Vec2::new(-10.0, 0.0),
+        Vec2::new(50.0, 0.0),
+        Vec2::new(-5.0, 1.0),
+        0.5e-4,
+    );
     let mut rng = Pcg64Mcg::seed_from_u64(3);
     let good = vision::see_scene(&vp, 1, &truth.scene, 0, &mut rng).unwrap();
     let mut st = Stats::default();

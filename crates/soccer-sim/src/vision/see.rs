@@ -803,6 +803,17 @@ mod tests {
         );
     }
 
+    /// The (only) player of a see and its name.
+    fn seen_player(see: &See) -> (SeenObject, PlayerName) {
+        see.objects
+            .iter()
+            .find_map(|o| match o.name {
+                ObjectName::Player(n) => Some((*o, n)),
+                _ => None,
+            })
+            .expect("a player in the see")
+    }
+
     #[test]
     fn far_fields_are_dropped_by_probability() {
         let p = VisionParams::default();
@@ -813,15 +824,7 @@ mod tests {
             let sc = scene(Vec2::new(-48.0, 0.0), me, other);
             let mut kept = (0u32, 0u32);
             for _ in 0..400 {
-                let see = see_scene(&p, 1, &sc, 0, &mut rng).unwrap();
-                let o = see
-                    .objects
-                    .iter()
-                    .find(|o| matches!(o.name, ObjectName::Player(_)))
-                    .unwrap();
-                let ObjectName::Player(n) = o.name else {
-                    unreachable!()
-                };
+                let (o, n) = seen_player(&see_scene(&p, 1, &sc, 0, &mut rng).unwrap());
                 kept.0 += u32::from(n.team.is_some());
                 kept.1 += u32::from(n.unum.is_some());
                 assert_eq!(n.unum.is_some(), o.facing.is_some());
@@ -833,19 +836,9 @@ mod tests {
         let sc = scene(Vec2::new(-48.0, 0.0), me, other);
         let mut teams = 0;
         for _ in 0..2000 {
-            let see = see_scene(&p, 1, &sc, 0, &mut rng).unwrap();
-            let o = see
-                .objects
-                .iter()
-                .find(|o| matches!(o.name, ObjectName::Player(_)))
-                .unwrap();
-            if let ObjectName::Player(PlayerName {
-                team: Some(_),
-                unum,
-                ..
-            }) = o.name
-            {
-                assert_eq!(unum, None);
+            let (_, n) = seen_player(&see_scene(&p, 1, &sc, 0, &mut rng).unwrap());
+            if n.team.is_some() {
+                assert_eq!(n.unum, None);
                 teams += 1;
             }
         }
