@@ -699,7 +699,7 @@ impl<R: Rng> World<R> {
         let pt = &self.ptype;
         let p = &mut self.players[id.0];
         p.last_command = Some(CommandKind::Dash);
-        p.counts.dash += 1;
+        p.counts.dash = p.counts.dash.wrapping_add(1);
         let mut power = clip(sp.min_dash_power, power, sp.max_dash_power);
         let mut dir = clip(sp.min_dash_angle, dir, sp.max_dash_angle);
         if sp.dash_angle_step >= EPS {
@@ -750,7 +750,7 @@ impl<R: Rng> World<R> {
         let noise = 1.0 + drand(&mut self.rng, -randp, randp);
         let p = &mut self.players[id.0];
         p.last_command = Some(CommandKind::Turn);
-        p.counts.turn += 1;
+        p.counts.turn = p.counts.turn.wrapping_add(1);
         p.body_next = normalize_angle(
             p.body + noise * moment / (1.0 + self.ptype.inertia_moment * p.vel.r()),
         );
@@ -772,7 +772,7 @@ impl<R: Rng> World<R> {
             return Err(CommandError::AlreadyActed(id.0));
         }
         p.neck_done = true;
-        p.counts.turn_neck += 1;
+        p.counts.turn_neck = p.counts.turn_neck.wrapping_add(1);
         let m = deg_to_rad(clip(sp.minneckmoment, moment, sp.maxneckmoment));
         p.neck_next = clip(
             deg_to_rad(sp.minneckang),
@@ -800,13 +800,15 @@ impl<R: Rng> World<R> {
             return Ok(false);
         }
         p.view = ViewMode { width, quality };
-        p.counts.change_view += 1;
+        p.counts.change_view = p.counts.change_view.wrapping_add(1);
         Ok(true)
     }
 
     /// `(synch_see)` (`Player::synch_see`): from now on the player gets at most one `see`
-    /// per cycle, right after the step, with the cones of [`crate::vision::ViewMode`]'s
-    /// synch form (60°, 120°, 180° by default); the quality becomes high, the width stays.
+    /// per cycle, right after the step, every 1, 2 or 3 cycles for a narrow, normal or wide
+    /// view, with cones of 60°, 120° and 180° by default
+    /// ([`ViewMode::visible_angle`](crate::vision::ViewMode::visible_angle)); the quality
+    /// becomes high, the width stays.
     pub fn synch_see(&mut self, id: PlayerId) -> Result<(), CommandError> {
         let p = self
             .players
@@ -860,7 +862,7 @@ impl<R: Rng> World<R> {
         if rel.r2() > self.kickable_area * self.kickable_area {
             return Ok(false);
         }
-        p.counts.kick += 1;
+        p.counts.kick = p.counts.kick.wrapping_add(1);
         let dir_diff = normalize_angle(rel.th() - p.body).abs();
         let dist_ball = rel.r() - pt.player_size - sp.ball_size;
         let eff = power

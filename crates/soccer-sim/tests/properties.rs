@@ -4,6 +4,7 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use soccer_sim::geom::{normalize_angle, normalize_deg};
+use soccer_sim::vision::{self, TeamNames, ViewQuality, ViewWidth, VisionParams};
 use soccer_sim::{Command, PlayerId, ServerParams, Side, Vec2, World};
 
 fn any_finite() -> impl Strategy<Value = f64> {
@@ -118,6 +119,49 @@ proptest! {
             }
             prop_assert_eq!(w1.ball(), w2.ball());
             prop_assert_eq!(w1.players(), w2.players());
+        }
+    }
+
+    /// Vision never touches the physics: a world whose players look, change their view and
+    /// turn their necks moves exactly like one whose players do not, and every message it
+    /// builds reads back as the same message.
+    #[test]
+    fn vision_leaves_the_trajectory_alone(
+        seed in any::<u64>(),
+        ball in point(), a in point(), b in point(),
+        cmds in prop::collection::vec((command(), command(), -200.0..200.0f64, 0..6u8), 1..40),
+    ) {
+        let mut plain = world(true, seed, ball, a, b);
+        let mut seeing = world(true, seed, ball, a, b);
+        let params = VisionParams::default();
+        let names = TeamNames::new("L", "R");
+        let mut sight = Pcg64Mcg::seed_from_u64(seed ^ 1);
+        for (ca, cb, neck, view) in cmds {
+            for (i, c) in [ca, cb].into_iter().enumerate() {
+                plain.command(PlayerId(i), c).unwrap();
+                seeing.command(PlayerId(i), c).unwrap();
+            }
+            let width = [ViewWidth::Narrow, ViewWidth::Normal, ViewWidth::Wide][usize::from(view % 3)];
+            let quality = if view < 3 { ViewQuality::High } else { ViewQuality::Low };
+            seeing.change_view(PlayerId(0), width, quality).unwrap();
+            seeing.turn_neck(PlayerId(1), neck).unwrap();
+            for id in [PlayerId(0), PlayerId(1)] {
+                let see = vision::see(&seeing, id, &params, &mut sight).unwrap();
+                let text = see.to_text(&names);
+                let back = vision::See::parse(&text, &names).unwrap();
+                prop_assert_eq!(back.to_text(&names), text);
+                let body = vision::sense_body(&seeing, id).unwrap().to_text();
+                prop_assert_eq!(vision::SenseBody::parse(&body).unwrap().to_text(), body);
+            }
+            plain.step();
+            seeing.step();
+            prop_assert_eq!(plain.ball(), seeing.ball());
+            for (p, q) in plain.players().iter().zip(seeing.players()) {
+                prop_assert_eq!(p.pos(), q.pos());
+                prop_assert_eq!(p.vel(), q.vel());
+                prop_assert_eq!(p.body(), q.body());
+                prop_assert_eq!(p.stamina(), q.stamina());
+            }
         }
     }
 }

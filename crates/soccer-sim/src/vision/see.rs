@@ -512,6 +512,15 @@ pub fn sightings(
     let high = me.view.quality == ViewQuality::High;
     let half_angle = me.view.visible_angle(params, me.synch_see) * 0.5;
     let vis2 = params.visible_distance * params.visible_distance;
+    // The close range of flags and the ball: `d² ≤ r²` in high quality, `d ≤ r` in low
+    // quality (`sendHighFlag` / `sendLowFlag`; they can differ in the last bit).
+    let close = |d2: f64| {
+        if high {
+            d2 <= vis2
+        } else {
+            d2.sqrt() <= params.visible_distance
+        }
+    };
     let mut out = Vec::with_capacity(32);
 
     let base = |name, dist, dir| SeenObject {
@@ -555,7 +564,7 @@ pub fn sightings(
                     p_drop: far_probability(qd, UNUM_FAR_LENGTH, UNUM_TOO_FAR_LENGTH),
                 },
             });
-        } else if d2 <= vis2 {
+        } else if close(d2) {
             let name = match lm.kind {
                 LandmarkKind::Flag => ObjectName::CloseFlag,
                 LandmarkKind::Goal => ObjectName::CloseGoal,
@@ -594,7 +603,7 @@ pub fn sightings(
                     base(ObjectName::Ball, None, dir),
                 ));
             }
-        } else if d2 <= vis2 {
+        } else if close(d2) {
             let dist = high.then(|| quantize_distance(d2.sqrt(), params.quantize_step));
             out.push(fixed(
                 Subject::Ball,
