@@ -1030,6 +1030,10 @@ fn apply_trainer(
                     .map_err(|e| e.to_string())?;
             }
             Some("recover") => w.recover(),
+            // The simulator plays `play_on` only.
+            Some("change_mode") if t.get(1).map(String::as_str) != Some("play_on") => {
+                return Ok(Some(c.to_string()))
+            }
             Some("change_mode" | "eye" | "ear" | "look" | "done" | "team_names" | "check_ball") => {
             }
             _ => return Ok(Some(c.to_string())),
