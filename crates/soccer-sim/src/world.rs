@@ -224,14 +224,13 @@ pub struct Player {
     /// The cycle of the last kick command (successful or not).
     #[serde(default)]
     last_kick: Option<u64>,
-    /// Collisions (`TOUCH_*` bits) since the last step ended: trainer moves of this cycle,
-    /// then the step's own.
+    /// Collisions (`TOUCH_*` bits) of cycle `touch_cycle`: its trainer moves and the step
+    /// that ends it. Written only when a collision happens.
     #[serde(default)]
     touch: u8,
-    /// The collisions `sense_body` reports in this cycle: those of the last cycle's trainer
-    /// moves and of the last step.
+    /// The world time of the collisions in `touch`.
     #[serde(default)]
-    touch_sensed: u8,
+    touch_cycle: u64,
     #[serde(skip)]
     coll_sum: Vec2,
     #[serde(skip)]
@@ -358,15 +357,27 @@ impl Player {
     pub fn last_kick(&self) -> Option<u64> {
         self.last_kick
     }
-    /// The collisions the server reports in this cycle's `sense_body`, (with the ball, with
-    /// a player): those of the trainer moves of the previous cycle and of the last step
-    /// (the server sets its flags at every collision and clears them when it sends
-    /// `sense_body`).
-    pub fn sensed_collisions(&self) -> (bool, bool) {
-        (
-            self.touch_sensed & TOUCH_BALL != 0,
-            self.touch_sensed & TOUCH_PLAYER != 0,
-        )
+    /// The collisions the server reports in the `sense_body` of cycle `now`, (with the
+    /// ball, with a player): those of the previous cycle's trainer moves and of the step
+    /// that ended it (the server sets its flags at every collision and clears them when it
+    /// sends `sense_body`).
+    pub fn sensed_collisions(&self, now: u64) -> (bool, bool) {
+        if self.touch_cycle.wrapping_add(1) != now {
+            return (false, false);
+        }
+        (self.touch & TOUCH_BALL != 0, self.touch & TOUCH_PLAYER != 0)
+    }
+}
+
+impl Player {
+    /// Records a collision of cycle `time` for `sense_body`.
+    #[inline]
+    fn touched(&mut self, bit: u8, time: u64) {
+        if self.touch_cycle != time {
+            self.touch_cycle = time;
+            self.touch = 0;
+        }
+        self.touch |= bit;
     }
 }
 
@@ -605,7 +616,7 @@ impl<R: Rng> World<R> {
             counts: CommandCounts::default(),
             last_kick: None,
             touch: 0,
-            touch_sensed: 0,
+            touch_cycle: u64::MAX,
             coll_sum: Vec2::ZERO,
             coll_count: 0,
         });
@@ -1032,8 +1043,6 @@ impl<R: Rng> World<R> {
         self.resolve_collisions();
         for p in &mut self.players {
             update_stamina(p, &self.params, &self.ptype, &self.consts);
-            p.touch_sensed = p.touch;
-            p.touch = 0;
         }
         self.time += 1;
     }
@@ -1053,6 +1062,7 @@ impl<R: Rng> World<R> {
     /// [`World::resolve_collisions`] once some pair overlaps.
     #[inline(never)]
     fn separate(&mut self) {
+        let time = self.time;
         let ball_r = self.params.ball_size;
         let player_r = self.ptype.player_size;
         let mut ball_collided = false;
@@ -1071,7 +1081,7 @@ impl<R: Rng> World<R> {
                     p.coll_sum += pp;
                     p.coll_count += 1;
                     p.collided_ball = true;
-                    p.touch |= TOUCH_BALL;
+                    p.touched(TOUCH_BALL, time);
                     found = true;
                 }
             }
@@ -1086,7 +1096,7 @@ impl<R: Rng> World<R> {
                             p.coll_sum += np;
                             p.coll_count += 1;
                             p.collided_player = true;
-                            p.touch |= TOUCH_PLAYER;
+                            p.touched(TOUCH_PLAYER, time);
                         }
                         found = true;
                     }

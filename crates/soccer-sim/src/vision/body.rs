@@ -77,7 +77,7 @@ pub fn sense_body<R: Rng>(world: &World<R>, id: PlayerId) -> Result<SenseBody, C
         head_angle: rad_to_deg(p.neck()) as i32,
         counts: p.counts(),
         collision: {
-            let (ball, player) = p.sensed_collisions();
+            let (ball, player) = p.sensed_collisions(world.time());
             Collision {
                 ball,
                 player,
