@@ -108,30 +108,48 @@ pub const LANDMARKS: [Landmark; 55] = [
     lm("f l b 30", LandmarkKind::Flag, -57.5, 30.0),
 ];
 
-/// A landmark by its index in [`LANDMARKS`].
+/// A landmark by its index in [`LANDMARKS`] (always a valid index).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub struct LandmarkId(pub u8);
+#[serde(try_from = "u8", into = "u8")]
+pub struct LandmarkId(u8);
+
+impl TryFrom<u8> for LandmarkId {
+    type Error = String;
+    fn try_from(i: u8) -> Result<Self, String> {
+        LandmarkId::new(usize::from(i))
+            .ok_or_else(|| format!("landmark index {i} is not below {}", LANDMARKS.len()))
+    }
+}
+
+impl From<LandmarkId> for u8 {
+    fn from(id: LandmarkId) -> u8 {
+        id.0
+    }
+}
 
 impl LandmarkId {
-    /// The landmark. Panics for an index beyond [`LANDMARKS`], which no constructor of this
-    /// module makes (use [`LandmarkId::get`] for a checked look-up).
-    pub fn landmark(self) -> &'static Landmark {
-        &LANDMARKS[usize::from(self.0)]
+    /// The landmark with this index in [`LANDMARKS`], if there is one.
+    pub fn new(index: usize) -> Option<Self> {
+        (index < LANDMARKS.len()).then_some(LandmarkId(index as u8))
     }
-    /// The landmark, or `None` for an index beyond [`LANDMARKS`].
-    pub fn get(self) -> Option<&'static Landmark> {
-        LANDMARKS.get(usize::from(self.0))
+    /// The index in [`LANDMARKS`].
+    pub fn index(self) -> usize {
+        usize::from(self.0)
+    }
+    /// The landmark.
+    pub fn landmark(self) -> &'static Landmark {
+        &LANDMARKS[self.index()]
     }
     /// The landmark with this short name (`f c`, `g l`, `f t r 20`, …).
     pub fn from_name(name: &str) -> Option<Self> {
         LANDMARKS
             .iter()
             .position(|l| l.name == name)
-            .map(|i| LandmarkId(i as u8))
+            .and_then(LandmarkId::new)
     }
     /// Every landmark id in the server's order.
     pub fn all() -> impl Iterator<Item = LandmarkId> {
-        (0..LANDMARKS.len() as u8).map(LandmarkId)
+        (0..LANDMARKS.len()).filter_map(LandmarkId::new)
     }
 }
 
@@ -188,7 +206,11 @@ mod tests {
             assert_eq!(goal, id.landmark().kind == LandmarkKind::Goal);
         }
         assert_eq!(LandmarkId::from_name("f x"), None);
-        assert_eq!(LandmarkId(55).get(), None);
+        assert_eq!(LandmarkId::new(55), None);
+        assert_eq!(LandmarkId::new(54).map(LandmarkId::index), Some(54));
+        assert!(serde_json::from_str::<LandmarkId>("55").is_err());
+        let id: LandmarkId = serde_json::from_str("3").unwrap();
+        assert_eq!(id.landmark().name, "f r t");
         for l in LineId::ALL {
             assert_eq!(LineId::from_name(l.name()), Some(l));
         }

@@ -138,10 +138,7 @@ impl ObjectName {
     /// The bracketed name as printed: `(f c)`, `(b)`, `(p "R" 1)`, `(l t)`, `(F)`, …
     pub fn to_text(&self, names: &TeamNames) -> String {
         match self {
-            ObjectName::Landmark(id) => match id.get() {
-                Some(lm) => format!("({})", lm.name),
-                None => "(f ?)".to_string(),
-            },
+            ObjectName::Landmark(id) => format!("({})", id.landmark().name),
             ObjectName::Ball => "(b)".into(),
             ObjectName::Player(PlayerName { team, unum, goalie }) => match (team, unum) {
                 (Some(t), Some(n)) => {
