@@ -23,6 +23,10 @@
 //! * [`live`]: [`LiveWorld`], a session behind `soccer_sim::SoccerWorld`.
 //! * [`error`]: [`ClientError`], whose text names the cause and the fix
 //!   ([`ClientError::hint`]), and the parse / encode / mapping errors.
+//! * `fake` (cargo feature `fake-server`): a fake rcssserver 14.0.3 backed by the embedded
+//!   simulator, which serves run after run on loopback ports, and a scripted external
+//!   adversary client, for offline tests of the live path in any crate; the
+//!   `fake_rcssserver` program runs them.
 //!
 //! No module of the crate imports another that imports it back: [`protocol`] imports
 //! none, [`error`] only [`protocol`], and each layer above only those below it.
@@ -49,6 +53,8 @@
 pub mod client;
 pub mod command;
 pub mod error;
+#[cfg(feature = "fake-server")]
+pub mod fake;
 pub mod live;
 pub mod message;
 pub mod params;

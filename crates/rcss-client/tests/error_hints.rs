@@ -2,21 +2,18 @@
 //! (no server, coach mode off, synch mode off, fullstate off, a server that goes away or
 //! hangs mid-run, a team whose uniform numbers are used up, a refused protocol version, a
 //! trainer slot still taken, an external adversary that never comes), each run against
-//! the fake rcssserver (`common/sim_server.rs`) or a closed port. Each error's text must
+//! the fake rcssserver (`rcss_client::fake`) or a closed port. Each error's text must
 //! name the server option or the action to take, carry a one-line `hint()`, and end with
 //! it.
-
-#[path = "common/sim_server.rs"]
-mod sim_server;
 
 use std::net::UdpSocket;
 use std::time::Duration;
 
+use rcss_client::fake::{SimServer, SimServerConfig, StopMode};
 use rcss_client::{
     Adversary, ClientError, LiveWorld, SessionConfig, Timeouts, TrainerClient, TrainerCommand,
     TrainerConfig,
 };
-use sim_server::{SimServer, SimServerConfig, StopMode};
 use soccer_sim::{ServerParams, SoccerWorld};
 
 fn timeouts() -> Timeouts {

@@ -1,24 +1,19 @@
 //! An external adversary, offline: `LiveWorld` in `Adversary::External` mode against the
-//! fake rcssserver backed by the embedded simulator (`common/sim_server.rs`), with a fake
-//! external client (`common/external.rs`: its own socket and thread, started when
+//! fake rcssserver backed by the embedded simulator (`rcss_client::fake`), with a fake
+//! external client (`rcss_client::fake::ExternalPlayer`: its own socket and thread, started when
 //! `LiveWorld::connect_with` reports that it waits, as a user would start keepaway's
 //! taker). This program's trainer and dribbler connect; the adversary is read from the
 //! trainer's `see_global` and the dribbler's `fullstate`, placed and restored by the
 //! trainer, never commanded.
 
-#[path = "common/external.rs"]
-mod external;
-#[path = "common/sim_server.rs"]
-mod sim_server;
 #[path = "common/task.rs"]
 mod task;
 
 use std::time::{Duration, Instant};
 
 use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Outcome};
-use external::{ExternalPlayer, Policy};
+use rcss_client::fake::{ExternalPlayer, ExternalPolicy, SimServer, SimServerConfig};
 use rcss_client::{Adversary, ClientError, LiveWorld, SessionConfig, Side};
-use sim_server::{SimServer, SimServerConfig};
 use soccer_sim::{Command, PlayerId, ServerParams, SoccerWorld, Vec2, WorldError};
 use task::{dribble_config, placement};
 
@@ -42,7 +37,7 @@ fn session(server: &SimServer, team: Option<&str>, wait: Duration) -> SessionCon
 fn connect(
     server: &SimServer,
     params: &ServerParams,
-    policy: Policy,
+    policy: ExternalPolicy,
 ) -> (LiveWorld, ExternalPlayer) {
     let mut ext = None;
     let port = server.player_port;
@@ -56,7 +51,10 @@ fn connect(
                 "{text}"
             );
             assert_eq!((w.dribbler.team.as_str(), w.dribbler.unum), ("Dribbler", 1));
-            ext = Some(ExternalPlayer::start(port, "Adversary", policy));
+            ext = Some(
+                ExternalPlayer::start(port, "Adversary", policy)
+                    .expect("the external adversary starts"),
+            );
         },
     )
     .expect("connects, waits for the external adversary, kicks off");
@@ -67,7 +65,7 @@ fn connect(
 fn an_external_adversary_is_placed_read_and_never_commanded() {
     let params = ServerParams::noiseless();
     let server = start(SimServerConfig::new(params.clone()));
-    let (mut live, ext) = connect(&server, &params, Policy::Still);
+    let (mut live, ext) = connect(&server, &params, ExternalPolicy::Still);
     let adv = live.adversary().clone();
     assert_eq!(
         (adv.team.as_str(), adv.unum, adv.side, adv.external),
@@ -148,7 +146,7 @@ fn dribble_episodes_run_against_an_external_chaser() {
     let config = dribble_config(true);
     let sp = config.effective_server();
     let server = start(SimServerConfig::new(sp.clone()));
-    let (live, ext) = connect(&server, &sp, Policy::Chase);
+    let (live, ext) = connect(&server, &sp, ExternalPolicy::Chase);
     let mut env =
         DribbleEnv::with_world(config.clone(), live, PlayerId(0), PlayerId(1), 0).expect("env");
     let starts = generate_start_configs(20_110_831, 30, &placement(&config));
@@ -218,7 +216,7 @@ fn an_external_adversary_that_is_killed_gives_a_clear_error() {
         step_timeout: Duration::from_millis(300),
         ..SimServerConfig::new(sp.clone())
     });
-    let (live, ext) = connect(&server, &sp, Policy::Chase);
+    let (live, ext) = connect(&server, &sp, ExternalPolicy::Chase);
     let mut env =
         DribbleEnv::with_world(config.clone(), live, PlayerId(0), PlayerId(1), 0).expect("env");
     let starts = generate_start_configs(7, 2, &placement(&config));
@@ -313,7 +311,12 @@ fn an_adversary_of_another_team_or_connected_too_early_is_named() {
     let err = LiveWorld::connect_with(
         &session(&server, Some("Taker"), Duration::from_millis(500)),
         &params,
-        &mut |_| ext = Some(ExternalPlayer::start(port, "Adversary", Policy::Still)),
+        &mut |_| {
+            ext = Some(
+                ExternalPlayer::start(port, "Adversary", ExternalPolicy::Still)
+                    .expect("the external adversary starts"),
+            )
+        },
     )
     .expect_err("no player of team Taker");
     let text = err.to_string();
@@ -325,7 +328,8 @@ fn an_adversary_of_another_team_or_connected_too_early_is_named() {
     drop(server);
     // The adversary connects before the dribbler: it gets the left side.
     let server = start(SimServerConfig::new(params.clone()));
-    let early = ExternalPlayer::start(server.player_port, "Adversary", Policy::Still);
+    let early = ExternalPlayer::start(server.player_port, "Adversary", ExternalPolicy::Still)
+        .expect("the external adversary starts");
     std::thread::sleep(Duration::from_millis(200));
     let err = LiveWorld::connect(&session(&server, None, Duration::from_secs(1)), &params)
         .expect_err("the dribbler is on the right side");
@@ -354,7 +358,12 @@ fn players_of_an_earlier_run_are_not_taken_for_the_external_adversary() {
     let mut live = LiveWorld::connect_with(
         &session(&server, None, Duration::from_secs(5)),
         &params,
-        &mut |_| ext = Some(ExternalPlayer::start(port, "Adversary", Policy::Still)),
+        &mut |_| {
+            ext = Some(
+                ExternalPlayer::start(port, "Adversary", ExternalPolicy::Still)
+                    .expect("the external adversary starts"),
+            )
+        },
     )
     .expect("connects");
     assert_eq!(live.dribbler().unum, 2);

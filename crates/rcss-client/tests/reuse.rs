@@ -1,4 +1,4 @@
-//! One server, many runs, offline: the fake rcssserver (`common/sim_server.rs`) hands out
+//! One server, many runs, offline: the fake rcssserver (`rcss_client::fake`) hands out
 //! each uniform number once, keeps the players that left listed in `see_global` and
 //! `fullstate` (the worst case of a reused server), and holds a trainer until a message
 //! to it fails, as rcssserver 14 does. Each run finds its players by the numbers of its
@@ -6,19 +6,17 @@
 //! and the next run's trainer is accepted, after a retried `already_have_offline_coach`
 //! when it comes too soon.
 
-#[path = "common/sim_server.rs"]
-mod sim_server;
 #[path = "common/task.rs"]
 mod task;
 
 use std::time::{Duration, Instant};
 
 use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Placement};
+use rcss_client::fake::{SimServer, SimServerConfig};
 use rcss_client::{
     ClientError, LiveWorld, ServerErrorCode, SessionConfig, Timeouts, TrainerClient,
     TrainerCommand, TrainerConfig,
 };
-use sim_server::{SimServer, SimServerConfig};
 use soccer_sim::{PlayerId, ServerParams, SoccerWorld, Vec2};
 use task::{dribble_config, placement};
 

@@ -1,9 +1,7 @@
 //! End to end, offline: `LiveWorld` (and the dribbling task on top of it) against a fake
-//! rcssserver 14 that runs the embedded simulator (`common/sim_server.rs`), compared with
+//! rcssserver 14 that runs the embedded simulator (`rcss_client::fake`), compared with
 //! the embedded simulator driven directly.
 
-#[path = "common/sim_server.rs"]
-mod sim_server;
 #[path = "common/task.rs"]
 mod task;
 
@@ -12,8 +10,8 @@ use std::time::{Duration, Instant};
 use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Outcome, StartConfig};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
+use rcss_client::fake::{SimServer, SimServerConfig, StopMode};
 use rcss_client::{LiveWorld, SessionConfig, Timeouts};
-use sim_server::{SimServer, SimServerConfig, StopMode};
 use soccer_sim::{
     BallView, Command, PlayerId, PlayerView, ServerParams, Side, SoccerWorld, Vec2, World,
     WorldError,
@@ -624,7 +622,7 @@ fn numbers_are_printed_like_every_number_of_the_real_transcript() {
         }
         for tok in msg.split([' ', '(', ')']).filter(|t| !t.is_empty()) {
             let Ok(x) = tok.parse::<f64>() else { continue };
-            assert_eq!(sim_server::fmt_g(x), tok, "{msg}");
+            assert_eq!(rcss_client::fake::fmt_g(x), tok, "{msg}");
             checked += 1;
         }
     }

@@ -1,47 +1,7 @@
-//! A fake rcssserver 14 backed by the embedded simulator, for offline end-to-end tests of
-//! the live-server path (`Session`, `LiveWorld`).
-//!
-//! It binds two well-known UDP ports on 127.0.0.1 (ephemeral: a player port and a
-//! trainer port) and speaks the part of protocol 14 that a synch-mode trainer and two
-//! players use, as the real 14.0.3 server does in `connect_v14.jsonl` / `dribble_v14.jsonl`:
-//!
-//! * inits: a trainer `(init (version 14))` is answered from a fresh port by `(init ok)`,
-//!   `server_param`, `player_param` and every `player_type`; a player `(init TEAM (version
-//!   14))` by `(init SIDE UNUM MODE)` (first team left, second right; each team's numbers
-//!   handed out once, from 1, at most 11) and the same parameters. Refused inits are
-//!   answered from the well-known port: a second trainer while one is connected
-//!   (`already_have_offline_coach`), any trainer without coach mode
-//!   (`connected_offline_coach_without_coach_mode`), a third team or a twelfth player of a
-//!   team (`no_more_team_or_player_or_goalie`), another protocol version.
-//! * reuse, as rcssserver does it: a player leaves with `(bye)`, or when a message to it
-//!   fails (its socket is closed: ICMP port unreachable on the connected server-side
-//!   socket); a trainer only in the second way. Its number stays used. Teams of earlier
-//!   runs can be set up front ([`SimServerConfig::ghosts`]), and the players that left can
-//!   be kept listed in `see_global` and `fullstate` ([`SimServerConfig::list_ghosts`],
-//!   off-pitch at rest), the worst case a reused server can show.
-//! * `server_param` is the real transcript's line (when the transcript directory is there)
-//!   with every `ServerParams` field replaced by the value the fake server runs; player type
-//!   0 is generated from the same parameters, types 1–17 and `player_param` are the
-//!   transcript's.
-//! * synch-mode cycles: after `(eye on)` (or once a player is connected) each cycle sends
-//!   `sense_body` + `fullstate` to each player, `see_global` to the trainer, then `(think)`
-//!   to left, right, trainer; it steps when every client that got `(think)` sent `(done)`
-//!   (or after `step_timeout`, like the real server's ~1.25 s). Time stays 0 before
-//!   `play_on`; in `play_on` every step is one `World::step`.
-//! * trainer: `move` (ball / player by team and number), `recover`, `change_mode` (with
-//!   the referee's `hear`), `eye`, `ear`, `look`, `team_names`, `done`; players: `dash`,
-//!   `turn`, `kick`, `turn_neck`, `done`, `bye` (other known commands are accepted and
-//!   ignored; see is never sent).
-//!
-//! Numbers are printed as the server prints them (C++ ostream defaults: `%g`, 6
-//! significant digits); see_global's body and neck are rounded integer degrees.
-//!
-//! Everything is bounded: the thread stops on [`SimServer::finish`] / drop, after
-//! `lifetime`, or after `idle_limit` without any datagram.
-#![allow(dead_code)]
+//! The fake rcssserver: [`SimServer`] and its configuration and report (see the
+//! [module documentation](super) for what it speaks).
 
 use std::net::{SocketAddr, UdpSocket};
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -105,36 +65,10 @@ fn normalize_deg(mut a: f64) -> f64 {
     a
 }
 
-/// The transcript directory (as the other tests find it).
-fn protocol_dir() -> PathBuf {
-    match std::env::var_os("RCSS_PROTOCOL_DIR") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/reference/rcss-protocol"),
-    }
-}
-
-/// The real server's parameter messages from `connect_v14.jsonl`, as sent to the trainer:
-/// server_param, player_param, player_type 0..17. `None` without the transcript.
-fn transcript_params() -> Option<(String, String, Vec<String>)> {
-    let text = std::fs::read_to_string(protocol_dir().join("connect_v14.jsonl")).ok()?;
-    let (mut sp, mut pp, mut types) = (None, None, Vec::new());
-    for line in text.lines() {
-        let v: serde_json::Value = serde_json::from_str(line).ok()?;
-        if v["client"] != "trainer" || v["dir"] != "from_server" {
-            continue;
-        }
-        let msg = v["msg"].as_str()?.to_owned();
-        if msg.starts_with("(server_param ") && sp.is_none() {
-            sp = Some(msg);
-        } else if msg.starts_with("(player_param ") && pp.is_none() {
-            pp = Some(msg);
-        } else if msg.starts_with("(player_type ") {
-            types.push(msg);
-        }
-    }
-    Some((sp?, pp?, types))
-}
+/// The parameter messages rcssserver 14.0.3 sent to a trainer at its init, recorded
+/// (`connect_v14.jsonl` of the reference transcripts), one per line: `server_param`,
+/// `player_param`, then `player_type` 0 to 17.
+const RECORDED_PARAMS: &str = include_str!("rcssserver-14.0.3-params.txt");
 
 /// The `(name value)` entries of a parameter message, verbatim.
 fn param_entries(msg: &str, head: &str) -> Vec<(String, String)> {
@@ -169,9 +103,8 @@ fn param_entries(msg: &str, head: &str) -> Vec<(String, String)> {
 
 /// `ServerParams` as `(name, printed value)` pairs (booleans as 0 / 1).
 fn server_param_values(p: &ServerParams) -> Vec<(String, String)> {
-    let v = serde_json::to_value(p).expect("ServerParams serialises");
     let mut out = Vec::new();
-    if let serde_json::Value::Object(map) = v {
+    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(p) {
         for (k, v) in map {
             let text = match v {
                 serde_json::Value::Bool(b) => if b { "1" } else { "0" }.to_owned(),
@@ -217,12 +150,6 @@ fn player_type0(p: &ServerParams) -> String {
 
 fn param_messages(p: &ServerParams, overrides: &[(String, String)]) -> ParamMessages {
     let mine = server_param_values(p);
-    let mode = [
-        ("synch_mode", "1"),
-        ("coach", "1"),
-        ("fullstate_l", "1"),
-        ("fullstate_r", "1"),
-    ];
     let lookup = |name: &str| -> Option<String> {
         overrides
             .iter()
@@ -230,46 +157,29 @@ fn param_messages(p: &ServerParams, overrides: &[(String, String)]) -> ParamMess
             .map(|(_, v)| v.clone())
             .or_else(|| mine.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()))
     };
-    let transcript = transcript_params();
-    let mut entries: Vec<(String, String)> = match &transcript {
-        Some((sp, _, _)) => param_entries(sp, "server_param"),
-        None => mode
-            .iter()
-            .map(|(n, v)| ((*n).to_owned(), (*v).to_owned()))
-            .collect(),
-    };
+    let mut recorded = RECORDED_PARAMS.lines();
+    let mut entries = param_entries(recorded.next().unwrap_or_default(), "server_param");
+    let player_param = recorded.next().unwrap_or_default().to_owned();
     for (n, v) in &mut entries {
         if let Some(new) = lookup(n) {
             *v = new;
         }
     }
-    // Every field the fake server runs is printed (the transcript's order, then any
-    // field it lacks).
-    let sort = transcript.is_none();
+    // Every field the fake server runs is printed (the recorded order, then any field it
+    // lacks).
     for (n, v) in mine.iter().chain(overrides.iter()) {
         if !entries.iter().any(|(e, _)| e == n) {
             entries.push((n.clone(), lookup(n).unwrap_or_else(|| v.clone())));
         }
-    }
-    if sort {
-        entries.sort_by(|a, b| a.0.cmp(&b.0));
     }
     let mut server_param = String::from("(server_param ");
     for (n, v) in &entries {
         server_param.push_str(&format!("({n} {v})"));
     }
     server_param.push(')');
-    let (player_param, player_types) = match transcript {
-        Some((_, pp, types)) if types.len() > 1 => {
-            let mut all = vec![player_type0(p)];
-            all.extend(types.into_iter().skip(1));
-            (pp, all)
-        }
-        _ => (
-            "(player_param (player_types 1)(pt_max 1)(subs_max 3))".to_owned(),
-            vec![player_type0(p)],
-        ),
-    };
+    // Type 0 is the default type of the parameters run; types 1-17 are the recorded ones.
+    let mut player_types = vec![player_type0(p)];
+    player_types.extend(recorded.skip(1).map(str::to_owned));
     ParamMessages {
         server_param,
         player_param,
@@ -289,16 +199,22 @@ pub enum StopMode {
 /// How a [`SimServer`] runs.
 #[derive(Debug, Clone)]
 pub struct SimServerConfig {
+    /// The player port it binds on 127.0.0.1 (`server::port`); 0: a free port, chosen by
+    /// the system (read it from [`SimServer::player_port`]).
+    pub player_port: u16,
+    /// The trainer (coach) port it binds on 127.0.0.1 (`server::coach_port`); 0: a free
+    /// port.
+    pub trainer_port: u16,
     /// The physics it runs (and prints in `server_param`).
     pub params: ServerParams,
     /// Extra `server_param` entries, printed verbatim (e.g. `("fullstate_r", "0")`).
     pub param_overrides: Vec<(String, String)>,
     /// How long it waits for a missing `(done)` before stepping anyway (real: ~1.25 s).
     pub step_timeout: Duration,
-    /// Hard limit of the server thread.
-    pub lifetime: Duration,
-    /// The thread stops after this long without any datagram.
-    pub idle_limit: Duration,
+    /// Hard limit of the server thread (`None`: it runs until finished or dropped).
+    pub lifetime: Option<Duration>,
+    /// The thread stops after this long without any datagram (`None`: never).
+    pub idle_limit: Option<Duration>,
     /// Stop answering when the clock reaches this cycle (before sending its messages).
     pub stop_at_cycle: Option<u32>,
     /// How it stops there.
@@ -310,22 +226,30 @@ pub struct SimServerConfig {
     pub ghosts: Vec<(String, u8)>,
     /// List the players that left in `see_global` and `fullstate` (off-pitch, at rest).
     pub list_ghosts: bool,
+    /// Print a line on stderr when a client connects or leaves and when an init is
+    /// refused (the `fake_rcssserver` program does).
+    pub log_events: bool,
 }
 
 impl SimServerConfig {
-    /// Runs `params`, with a 1.25 s step timeout, 60 s lifetime, 5 s idle limit.
+    /// Runs `params` on two free ports, with a 1.25 s step timeout (the real server's),
+    /// a 60 s lifetime and a 5 s idle limit (so that a test that forgets its server does
+    /// not leave it running), coach mode and fullstate on, no ghosts.
     pub fn new(params: ServerParams) -> SimServerConfig {
         SimServerConfig {
+            player_port: 0,
+            trainer_port: 0,
             params,
             param_overrides: Vec::new(),
             step_timeout: Duration::from_millis(1250),
-            lifetime: Duration::from_secs(60),
-            idle_limit: Duration::from_secs(5),
+            lifetime: Some(Duration::from_secs(60)),
+            idle_limit: Some(Duration::from_secs(5)),
             stop_at_cycle: None,
             stop_mode: StopMode::Silent,
             coach_mode: true,
             ghosts: Vec::new(),
             list_ghosts: false,
+            log_events: false,
         }
     }
 }
@@ -382,7 +306,30 @@ pub struct SimServer {
 }
 
 impl SimReport {
+    fn empty() -> SimReport {
+        SimReport {
+            time: 0,
+            cycles: 0,
+            stalls: 0,
+            commands: 0,
+            trainer_oks: 0,
+            protocol_errors: Vec::new(),
+            refused_inits: Vec::new(),
+            commands_by_player: Vec::new(),
+            trainers: 0,
+            end: EndReason::Stopped,
+        }
+    }
+
     /// No command refused or misunderstood, and every cycle got every `(done)` in time.
+    pub fn is_clean(&self) -> bool {
+        self.protocol_errors.is_empty() && self.stalls == 0
+    }
+
+    /// Asserts [`is_clean`](Self::is_clean), for tests.
+    ///
+    /// # Panics
+    /// With the protocol errors, or the number of stalled cycles, when it is not.
     pub fn assert_clean(&self) {
         assert!(
             self.protocol_errors.is_empty(),
@@ -392,25 +339,40 @@ impl SimReport {
         assert_eq!(self.stalls, 0, "cycles that waited the step timeout");
     }
 
-    /// The main commands applied for the (connected) player of `team`.
+    /// The main commands applied for the players of `team` that connected (all of its
+    /// numbers together); `None` when none connected.
     pub fn commands_of(&self, team: &str) -> Option<u32> {
         self.commands_by_player
             .iter()
-            .find(|(t, _, _)| t == team)
+            .filter(|(t, _, _)| t == team)
             .map(|(_, _, n)| *n)
+            .reduce(|a, b| a + b)
+    }
+
+    /// The uniform numbers the players of `team` that connected were given, in order.
+    pub fn numbers_of(&self, team: &str) -> Vec<u8> {
+        self.commands_by_player
+            .iter()
+            .filter(|(t, _, _)| t == team)
+            .map(|(_, u, _)| *u)
+            .collect()
     }
 }
 
 impl SimServer {
-    /// Binds the two ports and starts the server thread.
+    /// Binds the two ports on 127.0.0.1 and starts the server thread.
+    ///
+    /// # Errors
+    /// A port that cannot be bound (taken, or not allowed), or parameters the simulator
+    /// refuses.
     pub fn start(config: SimServerConfig) -> std::io::Result<SimServer> {
-        let bind = || -> std::io::Result<UdpSocket> {
-            let s = UdpSocket::bind("127.0.0.1:0")?;
+        let bind = |port: u16| -> std::io::Result<UdpSocket> {
+            let s = UdpSocket::bind(("127.0.0.1", port))?;
             s.set_nonblocking(true)?;
             Ok(s)
         };
-        let player_wk = bind()?;
-        let trainer_wk = bind()?;
+        let player_wk = bind(config.player_port)?;
+        let trainer_wk = bind(config.trainer_port)?;
         let player_port = player_wk.local_addr()?.port();
         let trainer_port = trainer_wk.local_addr()?.port();
         let stop = Arc::new(AtomicBool::new(false));
@@ -431,14 +393,25 @@ impl SimServer {
         })
     }
 
+    /// True while the server thread runs (it ends on its own after its
+    /// [`lifetime`](SimServerConfig::lifetime), its
+    /// [`idle_limit`](SimServerConfig::idle_limit) or a [`StopMode::Exit`]).
+    pub fn is_running(&self) -> bool {
+        self.handle.as_ref().is_some_and(|h| !h.is_finished())
+    }
+
     /// Stops the thread and returns its report.
+    ///
+    /// # Panics
+    /// Only if the server thread panicked (a bug of the fake server): its panic goes on
+    /// here.
     pub fn finish(mut self) -> SimReport {
         self.stop.store(true, Ordering::SeqCst);
-        self.handle
-            .take()
-            .expect("not finished twice")
-            .join()
-            .expect("the sim-server thread does not panic")
+        match self.handle.take().map(JoinHandle::join) {
+            Some(Ok(report)) => report,
+            Some(Err(panic)) => std::panic::resume_unwind(panic),
+            None => SimReport::empty(),
+        }
     }
 }
 
@@ -539,7 +512,6 @@ fn version_of(items: &[Node]) -> Option<f64> {
 /// as `ConnectionRefused`, as on the real server).
 struct Conn {
     sock: UdpSocket,
-    addr: SocketAddr,
 }
 
 impl Conn {
@@ -639,18 +611,7 @@ impl Server {
             in_think: false,
             think_since: Instant::now(),
             silent: false,
-            report: SimReport {
-                time: 0,
-                cycles: 0,
-                stalls: 0,
-                commands: 0,
-                trainer_oks: 0,
-                protocol_errors: Vec::new(),
-                refused_inits: Vec::new(),
-                commands_by_player: Vec::new(),
-                trainers: 0,
-                end: EndReason::Stopped,
-            },
+            report: SimReport::empty(),
             cfg,
         };
         for (team, used) in s.cfg.ghosts.clone() {
@@ -710,10 +671,14 @@ impl Server {
             if self.stop.load(Ordering::SeqCst) {
                 return self.finish(EndReason::Stopped);
             }
-            if start.elapsed() > self.cfg.lifetime {
+            if self.cfg.lifetime.is_some_and(|l| start.elapsed() > l) {
                 return self.finish(EndReason::Lifetime);
             }
-            if last_datagram.elapsed() > self.cfg.idle_limit {
+            if self
+                .cfg
+                .idle_limit
+                .is_some_and(|l| last_datagram.elapsed() > l)
+            {
                 return self.finish(EndReason::Idle);
             }
             let mut progress = false;
@@ -802,6 +767,7 @@ impl Server {
     fn disconnect(&mut self, src: Source) {
         match src {
             Source::Trainer => {
+                self.event("the trainer left (its port is closed)".into());
                 self.trainer = None;
                 self.trainer_awaiting = false;
                 self.eye = false;
@@ -821,6 +787,8 @@ impl Server {
         p.gone = true;
         p.awaiting = false;
         let (id, pos) = (p.id, ghost_pos(p.side, p.unum));
+        let text = format!("player {} {} left", p.team, p.unum);
+        self.event(text);
         let _ = self.world.move_player(id, pos, Some(0.0), Some(Vec2::ZERO));
     }
 
@@ -833,6 +801,12 @@ impl Server {
         if self.play_on {
             self.world.step();
             self.time += 1;
+        }
+    }
+
+    fn event(&self, text: String) {
+        if self.cfg.log_events {
+            eprintln!("fake_rcssserver: cycle {}: {text}", self.time);
         }
     }
 
@@ -859,6 +833,10 @@ impl Server {
             &self.player_wk
         };
         let _ = sock.send_to(format!("(error {code})\0").as_bytes(), to);
+        self.event(format!(
+            "refused `{}` from {to}: (error {code})",
+            what.trim_end_matches('\0')
+        ));
         self.report
             .refused_inits
             .push(format!("{}: (error {code})", what.trim_end_matches('\0')));
@@ -868,7 +846,7 @@ impl Server {
         let sock = UdpSocket::bind("127.0.0.1:0").ok()?;
         sock.set_nonblocking(true).ok()?;
         sock.connect(to).ok()?;
-        Some(Conn { sock, addr: to })
+        Some(Conn { sock })
     }
 
     fn trainer_init(&mut self, from: SocketAddr, text: &str) {
@@ -900,6 +878,7 @@ impl Server {
         self.send_params(&conn);
         self.trainer = Some(conn);
         self.report.trainers += 1;
+        self.event(format!("a trainer connected from {from}"));
     }
 
     fn player_init(&mut self, from: SocketAddr, text: &str) {
@@ -948,6 +927,10 @@ impl Server {
             self.mode_name()
         ));
         self.send_params(&conn);
+        self.event(format!(
+            "player {team} {unum} ({}) connected from {from}",
+            side.letter()
+        ));
         self.players.push(PlayerConn {
             conn: Some(conn),
             team,

@@ -1,9 +1,5 @@
-//! A fake external adversary: a client of its own (its own UDP socket and thread, like a
-//! separate program such as keepaway's taker) that connects to a server's player port as
-//! the second team and plays the right-side player from its own `fullstate`, sending
-//! `(done)` after each `(think)`. It stops with `(bye)` ([`ExternalPlayer::finish`]) or is
-//! killed: its socket closes without a word ([`ExternalPlayer::kill`]).
-#![allow(dead_code)]
+//! The fake external adversary: [`ExternalPlayer`], a client of its own that plays the
+//! right-side player (see the [module documentation](super)).
 
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -11,12 +7,12 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use rcss_client::message::{Fullstate, InitReply};
-use rcss_client::{parse, ServerMessage, Side};
+use crate::message::{parse, Fullstate, InitReply, ServerMessage};
+use crate::protocol::Side;
 
 /// How it plays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Policy {
+pub enum ExternalPolicy {
     /// `(turn 0)` every cycle: it stays exactly where the trainer puts it.
     Still,
     /// Runs at the ball (turn toward it when more than 10 degrees off, else dash 100) and
@@ -41,14 +37,15 @@ pub struct ExternalReport {
     pub end: String,
 }
 
-/// A running fake external adversary.
+/// A running fake external adversary: a thread with its own UDP socket.
+///
+/// Dropping it stops it like [`kill`](Self::kill) (no `(bye)`).
+#[derive(Debug)]
 pub struct ExternalPlayer {
     stop: Arc<AtomicBool>,
     bye: Arc<AtomicBool>,
     handle: Option<JoinHandle<ExternalReport>>,
 }
-
-const KICKABLE: f64 = 1.085;
 
 fn norm180(a: f64) -> f64 {
     let a = (a + 180.0).rem_euclid(360.0) - 180.0;
@@ -60,7 +57,7 @@ fn norm180(a: f64) -> f64 {
 }
 
 fn decide(
-    policy: Policy,
+    policy: ExternalPolicy,
     fs: &Fullstate,
     side: Side,
     unum: u8,
@@ -70,12 +67,13 @@ fn decide(
         return "(turn 0)".into();
     };
     let (dx, dy) = (fs.ball.pos.0 - me.pos.0, fs.ball.pos.1 - me.pos.1);
-    let kickable = dx.hypot(dy) <= KICKABLE;
+    // The default player type's kickable distance (1.085 m): rcssserver 14's type 0.
+    let kickable = dx.hypot(dy) <= soccer_sim::ServerParams::default().kickable_area();
     report.kickable_cycles += u32::from(kickable);
     match policy {
-        Policy::Still => "(turn 0)".into(),
-        Policy::Chase if kickable => "(turn 0)".into(),
-        Policy::Chase => {
+        ExternalPolicy::Still => "(turn 0)".into(),
+        ExternalPolicy::Chase if kickable => "(turn 0)".into(),
+        ExternalPolicy::Chase => {
             let a = norm180(dy.atan2(dx).to_degrees() - me.body_deg);
             if a.abs() > 10.0 {
                 format!("(turn {a:.4})")
@@ -91,19 +89,24 @@ fn send(sock: &UdpSocket, text: &str) -> bool {
 }
 
 fn run(
-    port: u16,
+    server: SocketAddr,
     team: String,
-    policy: Policy,
+    policy: ExternalPolicy,
     stop: &AtomicBool,
     bye: &AtomicBool,
 ) -> ExternalReport {
     let mut report = ExternalReport::default();
-    let Ok(sock) = UdpSocket::bind("127.0.0.1:0") else {
+    let local: SocketAddr = match (server.ip().is_loopback(), server.is_ipv4()) {
+        (true, true) => ([127, 0, 0, 1], 0).into(),
+        (true, false) => (std::net::Ipv6Addr::LOCALHOST, 0).into(),
+        (false, true) => (std::net::Ipv4Addr::UNSPECIFIED, 0).into(),
+        (false, false) => (std::net::Ipv6Addr::UNSPECIFIED, 0).into(),
+    };
+    let Ok(sock) = UdpSocket::bind(local) else {
         report.end = "cannot bind".into();
         return report;
     };
     let _ = sock.set_read_timeout(Some(Duration::from_millis(20)));
-    let server = SocketAddr::from(([127, 0, 0, 1], port));
     let _ = sock.send_to(format!("(init {team} (version 14))\0").as_bytes(), server);
     let mut buf = vec![0u8; 16_384];
     // The init reply comes from the server's port for this client.
@@ -178,38 +181,68 @@ fn run(
 }
 
 impl ExternalPlayer {
-    /// Connects `(init TEAM (version 14))` to the player port and plays.
-    pub fn start(port: u16, team: &str, policy: Policy) -> ExternalPlayer {
+    /// Starts a player that sends `(init TEAM (version 14))` to the player port `port`
+    /// of 127.0.0.1 and plays (see [`start_at`](Self::start_at)).
+    ///
+    /// # Errors
+    /// The thread cannot be started.
+    pub fn start(port: u16, team: &str, policy: ExternalPolicy) -> std::io::Result<ExternalPlayer> {
+        ExternalPlayer::start_at(([127, 0, 0, 1], port).into(), team, policy)
+    }
+
+    /// Starts a player that sends `(init TEAM (version 14))` to the player port at
+    /// `server` (a fake server or a real rcssserver), then talks to the port the server
+    /// answers from, and plays `policy` from its own `fullstate`, sending `(done)` after
+    /// each `(think)`. Its [`ExternalReport::end`] says why it stopped (no init reply
+    /// within 3 s, refused, the server gone or silent for 10 s, `(bye)`, killed).
+    ///
+    /// # Errors
+    /// The thread cannot be started.
+    pub fn start_at(
+        server: SocketAddr,
+        team: &str,
+        policy: ExternalPolicy,
+    ) -> std::io::Result<ExternalPlayer> {
         let stop = Arc::new(AtomicBool::new(false));
         let bye = Arc::new(AtomicBool::new(false));
         let (s, b, team) = (Arc::clone(&stop), Arc::clone(&bye), team.to_owned());
         let handle = std::thread::Builder::new()
             .name("external-adversary".into())
-            .spawn(move || run(port, team, policy, &s, &b))
-            .expect("spawn the external adversary");
-        ExternalPlayer {
+            .spawn(move || run(server, team, policy, &s, &b))?;
+        Ok(ExternalPlayer {
             stop,
             bye,
             handle: Some(handle),
-        }
+        })
+    }
+
+    /// True while it plays (it stops on its own when refused or when the server is gone).
+    pub fn is_running(&self) -> bool {
+        self.handle.as_ref().is_some_and(|h| !h.is_finished())
     }
 
     fn end(mut self, bye: bool) -> ExternalReport {
         self.bye.store(bye, Ordering::SeqCst);
         self.stop.store(true, Ordering::SeqCst);
-        self.handle
-            .take()
-            .expect("not ended twice")
-            .join()
-            .expect("the external adversary does not panic")
+        match self.handle.take().map(JoinHandle::join) {
+            Some(Ok(report)) => report,
+            Some(Err(panic)) => std::panic::resume_unwind(panic),
+            None => ExternalReport::default(),
+        }
     }
 
-    /// Leaves with `(bye)`.
+    /// Leaves with `(bye)` and returns what it did.
+    ///
+    /// # Panics
+    /// Only if its thread panicked (a bug of the fake player): its panic goes on here.
     pub fn finish(self) -> ExternalReport {
         self.end(true)
     }
 
     /// Stops without a word, as a killed process: its socket just closes.
+    ///
+    /// # Panics
+    /// As [`finish`](Self::finish).
     pub fn kill(self) -> ExternalReport {
         self.end(false)
     }
