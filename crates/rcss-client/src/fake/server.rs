@@ -291,6 +291,9 @@ pub struct SimReport {
     pub commands_by_player: Vec<(String, u8, u32)>,
     /// Trainers connected over the server's life.
     pub trainers: u32,
+    /// Players that left with `(bye)` (the others that left were dropped when a message
+    /// to them failed).
+    pub byes: u32,
     /// Why it ended.
     pub end: EndReason,
 }
@@ -317,6 +320,7 @@ impl SimReport {
             refused_inits: Vec::new(),
             commands_by_player: Vec::new(),
             trainers: 0,
+            byes: 0,
             end: EndReason::Stopped,
         }
     }
@@ -1096,7 +1100,10 @@ impl Server {
                 self.players[k].awaiting = false;
                 return;
             }
-            "bye" => return self.leave(k),
+            "bye" => {
+                self.report.byes += 1;
+                return self.leave(k);
+            }
             "dash" => match (arg(1), items.len()) {
                 (Some(power), 2) => Some((1, Command::Dash { power, dir: 0.0 })),
                 (Some(power), 3) => match arg(2) {
