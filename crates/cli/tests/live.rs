@@ -427,10 +427,20 @@ fn closed_port() -> u16 {
     s.local_addr().expect("addr").port()
 }
 
+/// How a case runs, given the weights file and a folder of its own: the output of
+/// `dribble`, and its stderr.
+type CaseRun = Box<dyn FnOnce(&str, &Path) -> (Output, String) + Send>;
+
+/// `o` and its stderr as text.
+fn with_stderr(o: Output) -> (Output, String) {
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    (o, e)
+}
+
 /// One failure of the table: how to run it, and what its error line must say.
 struct Case {
     name: &'static str,
-    run: Box<dyn FnOnce(&str, &Path) -> (Output, String) + Send>,
+    run: CaseRun,
     says: &'static [&'static str],
     /// What stdout must hold (the partial result of an evaluation that failed half-way).
     prints: &'static str,
@@ -473,7 +483,7 @@ fn case_with(
     command: &'static str,
     f: impl FnOnce(&mut SimServerConfig) + Send + 'static,
     extra: &'static [&'static str],
-) -> Box<dyn FnOnce(&str, &Path) -> (Output, String) + Send> {
+) -> CaseRun {
     Box::new(move |w: &str, dir: &Path| {
         // The default task's physics (noise on), so that the server's parameters are the
         // ones the task expects.
@@ -482,8 +492,7 @@ fn case_with(
         let server = SimServer::start(c).expect("the fake server binds");
         let o = run(&against(command, w, dir, rcss(&server), extra));
         drop(server);
-        let e = String::from_utf8_lossy(&o.stderr).into_owned();
-        (o, e)
+        with_stderr(o)
     })
 }
 
@@ -496,15 +505,13 @@ fn failures_exit_1_with_one_line_naming_the_option_or_the_action() {
         Case {
             name: "no server at the port",
             run: Box::new(|w: &str, dir: &Path| {
-                let o = run(&against(
+                with_stderr(run(&against(
                     "eval",
                     w,
                     dir,
                     rcss_ports(closed_port(), closed_port()),
                     &[],
-                ));
-                let e = String::from_utf8_lossy(&o.stderr).into_owned();
-                (o, e)
+                )))
             }),
             says: &[
                 "no rcssserver answers",
@@ -608,8 +615,7 @@ fn failures_exit_1_with_one_line_naming_the_option_or_the_action() {
                 assert!(buf[..n].starts_with(b"(init ok)"));
                 let o = run(&against("eval", w, dir, rcss(&server), &[]));
                 drop(other);
-                let e = String::from_utf8_lossy(&o.stderr).into_owned();
-                (o, e)
+                with_stderr(o)
             }),
             says: &[
                 "already_have_offline_coach",
