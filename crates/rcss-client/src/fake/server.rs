@@ -298,7 +298,9 @@ pub struct SimReport {
     pub end: EndReason,
 }
 
-/// A running fake server.
+/// A running fake server: a thread that owns the two well-known sockets and one socket
+/// per connected client. Dropping it stops the thread, as [`finish`](Self::finish) does.
+#[derive(Debug)]
 pub struct SimServer {
     /// The player port (send player inits here).
     pub player_port: u16,
