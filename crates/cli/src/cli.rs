@@ -139,8 +139,12 @@ pub struct BackendArgs {
     /// right-side client you start after the dribbler has connected, e.g. keepaway's taker).
     #[arg(long, value_enum, default_value = "internal")]
     pub adversary: AdversaryKind,
-    /// With --adversary external: the external player's team name [default: any team
-    /// other than the dribbler's].
+    /// The dribbler's team name on a live server.
+    #[arg(long, default_value = "Dribbler")]
+    pub dribbler_team: String,
+    /// The adversary's team name on a live server: the one this program connects
+    /// [default: Adversary], or with --adversary external the one the external player must
+    /// have [default: any team other than the dribbler's].
     #[arg(long)]
     pub adversary_team: Option<String>,
     /// With --adversary external: seconds to wait for the external player to connect.

@@ -95,9 +95,9 @@ pub fn config_set(a: &ConfigSetArgs, placement: dribble_task::Placement) -> Resu
     Ok(ConfigSet::TestV1)
 }
 
-/// Connects to the live server: the trainer, then the dribbler (team `Dribbler`, left)
-/// and the adversary (team `Adversary`, right, or an external client the user starts when
-/// told); reports every server parameter that differs from the task's. The connection
+/// Connects to the live server: the trainer, then the dribbler (team `--dribbler-team`,
+/// left) and the adversary (team `--adversary-team`, right, or an external client the user
+/// starts when told); reports every server parameter that differs from the task's. The connection
 /// leaves the server (`(bye)`) when dropped, and at once on a second Ctrl-C.
 pub fn connect(
     b: &BackendArgs,
@@ -108,8 +108,11 @@ pub fn connect(
     if let Some(p) = b.coach_port {
         cfg.trainer_port = p;
     }
-    cfg.left_team = "Dribbler".into();
-    cfg.right_team = "Adversary".into();
+    cfg.left_team = b.dribbler_team.clone();
+    cfg.right_team = b
+        .adversary_team
+        .clone()
+        .unwrap_or_else(|| "Adversary".into());
     if b.adversary == AdversaryKind::External {
         if !(b.adversary_wait.is_finite() && b.adversary_wait > 0.0) {
             bail!(
@@ -121,8 +124,6 @@ pub fn connect(
             team: b.adversary_team.clone(),
             wait: std::time::Duration::from_secs_f64(b.adversary_wait),
         };
-    } else if b.adversary_team.is_some() {
-        bail!("--adversary-team needs --adversary external");
     }
     let w = rcss_client::LiveWorld::connect_with(&cfg, expected, &mut |waiting| {
         eprintln!("dribble: {waiting}");
@@ -202,5 +203,33 @@ impl Stop {
         if let Ok(mut v) = self.leave.lock() {
             v.push(h);
         }
+    }
+}
+
+impl BackendArgs {
+    /// The flags that select this backend, as a user would type them (empty for the
+    /// embedded simulator), for the commands the program suggests.
+    pub fn flags(&self) -> String {
+        use crate::cli::BackendKind;
+        if self.backend == BackendKind::Sim {
+            return String::new();
+        }
+        let mut f = format!(" --backend rcss --host {} --port {}", self.host, self.port);
+        if let Some(c) = self.coach_port {
+            f.push_str(&format!(" --coach-port {c}"));
+        }
+        if self.dribbler_team != "Dribbler" {
+            f.push_str(&format!(" --dribbler-team {}", self.dribbler_team));
+        }
+        if let Some(t) = &self.adversary_team {
+            f.push_str(&format!(" --adversary-team {t}"));
+        }
+        if self.adversary == AdversaryKind::External {
+            f.push_str(&format!(
+                " --adversary external --adversary-wait {}",
+                self.adversary_wait
+            ));
+        }
+        f
     }
 }

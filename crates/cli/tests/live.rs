@@ -237,7 +237,8 @@ fn one_server_serves_train_ctrl_c_resume_and_two_evals() {
     assert!(written, "no checkpoint within 30 s:\n{stdout}\n{stderr}");
     assert_eq!(o.status.code(), Some(130), "{stdout}\n{stderr}");
     assert!(
-        stdout.contains("Resume with:") && stdout.contains("--resume"),
+        stdout.contains("Resume with:")
+            && stdout.contains("--resume --backend rcss --host 127.0.0.1 --port"),
         "{stdout}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");

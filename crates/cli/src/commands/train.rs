@@ -53,10 +53,10 @@ pub fn run(a: &TrainArgs, stop: &Stop) -> Result<Finish> {
     }
     run.write_config(&c)?;
     match sim {
-        Some(t) => train_in(&run, t, Vec::new(), stop),
+        Some(t) => train_in(&run, t, Vec::new(), stop, a),
         None => {
             let world = connect(&a.backend, &c.task.effective_server(), stop)?;
-            train_in(&run, Trainer::with_world(c, world)?, Vec::new(), stop)
+            train_in(&run, Trainer::with_world(c, world)?, Vec::new(), stop, a)
         }
     }
 }
@@ -106,13 +106,13 @@ fn resume(a: &TrainArgs, run: &RunDir, stop: &Stop) -> Result<Finish> {
         BackendKind::Sim => {
             let mut t = Trainer::resume(cp)?;
             t.set_episodes(config.episodes)?;
-            train_in(run, t, rows, stop)
+            train_in(run, t, rows, stop, a)
         }
         BackendKind::Rcss => {
             let world = connect(&a.backend, &config.task.effective_server(), stop)?;
             let mut t = Trainer::resume_with(cp, world)?;
             t.set_episodes(config.episodes)?;
-            train_in(run, t, rows, stop)
+            train_in(run, t, rows, stop, a)
         }
     }
 }
@@ -224,7 +224,13 @@ fn train_in<W: soccer_sim::SoccerWorld>(
     mut trainer: Trainer<W>,
     rows: Vec<EpisodeRow>,
     stop: &Stop,
+    a: &TrainArgs,
 ) -> Result<Finish> {
+    let resume = format!(
+        "dribble train --out {} --resume{}",
+        run.path().display(),
+        a.backend.flags()
+    );
     let total = trainer.config().episodes;
     let resumed_from = trainer.next_episode();
     let pb = crate::progress::bar(total, &format!("train {}", trainer.config().variant.code()));
@@ -249,7 +255,18 @@ fn train_in<W: soccer_sim::SoccerWorld>(
         Some(stop.flag()),
     );
     pb.finish_and_clear();
-    let report = report?;
+    let report = report.map_err(|e| {
+        let at = run
+            .load_checkpoint()
+            .map(|c| {
+                format!(
+                    "the last checkpoint is at episode {}; continue with: {resume}",
+                    c.next_episode()
+                )
+            })
+            .unwrap_or_else(|_| "no checkpoint was written yet: start the run again".into());
+        anyhow::Error::new(e).context(format!("training stopped ({at})"))
+    })?;
     let rows = &report.rows;
     let secs = start.elapsed().as_secs_f64();
     let this = rows.len() as u64 - resumed_from;
@@ -257,10 +274,9 @@ fn train_in<W: soccer_sim::SoccerWorld>(
     let w = rows.iter().filter(|r| r.won()).count() as f64;
     if report.stopped {
         println!(
-            "stopped after {} of {} episodes ({this} this session, {secs:.1} s); checkpoint and log written. Resume with:\n  dribble train --out {} --resume",
+            "stopped after {} of {} episodes ({this} this session, {secs:.1} s); checkpoint and log written. Resume with:\n  {resume}",
             rows.len(),
             total,
-            run.path().display()
         );
         return Ok(Finish::Interrupted);
     }
