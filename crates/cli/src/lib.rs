@@ -6,7 +6,6 @@ pub mod cli;
 pub mod commands;
 pub mod plot;
 pub mod progress;
-pub mod rcg;
 pub mod render;
 pub mod report;
 pub mod setup;

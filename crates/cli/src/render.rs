@@ -8,7 +8,7 @@ use serde::Serialize;
 use soccer_sim::{PlayerType, ServerParams};
 use std::path::Path;
 
-use crate::rcg;
+use rcss_client::rcg;
 
 /// What to render.
 #[derive(Debug, Clone)]
@@ -288,9 +288,9 @@ fn pairs<T: Serialize>(v: &T) -> Vec<(String, String)> {
                 .map(|(k, v)| {
                     let s = match v {
                         serde_json::Value::Bool(b) => if *b { "1" } else { "0" }.to_string(),
-                        serde_json::Value::Number(n) => {
-                            n.as_f64().map_or_else(|| n.to_string(), rcg::fmt_g)
-                        }
+                        serde_json::Value::Number(n) => n
+                            .as_f64()
+                            .map_or_else(|| n.to_string(), soccer_sim::vision::fmt_g),
                         other => other.to_string(),
                     };
                     (k.clone(), s)

@@ -346,7 +346,7 @@ fn eval_json_and_renders() {
         s(&rcg),
     ]);
     let log =
-        dribble_cli::rcg::read(&std::fs::read_to_string(&rcg).unwrap()).expect("strict reader");
+        rcss_client::rcg::read(&std::fs::read_to_string(&rcg).unwrap()).expect("strict reader");
     assert!(log.shows.len() >= 2);
     assert_eq!(log.shows[0].players.len(), 22);
 }

@@ -59,6 +59,7 @@ pub mod live;
 pub mod message;
 pub mod params;
 pub mod protocol;
+pub mod rcg;
 pub mod session;
 pub mod sexp;
 

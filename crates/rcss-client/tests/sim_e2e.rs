@@ -5,6 +5,8 @@
 #[path = "common/task.rs"]
 mod task;
 
+mod common;
+
 use std::time::{Duration, Instant};
 
 use dribble_task::{generate_start_configs, DribbleAction, DribbleEnv, Outcome, StartConfig};
@@ -495,10 +497,7 @@ impl Raw {
 
 /// The server's datagrams of `connect_v14.jsonl` to `client`, in order.
 fn transcript_to(client: &str) -> Vec<(u32, String)> {
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/reference/rcss-protocol/connect_v14.jsonl");
-    let dir = std::env::var_os("RCSS_PROTOCOL_DIR").map(std::path::PathBuf::from);
-    let path = dir.map_or(path, |d| d.join("connect_v14.jsonl"));
+    let path = common::protocol_dir().join("connect_v14.jsonl");
     let text = std::fs::read_to_string(&path).expect("connect_v14.jsonl");
     text.lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("JSON line"))
@@ -601,15 +600,7 @@ fn the_fake_server_prints_what_the_real_one_printed() {
 
 #[test]
 fn numbers_are_printed_like_every_number_of_the_real_transcript() {
-    let path = std::env::var_os("RCSS_PROTOCOL_DIR")
-        .map_or_else(
-            || {
-                std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                    .join("../../../shared/reference/rcss-protocol")
-            },
-            std::path::PathBuf::from,
-        )
-        .join("dribble_v14.jsonl");
+    let path = common::protocol_dir().join("dribble_v14.jsonl");
     let text = std::fs::read_to_string(path).expect("dribble_v14.jsonl");
     let mut checked = 0usize;
     for line in text.lines() {

@@ -36,7 +36,14 @@ fn trace_dir() -> PathBuf {
 fn trace_files() -> Vec<PathBuf> {
     let dir = trace_dir();
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("cannot read trace folder {}: {e}", dir.display()))
+        .unwrap_or_else(|e| {
+            // One line, no backtrace: the reference data is missing, not the code broken.
+            let _ = std::io::Write::write_fmt(&mut std::io::stderr(), format_args!(
+                "error: cannot read the recordings of the real server in {} ({e}): set RCSS_TRACE_DIR to the folder of rcss-traces/*.json (default ../shared/reference/rcss-traces beside the checkout)\n",
+                dir.display()
+            ));
+            std::process::exit(1)
+        })
         .map(|e| e.expect("directory entry").path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();

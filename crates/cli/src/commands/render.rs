@@ -78,7 +78,8 @@ pub fn run(a: &RenderArgs) -> Result<Finish> {
         RenderFormat::Rcg => {
             let text =
                 crate::render::rcg_log(&ep, &task.server, &task.server.default_player_type());
-            crate::rcg::read(&text).context("internal error: the game log does not read back")?;
+            rcss_client::rcg::read(&text)
+                .context("internal error: the game log does not read back")?;
             checked_file::write_atomic(&out, text.as_bytes())?;
         }
     }

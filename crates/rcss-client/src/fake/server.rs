@@ -11,40 +11,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use soccer_sim::{Command, CommandKind, PlayerId, ServerParams, Side, Vec2, World};
 
-/// `x` as C++'s `operator<<(double)` prints it: `%g` with 6 significant digits (trailing
-/// zeros dropped, exponent form below 1e-4 and from 1e6, `-0` for negative zero).
-pub fn fmt_g(x: f64) -> String {
-    if x.is_nan() {
-        return "nan".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf" } else { "-inf" }.into();
-    }
-    if x == 0.0 {
-        return if x.is_sign_negative() { "-0" } else { "0" }.into();
-    }
-    fn strip(s: &str) -> String {
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_owned()
-        } else {
-            s.to_owned()
-        }
-    }
-    let sci = format!("{x:.5e}");
-    let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
-    let exp: i32 = exp.parse().unwrap_or(0);
-    if !(-4..6).contains(&exp) {
-        format!(
-            "{}e{}{:02}",
-            strip(mant),
-            if exp < 0 { '-' } else { '+' },
-            exp.abs()
-        )
-    } else {
-        let decimals = usize::try_from(5 - exp).unwrap_or(0);
-        strip(&format!("{x:.decimals$}"))
-    }
-}
+pub use soccer_sim::vision::fmt_g;
 
 /// Degrees rounded to an integer as see_global prints them (`rint`).
 fn fmt_int_deg(deg: f64) -> String {

@@ -9,13 +9,21 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// The transcript directory: `$RCSS_PROTOCOL_DIR`, or `../shared/reference/rcss-protocol`
-/// beside the workspace.
+/// beside the workspace. Without it the test binary stops with one line naming the variable.
 pub fn protocol_dir() -> PathBuf {
-    match std::env::var_os("RCSS_PROTOCOL_DIR") {
+    let dir = match std::env::var_os("RCSS_PROTOCOL_DIR") {
         Some(d) => PathBuf::from(d),
         None => PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("../../../shared/reference/rcss-protocol"),
+    };
+    if !dir.join("index.json").exists() {
+        let _ = std::io::Write::write_fmt(&mut std::io::stderr(), format_args!(
+            "error: no transcripts of the real server in {}: set RCSS_PROTOCOL_DIR to the folder of rcss-protocol/*.jsonl (default ../shared/reference/rcss-protocol beside the checkout)\n",
+            dir.display()
+        ));
+        std::process::exit(1);
     }
+    dir
 }
 
 /// The six transcripts.

@@ -1,13 +1,25 @@
 //! The reference game log written by rcssserver 14.0.3 and our own export must both pass
 //! the same strict reader.
 
-use dribble_cli::rcg;
+use rcss_client::rcg;
 use std::path::Path;
 
+/// The game log of the real server: `$RCSS_RCG_DIR/kick_power_sweep.rcg` (default
+/// `../shared/reference/rcg` beside the checkout). Without it the test binary stops with one
+/// line naming the variable.
 fn reference() -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/reference/rcg/kick_power_sweep.rcg");
-    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("read {}: {e}", p.display()))
+    let dir = std::env::var_os("RCSS_RCG_DIR").map_or_else(
+        || Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/rcg"),
+        std::path::PathBuf::from,
+    );
+    let p = dir.join("kick_power_sweep.rcg");
+    std::fs::read_to_string(&p).unwrap_or_else(|e| {
+        let _ = std::io::Write::write_fmt(&mut std::io::stderr(), format_args!(
+            "error: cannot read the real server's game log {} ({e}): set RCSS_RCG_DIR to the folder of reference/rcg (default ../shared/reference/rcg beside the checkout)\n",
+            p.display()
+        ));
+        std::process::exit(1)
+    })
 }
 
 #[test]

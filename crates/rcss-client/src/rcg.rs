@@ -23,7 +23,9 @@ pub struct RcgError {
     pub message: String,
 }
 
-use rcss_client::sexp::{parse_one, Sexp};
+use soccer_sim::vision::fmt_g;
+
+use crate::sexp::{parse_one, Sexp};
 
 /// The ball in a `show`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -353,56 +355,6 @@ fn truncate(s: &str) -> String {
     s.chars().take(40).collect()
 }
 
-/// Formats a number as a C++ `ostream` does by default (`%g`, 6 significant digits).
-///
-/// ```
-/// use dribble_cli::rcg::fmt_g;
-/// assert_eq!(fmt_g(0.0), "0");
-/// assert_eq!(fmt_g(-37.0), "-37");
-/// assert_eq!(fmt_g(2.43376123), "2.43376");
-/// assert_eq!(fmt_g(130600.0), "130600");
-/// assert_eq!(fmt_g(1234567.0), "1.23457e+06");
-/// assert_eq!(fmt_g(2.93915e-17), "2.93915e-17");
-/// ```
-pub fn fmt_g(x: f64) -> String {
-    if x == 0.0 {
-        return "0".into();
-    }
-    if !x.is_finite() {
-        return if x.is_nan() {
-            "nan".into()
-        } else if x > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
-    }
-    let sci = format!("{x:.5e}");
-    let (mant, exp) = sci.split_once('e').expect("exponent form");
-    let exp: i32 = exp.parse().expect("integer exponent");
-    if !(-4..6).contains(&exp) {
-        let mant = strip_zeros(mant);
-        let sign = if exp < 0 { '-' } else { '+' };
-        format!("{mant}e{sign}{:02}", exp.abs())
-    } else {
-        let decimals = (5 - exp).max(0) as usize;
-        strip_zeros(&format!("{x:.decimals$}")).to_string()
-    }
-}
-
-fn strip_zeros(s: &str) -> &str {
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        s
-    }
-}
-
-/// The server's `Quantize(v, q) = rint(v / q) · q`.
-pub fn quantize(v: f64, q: f64) -> f64 {
-    (v / q).round_ties_even() * q
-}
-
 /// One player's state for [`Writer::show`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlayerFrame {
@@ -477,7 +429,7 @@ impl Writer {
             self.last_mode = Some(mode.to_string());
         }
         let _ = writeln!(self.out, "(team {time} {} {} 0 0)", teams.0, teams.1);
-        let q4 = |v: f64| fmt_g(quantize(v, 1e-4));
+        let q4 = |v: f64| fmt_g(soccer_sim::vision::quantize(v, 1e-4));
         let _ = write!(
             self.out,
             "(show {time} ((b) {} {} {} {})",
@@ -500,7 +452,7 @@ impl Writer {
                             q4(k[1]),
                             q4(k[2]),
                             q4(k[3]),
-                            fmt_g(quantize(p.body, 1e-3)),
+                            fmt_g(soccer_sim::vision::quantize(p.body, 1e-3)),
                             fmt_g(p.stamina[0]),
                             fmt_g(p.stamina[1]),
                             fmt_g(p.stamina[2]),
@@ -558,21 +510,6 @@ mod tests {
         assert_eq!(e.line, 3);
         let e = read("ULG5\n(server_param (a 1))\n(bogus 1)\n").unwrap_err();
         assert!(e.message.contains("unknown record"));
-    }
-
-    #[test]
-    fn fmt_g_matches_cpp_streams() {
-        for (x, s) in [
-            (0.5, "0.5"),
-            (-0.0001, "-0.0001"),
-            (0.00001234, "1.234e-05"),
-            (81.818181, "81.8182"),
-            (999999.4, "999999"),
-            (999999.6, "1e+06"),
-            (100.0, "100"),
-        ] {
-            assert_eq!(fmt_g(x), s, "{x}");
-        }
     }
 
     #[test]
