@@ -109,6 +109,30 @@ impl FromStr for Offsets {
     }
 }
 
+/// A linear decay of a learner setting over the first episodes of a run: from its
+/// configured value at episode 0 to `to` at episode `over`, then `to`. In TOML:
+/// `epsilon_decay = { to = 0.0, over = 40000 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Decay {
+    /// The final value.
+    pub to: f64,
+    /// Episodes over which the value moves from the start to `to` (at least 1).
+    pub over: u64,
+}
+
+impl Decay {
+    /// The value at episode `i` of a setting that starts at `from`.
+    #[must_use]
+    pub fn at(&self, from: f64, i: u64) -> f64 {
+        if i >= self.over {
+            self.to
+        } else {
+            from + (self.to - from) * (i as f64 / self.over as f64)
+        }
+    }
+}
+
 /// Everything that defines a training run; also the schema of the TOML configuration file
 /// (every key optional, unknown keys refused).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,6 +161,12 @@ pub struct TrainConfig {
     /// Checkpoint every this many episodes (rounded up to a multiple of the stamina
     /// restore period); 0 = only at the end.
     pub checkpoint_every: u64,
+    /// A decay of ε over the first episodes (default: ε is constant, the study's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub epsilon_decay: Option<Decay>,
+    /// A decay of α over the first episodes (default: α is constant, the study's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_decay: Option<Decay>,
     /// The task (every C-table choice); defaults are the spec's.
     pub task: DribbleConfig,
 }
@@ -155,6 +185,8 @@ impl Default for TrainConfig {
             tilings: 32,
             wrap_angles: true,
             checkpoint_every: 5_000,
+            epsilon_decay: None,
+            alpha_decay: None,
             task: DribbleConfig::default(),
         }
     }
@@ -187,6 +219,19 @@ impl TrainConfig {
             return Err(ConfigError::SeedTooLarge(self.seed));
         }
         self.sarsa_config().validate()?;
+        for (key, d) in [
+            ("epsilon_decay", self.epsilon_decay),
+            ("alpha_decay", self.alpha_decay),
+        ] {
+            if let Some(d) = d {
+                if !(0.0..=1.0).contains(&d.to) || d.over == 0 {
+                    return Err(ConfigError::Protocol(format!(
+                        "{key}: `to` = {} must be in [0, 1] and `over` = {} at least 1",
+                        d.to, d.over
+                    )));
+                }
+            }
+        }
         self.task.validate()?;
         Features::new(&self.feature_config())?;
         Ok(())
@@ -217,6 +262,19 @@ impl TrainConfig {
             },
             ..FeatureConfig::default()
         }
+    }
+
+    /// ε for training episode `i` (its decay applied).
+    #[must_use]
+    pub fn epsilon_at(&self, i: u64) -> f64 {
+        self.epsilon_decay
+            .map_or(self.epsilon, |d| d.at(self.epsilon, i))
+    }
+
+    /// α for training episode `i` (its decay applied).
+    #[must_use]
+    pub fn alpha_at(&self, i: u64) -> f64 {
+        self.alpha_decay.map_or(self.alpha, |d| d.at(self.alpha, i))
     }
 
     /// The stamina restore period of the task (at least 1).
@@ -307,6 +365,28 @@ mod tests {
             ..TrainConfig::default()
         })
         .starts_with("features: "));
+    }
+
+    #[test]
+    fn decays_are_linear_then_constant_and_optional_in_toml() {
+        let c = TrainConfig::from_toml("epsilon = 0.2\nepsilon_decay = { to = 0.0, over = 100 }")
+            .unwrap();
+        assert_eq!(c.epsilon_at(0), 0.2);
+        assert!((c.epsilon_at(50) - 0.1).abs() < 1e-15);
+        assert_eq!(c.epsilon_at(100), 0.0);
+        assert_eq!(c.epsilon_at(10_000), 0.0);
+        assert_eq!(c.alpha_at(7), 0.125);
+        let d = TrainConfig::default().to_toml();
+        assert!(!d.contains("epsilon_decay") && !d.contains("alpha_decay"));
+        assert!(c.to_toml().contains("epsilon_decay"));
+        assert_eq!(TrainConfig::from_toml(&c.to_toml()).unwrap(), c);
+        let bad = TrainConfig::from_toml("alpha_decay = { to = 2.0, over = 10 }").unwrap();
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("alpha_decay"));
+        assert!(TrainConfig::from_toml("alpha_decay = { to = 0.1, ovr = 10 }").is_err());
     }
 
     #[test]

@@ -56,7 +56,7 @@ mod run;
 pub mod seed;
 mod train;
 
-pub use config::{toml_error, Offsets, TrainConfig, Variant};
+pub use config::{toml_error, Decay, Offsets, TrainConfig, Variant};
 pub use error::{ConfigError, LearnError};
 pub use eval::{ConfigSet, EvalOptions, EvalResult};
 pub use model::{Policy, WEIGHTS};

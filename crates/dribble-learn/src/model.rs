@@ -59,6 +59,14 @@ impl Model {
         self.table.len()
     }
 
+    /// Sets ε and α for the next episode (a decay schedule).
+    pub(crate) fn set_schedule(&mut self, epsilon: f64, alpha: f64) -> Result<(), LearnError> {
+        self.agent
+            .set_epsilon(epsilon)
+            .and_then(|()| self.agent.set_alpha(alpha))
+            .map_err(|e| LearnError::Config(crate::ConfigError::Learner(e)))
+    }
+
     #[cfg(test)]
     pub(crate) fn weights(&self) -> &[f64] {
         self.agent.weights()

@@ -285,6 +285,10 @@ impl<W: SoccerWorld> Trainer<W> {
     /// between episodes again, at the episode that failed.
     pub fn run_episode(&mut self) -> Result<EpisodeRow, LearnError> {
         let i = self.next_episode;
+        if self.config.epsilon_decay.is_some() || self.config.alpha_decay.is_some() {
+            self.model
+                .set_schedule(self.config.epsilon_at(i), self.config.alpha_at(i))?;
+        }
         let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(self.config.seed, stream::EXPLORE, i));
         let (obs, _) = self.env.try_reset_episode(self.config.seed, i)?;
         let s = self.model.learn_episode(&mut self.env, &obs, &mut rng)?;
@@ -384,8 +388,14 @@ mod tests {
 
     #[test]
     fn resumed_run_is_bit_identical() {
-        for v in Variant::ALL {
-            let cfg = small(v);
+        let decaying = TrainConfig {
+            epsilon: 0.3,
+            epsilon_decay: Some(crate::Decay { to: 0.0, over: 15 }),
+            alpha_decay: Some(crate::Decay { to: 0.05, over: 12 }),
+            ..small(Variant::D5)
+        };
+        for cfg in [small(Variant::D5), small(Variant::D1), decaying] {
+            let v = cfg.variant;
             let mut straight = Trainer::new(cfg.clone()).unwrap();
             let rows: Vec<EpisodeRow> = straight.episodes().map(Result::unwrap).collect();
             assert_eq!(rows.len(), 20);
