@@ -164,15 +164,20 @@ pub enum InterceptChoice {
     KeepawayHysteresis,
 }
 
-/// What the two agents observe (C2, spec §1.3 step 1).
+/// What the two agents observe (C2, spec §1.3 step 1, and the server's partial
+/// observability of issue 17). Read from the key `observation` (`"exact"`, `"quantised"`,
+/// `"server_vision"`); the older key `observation_noise` with the values `"Exact"` and
+/// `"ServerQuantisation"` still loads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum ObservationNoise {
+#[serde(rename_all = "snake_case")]
+pub enum ObservationMode {
     /// The exact full state, the paper's set-up (default).
     #[default]
+    #[serde(alias = "Exact")]
     Exact,
-    /// rcssserver 14's player-vision quantisation, deterministic (no random draws): each
-    /// agent sees the ball and the other player at a quantised distance
-    /// (`quantize(exp(quantize(ln(d + 1e-10), q)), 0.1)`, `q` =
+    /// C2: rcssserver 14's player-vision quantisation with full 360° vision every cycle,
+    /// deterministic (no random draws): each agent sees the ball and the other player at a
+    /// quantised distance (`quantize(exp(quantize(ln(d + 1e-10), q)), 0.1)`, `q` =
     /// [`DribbleConfig::vision_quantize_step`]) and an integer direction relative to its
     /// face, their velocities through the server's quantised `dist_chg` / `dir_chg`, the
     /// other player's body as an integer degree relative to its face, and its own velocity
@@ -182,7 +187,66 @@ pub enum ObservationNoise {
     /// (HoldBall, Dribble) only while it *sees* the ball within K (else it intercepts);
     /// the coach, the decision points and the macro-action bookkeeping use the true
     /// state. See [`crate::vision`].
+    #[serde(alias = "ServerQuantisation")]
+    Quantised,
+    /// The server's senses with fullstate off: each observing agent gets the `see` and
+    /// `sense_body` messages rcssserver 14.0.3 would send it (see timing by view mode,
+    /// the 90° view cone and the 3 m close range, the quantisation, the random dropping of
+    /// far fields from a vision stream seeded by the episode's noise seed), and acts on a
+    /// world model built from them ([`crate::worldmodel`]): its own position and face from
+    /// the flags and lines, the others predicted with the physics while unseen, with a
+    /// confidence that decays, and a neck that turns toward what it has lost. The coach,
+    /// the decision points and the macro-action bookkeeping use the true state. On the
+    /// embedded simulator and on a live server with fullstate off (the world's
+    /// [`soccer_sim::SoccerWorld::sensations`]).
+    ServerVision,
+}
+
+/// The older form of [`ObservationMode`] (key `observation_noise`), kept for code written
+/// against it; convert with `ObservationMode::from`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ObservationNoise {
+    /// [`ObservationMode::Exact`].
+    #[default]
+    Exact,
+    /// [`ObservationMode::Quantised`] (C2).
     ServerQuantisation,
+}
+
+impl From<ObservationNoise> for ObservationMode {
+    fn from(n: ObservationNoise) -> Self {
+        match n {
+            ObservationNoise::Exact => ObservationMode::Exact,
+            ObservationNoise::ServerQuantisation => ObservationMode::Quantised,
+        }
+    }
+}
+
+/// Which agents observe through [`DribbleConfig::observation`] when it is not exact; the
+/// others see the exact state. Splits the effect of partial observability between the
+/// adversary's perception and the dribbler's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Observers {
+    /// Both agents (default).
+    #[default]
+    Both,
+    /// The dribbler only; the adversary sees the exact state.
+    Dribbler,
+    /// The adversary only; the dribbler sees the exact state.
+    Adversary,
+}
+
+impl Observers {
+    /// Whether the dribbler (`true`) or the adversary (`false`) is one of them.
+    #[must_use]
+    pub fn includes(self, dribbler: bool) -> bool {
+        match self {
+            Observers::Both => true,
+            Observers::Dribbler => dribbler,
+            Observers::Adversary => !dribbler,
+        }
+    }
 }
 
 /// Options of the two players' skills (spec §3, §4).
@@ -272,12 +336,17 @@ pub struct DribbleConfig {
     pub command_order: CommandOrder,
     /// C20. Default: global directions.
     pub angle_frame: AngleFrame,
-    /// C2: what the agents observe. Default: the exact state.
-    pub observation_noise: ObservationNoise,
+    /// C2 and the server's vision: what the agents observe. Default: the exact state.
+    /// Key `observation`; the older key `observation_noise` is read too.
+    #[serde(alias = "observation_noise")]
+    pub observation: ObservationMode,
+    /// Which agents observe that way (the others see the exact state). Default: both.
+    pub observers: Observers,
     /// The server's `quantize_step` for moving objects used by
-    /// [`ObservationNoise::ServerQuantisation`] (rcssserver default 0.1; its landmark step
-    /// `quantize_step_l` is 0.01). Must be finite and in (0, 1]; ignored with exact
-    /// observations.
+    /// [`ObservationMode::Quantised`] (rcssserver default 0.1; its landmark step
+    /// `quantize_step_l` is 0.01). Must be finite and in (0, 1]; ignored otherwise
+    /// ([`ObservationMode::ServerVision`] runs the server's default vision parameters,
+    /// `soccer_sim::vision::VisionParams::default()`, as a live server does).
     pub vision_quantize_step: f64,
     /// Skill options.
     pub skills: SkillConfig,
@@ -305,8 +374,9 @@ impl Default for DribbleConfig {
             dribble_cap_cycles: 20,
             command_order: CommandOrder::DribblerFirst,
             angle_frame: AngleFrame::Global,
-            observation_noise: ObservationNoise::Exact,
-            vision_quantize_step: crate::vision::QUANTIZE_STEP,
+            observation: ObservationMode::Exact,
+            observers: Observers::Both,
+            vision_quantize_step: crate::vision::default_quantize_step(),
             skills: SkillConfig::default(),
             record: false,
         }
@@ -330,6 +400,9 @@ pub enum ConfigError {
     /// place the adversary on the field.
     #[error("`adversary_min_distance_m` = {0} must be finite and in [0, 8]")]
     MinDistance(f64),
+    /// [`ObservationMode::ServerVision`] on a world that gives the players no senses.
+    #[error("observation = \"server_vision\" needs the players' senses: {0}")]
+    NoSenses(String),
     /// The vision quantisation step is not finite or outside (0, 1].
     #[error("`vision_quantize_step` = {0} must be finite and in (0, 1]")]
     QuantizeStep(f64),
@@ -461,20 +534,20 @@ mod tests {
     #[test]
     fn c2_and_c18_default_off_and_parse_from_partial_configs() {
         let d = DribbleConfig::default();
-        assert_eq!(d.observation_noise, ObservationNoise::Exact);
+        assert_eq!(d.observation, ObservationMode::Exact);
         assert_eq!(d.vision_quantize_step, 0.1);
         assert_eq!(d.skills.intercept_choice, InterceptChoice::FirstReachable);
         // Configurations written before the options existed still load, with the defaults.
         let old: DribbleConfig =
             serde_json::from_str(r#"{"skills": {"holder_rule": false}}"#).unwrap();
         assert_eq!(old.skills.intercept_choice, InterceptChoice::FirstReachable);
-        assert_eq!(old.observation_noise, ObservationNoise::Exact);
+        assert_eq!(old.observation, ObservationMode::Exact);
         let on: DribbleConfig = serde_json::from_str(
             r#"{"observation_noise": "ServerQuantisation", "vision_quantize_step": 0.01,
                 "skills": {"intercept_choice": "KeepawayHysteresis"}}"#,
         )
         .unwrap();
-        assert_eq!(on.observation_noise, ObservationNoise::ServerQuantisation);
+        assert_eq!(on.observation, ObservationMode::Quantised);
         assert_eq!(on.vision_quantize_step, 0.01);
         assert_eq!(
             on.skills.intercept_choice,

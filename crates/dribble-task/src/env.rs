@@ -10,7 +10,7 @@ use soccer_sim::{Command, PlayerId, Side, SoccerWorld, Vec2, World, WorldError};
 use crate::action::DribbleAction;
 use crate::coach::{Outcome, Referee};
 use crate::config::{
-    CommandOrder, ConfigError, DribbleConfig, DribbleEnd, HoldTurnTarget, ObservationNoise,
+    CommandOrder, ConfigError, DribbleConfig, DribbleEnd, HoldTurnTarget, ObservationMode,
     TimeoutMode,
 };
 use crate::observation::Observation;
@@ -19,6 +19,7 @@ use crate::record::{EpisodeRecord, Frame};
 use crate::skills::Ctx;
 use crate::start::{Placement, StartConfig};
 use crate::vision::{perceive, Percept};
+use crate::worldmodel::WorldModel;
 
 /// XOR-ed into the seed for the coach's placement stream.
 pub const STREAM_COACH: u64 = 0xC0AC_4000_0000_0001;
@@ -30,6 +31,11 @@ pub const STREAM_COMMAND_ORDER: u64 = 0x0DE2_0000_0000_0003;
 /// Where the players wait while the coach re-places everything (far apart, off the field),
 /// so that no intermediate position collides.
 const PARK: [Vec2; 2] = [Vec2::new(-40.0, 30.0), Vec2::new(40.0, 30.0)];
+
+/// With [`ObservationMode::ServerVision`], the most cycles an episode start waits (no
+/// player acting, the neck policy looking) for every observing agent's first `see` of the
+/// placement; a normal view needs at most two.
+pub const MAX_SETTLE_CYCLES: u32 = 4;
 
 /// HoldBall kick-distance ratio of the dribbler (§3.3) and of the adversary (§4.1).
 const DRIBBLER_HOLD_RATIO: f64 = 0.7;
@@ -194,6 +200,11 @@ pub struct DribbleEnv<W = World<Pcg64Mcg>> {
     record: Option<EpisodeRecord>,
     /// C18: the dribbler's (0) and the adversary's (1) last interception points.
     intercept_memory: [InterceptMemory; 2],
+    /// [`ObservationMode::ServerVision`]: the world models of the dribbler (0) and the
+    /// adversary (1), for those that observe so.
+    models: [Option<WorldModel>; 2],
+    /// Cycles the current episode's start waited for the first sees.
+    settle_cycles: u32,
 }
 
 fn view<W: SoccerWorld>(w: &W, id: PlayerId) -> soccer_sim::PlayerView {
@@ -283,7 +294,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     /// The configuration does not validate, or a player id is unknown to the world.
     pub fn with_world(
         config: DribbleConfig,
-        world: W,
+        mut world: W,
         dribbler: PlayerId,
         adversary: PlayerId,
         seed: u64,
@@ -291,6 +302,19 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         config.validate()?;
         if world.player(dribbler).is_none() || world.player(adversary).is_none() {
             return Err(ConfigError::Zero { name: "players" });
+        }
+        let mut models = [None, None];
+        if config.observation == ObservationMode::ServerVision {
+            for (slot, id) in [(0usize, dribbler), (1, adversary)] {
+                // An external adversary senses and acts on its own.
+                if config.observers.includes(slot == 0) && world.commandable(id) {
+                    world
+                        .set_sensing(id, true)
+                        .map_err(|e| ConfigError::NoSenses(e.to_string()))?;
+                    let time = world.sensations(id).map_or(0, |s| s.time);
+                    models[slot] = Some(WorldModel::new(&world, time));
+                }
+            }
         }
         let phys = Phys::from_world(&world);
         let referee = Referee::new(&config, phys.k, phys.ball_size);
@@ -315,7 +339,79 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             start: None,
             record: None,
             intercept_memory: [InterceptMemory::default(); 2],
+            models,
+            settle_cycles: 0,
         })
+    }
+
+    /// The world model of the dribbler (`true`) or the adversary, when it observes through
+    /// the server's senses ([`ObservationMode::ServerVision`]).
+    #[must_use]
+    pub fn world_model(&self, dribbler: bool) -> Option<&WorldModel> {
+        self.models[usize::from(!dribbler)].as_ref()
+    }
+
+    /// Cycles the current episode's start waited, no player acting, for the observing
+    /// agents' first `see` of the placement (0 unless [`ObservationMode::ServerVision`]; at
+    /// most [`MAX_SETTLE_CYCLES`]). They are not counted in the episode.
+    #[must_use]
+    pub fn settle_cycles(&self) -> u32 {
+        self.settle_cycles
+    }
+
+    /// What player `slot` (0 the dribbler, 1 the adversary) observes through.
+    fn mode(&self, slot: usize) -> ObservationMode {
+        match self.config.observation {
+            ObservationMode::Exact => ObservationMode::Exact,
+            _ if !self.config.observers.includes(slot == 0) => ObservationMode::Exact,
+            ObservationMode::Quantised => ObservationMode::Quantised,
+            ObservationMode::ServerVision if self.models[slot].is_some() => {
+                ObservationMode::ServerVision
+            }
+            ObservationMode::ServerVision => ObservationMode::Exact,
+        }
+    }
+
+    /// Each world model reads what its agent sensed for this cycle's think.
+    fn sense(&mut self) {
+        for (slot, id) in [(0usize, self.drib), (1, self.adv)] {
+            if let (Some(m), Some(s)) = (self.models[slot].as_mut(), self.world.sensations(id)) {
+                m.ingest(s);
+            }
+        }
+    }
+
+    /// The start of an episode with the server's senses: each world model starts afresh,
+    /// then the world runs (no player acting, the neck policy looking) until every
+    /// observing agent has seen the placement, at most [`MAX_SETTLE_CYCLES`].
+    fn settle(&mut self) -> Result<(), WorldError> {
+        self.settle_cycles = 0;
+        if self.models.iter().all(Option::is_none) {
+            return Ok(());
+        }
+        for (slot, id) in [(0usize, self.drib), (1, self.adv)] {
+            if let Some(m) = self.models[slot].as_mut() {
+                let time = self.world.sensations(id).map_or(m.time(), |s| s.time);
+                m.reset(time);
+            }
+        }
+        while self.settle_cycles < MAX_SETTLE_CYCLES
+            && !self.models.iter().flatten().all(WorldModel::has_seen)
+        {
+            for (slot, id) in [(0usize, self.drib), (1, self.adv)] {
+                if let Some(m) = self.models[slot].as_mut() {
+                    let neck = m.neck_command(None);
+                    if let Some(n) = neck {
+                        self.world.turn_neck(id, n)?;
+                    }
+                    m.note_commands(None, neck);
+                }
+            }
+            self.world.step()?;
+            self.sense();
+            self.settle_cycles += 1;
+        }
+        Ok(())
     }
 
     /// The configuration.
@@ -458,6 +554,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         let ds = view(&self.world, self.drib).stamina;
         let as_ = view(&self.world, self.adv).stamina;
         self.start = Some((cfg, ds, as_));
+        self.settle()?;
         self.referee.reset();
         self.intercept_memory = [InterceptMemory::default(); 2];
         self.phase = Phase::Decision;
@@ -493,28 +590,24 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         Ok(())
     }
 
-    /// The dribbler's observation (§5.1) of the current state: exact, or as its quantised
-    /// vision sees it (C2).
+    /// The dribbler's observation (§5.1) of the current state: exact, as its quantised
+    /// vision sees it (C2), or from its world model (server vision).
     fn observe(&self) -> Observation {
-        let d = view(&self.world, self.drib);
-        let a = view(&self.world, self.adv);
-        match self.config.observation_noise {
-            ObservationNoise::Exact => Observation::from_state(
-                d.pos,
-                d.body_deg,
-                self.world.ball().pos,
-                a.pos,
-                self.config.angle_frame,
-            ),
-            ObservationNoise::ServerQuantisation => {
+        let frame = self.config.angle_frame;
+        match self.mode(0) {
+            ObservationMode::Exact => {
+                let d = view(&self.world, self.drib);
+                let a = view(&self.world, self.adv);
+                Observation::from_state(d.pos, d.body_deg, self.world.ball().pos, a.pos, frame)
+            }
+            ObservationMode::Quantised => {
                 let p = self.percept(self.drib, self.adv);
-                Observation::from_state(
-                    p.me.pos,
-                    p.me.body,
-                    p.ball.pos,
-                    p.opp.pos,
-                    self.config.angle_frame,
-                )
+                Observation::from_state(p.me.pos, p.me.body, p.ball.pos, p.opp.pos, frame)
+            }
+            ObservationMode::ServerVision => {
+                let m = self.models[0].as_ref().expect("mode() checked the model");
+                let (me, ball, opp) = (m.me(), m.ball(), m.opponent());
+                Observation::from_state(me.pos, me.body_deg, ball.pos, opp.pos, frame)
             }
         }
     }
@@ -545,8 +638,10 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     }
 
     fn ctx(&self, me: PlayerId, opp: PlayerId, dribbler: bool) -> Ctx<'_> {
-        let (me_kin, opp_kin, ball, forecast_vel) = match self.config.observation_noise {
-            ObservationNoise::Exact => {
+        let slot = usize::from(!dribbler);
+        let k2 = self.phys.k * self.phys.k;
+        let (me_kin, opp_kin, ball, forecast_vel) = match self.mode(slot) {
+            ObservationMode::Exact => {
                 let ball = self.world.ball();
                 let ball = BallKin {
                     pos: ball.pos,
@@ -564,20 +659,32 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                     forecast_vel,
                 )
             }
-            ObservationNoise::ServerQuantisation => {
+            ObservationMode::Quantised => {
                 // C28 as the adversary sees it: the dribbler seems to hold the ball.
                 let p = self.percept(me, opp);
                 let mut forecast_vel = p.ball.vel;
                 if !dribbler
                     && self.config.skills.holder_rule
-                    && (p.ball.pos - p.opp.pos).r2() <= self.phys.k * self.phys.k
+                    && (p.ball.pos - p.opp.pos).r2() <= k2
                 {
                     forecast_vel = p.opp.vel;
                 }
                 (p.me, p.opp, p.ball, forecast_vel)
             }
+            ObservationMode::ServerVision => {
+                let m = self.models[slot].as_ref().expect("mode() checked the model");
+                let (me, opp, ball) = (m.me_kin(), m.opp_kin(), m.ball_kin());
+                let mut forecast_vel = ball.vel;
+                if !dribbler
+                    && self.config.skills.holder_rule
+                    && !m.ball().is_lost()
+                    && (ball.pos - opp.pos).r2() <= k2
+                {
+                    forecast_vel = opp.vel;
+                }
+                (me, opp, ball, forecast_vel)
+            }
         };
-        let slot = usize::from(!dribbler);
         Ctx {
             phys: &self.phys,
             opts: &self.config.skills,
@@ -604,15 +711,46 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     /// with exact observations; its quantised view of the ball otherwise (C2), so that a
     /// player never kicks a ball it sees out of reach (nor intercepts one it sees in reach).
     fn sees_kickable(&self, ctx: &Ctx<'_>, id: PlayerId) -> bool {
-        match self.config.observation_noise {
-            ObservationNoise::Exact => self.world.is_kickable(id),
-            ObservationNoise::ServerQuantisation => {
-                (ctx.ball.pos - ctx.me.pos).r2() <= self.phys.k * self.phys.k
+        let slot = usize::from(id != self.drib);
+        let near = (ctx.ball.pos - ctx.me.pos).r2() <= self.phys.k * self.phys.k;
+        match self.mode(slot) {
+            ObservationMode::Exact => self.world.is_kickable(id),
+            ObservationMode::Quantised => near,
+            ObservationMode::ServerVision => {
+                near && self.models[slot]
+                    .as_ref()
+                    .is_some_and(|m| !m.ball().is_lost())
             }
         }
     }
 
+    /// With the server's senses, the body turn that searches for a lost ball.
+    fn search(&self, slot: usize) -> Option<Command> {
+        let m = self.models[slot].as_ref()?;
+        (self.mode(slot) == ObservationMode::ServerVision)
+            .then(|| m.search_turn())
+            .flatten()
+            .map(|moment| Command::Turn { moment })
+    }
+
+    /// Sends player `id`'s main command and, with a world model, the neck policy's
+    /// `turn_neck`, and tells the model both.
+    fn send(&mut self, slot: usize, id: PlayerId, cmd: Command) -> Result<(), WorldError> {
+        self.world.command(id, cmd)?;
+        if let Some(m) = self.models[slot].as_mut() {
+            let neck = m.neck_command(Some(cmd));
+            if let Some(n) = neck {
+                self.world.turn_neck(id, n)?;
+            }
+            m.note_commands(Some(cmd), neck);
+        }
+        Ok(())
+    }
+
     fn dribbler_command(&mut self) -> Command {
+        if let Some(c) = self.search(0) {
+            return c;
+        }
         let goal = self.hold_goal(true);
         let running = self.running;
         let ctx = self.ctx(self.drib, self.adv, true);
@@ -649,6 +787,9 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     }
 
     fn adversary_command(&mut self) -> Command {
+        if let Some(c) = self.search(1) {
+            return c;
+        }
         let ctx = self.ctx(self.adv, self.drib, false);
         let cmd = if self.sees_kickable(&ctx, self.adv) {
             ctx.hold_ball(ADVERSARY_HOLD_RATIO, self.hold_goal(false))
@@ -737,7 +878,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             };
             for (id, cmd) in order {
                 let Some(cmd) = cmd else { continue };
-                if let Err(e) = self.world.command(id, cmd) {
+                if let Err(e) = self.send(usize::from(id != self.drib), id, cmd) {
                     self.phase = Phase::NeedsReset;
                     return Err(e);
                 }
@@ -746,6 +887,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                 self.phase = Phase::NeedsReset;
                 return Err(e);
             }
+            self.sense();
             self.cycles += 1;
             duration += 1;
             let ball = self.world.ball().pos;

@@ -12,7 +12,9 @@
 //!   10,000 fixed test configurations, [`generate_start_configs`] makes others.
 //! * [`DribbleConfig`]: every choice of the spec's C-table, defaults as marked there;
 //!   among the alternatives, keepaway's interception hysteresis ([`InterceptChoice`], C18)
-//!   and the server's vision quantisation ([`ObservationNoise`], C2, see [`vision`]).
+//!   and what the agents observe ([`ObservationMode`]): the exact state, the server's vision
+//!   quantisation (C2, see [`vision`]), or the server's senses with fullstate off and a
+//!   world model built from them ([`worldmodel`]).
 //!
 //! Frame: metres, cycles of 100 ms, +x toward the right line (the one to cross), +y
 //! toward the bottom line, angles from +x toward +y (clockwise on screen) in degrees.
@@ -49,16 +51,19 @@ pub mod seed;
 mod skills;
 pub mod start;
 pub mod vision;
+pub mod worldmodel;
 
 pub use action::DribbleAction;
 pub use coach::{Outcome, Referee};
 pub use config::{
-    ConfigError, DribbleConfig, InterceptChoice, ObservationNoise, SkillConfig, TimeoutMode,
+    ConfigError, DribbleConfig, InterceptChoice, ObservationMode, ObservationNoise, Observers,
+    SkillConfig, TimeoutMode,
 };
 pub use env::{DribbleEnv, EpisodeSummary, Step, StepInfo};
 pub use observation::Observation;
 pub use record::{EpisodeRecord, Frame};
 pub use skills::speed_for_distance;
+pub use worldmodel::WorldModel;
 pub use start::{
     generate_start_configs, read_start_configs, test_configs_v1, write_start_configs, Placement,
     StartConfig, StartError, TEST_CONFIGS_V1_SEED,

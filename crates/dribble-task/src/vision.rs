@@ -2,10 +2,12 @@
 //! §1.3 step 1, §8 C2).
 //!
 //! The paper gave both players noiseless 360-degree vision, so the default observation is
-//! the exact state. With [`crate::config::ObservationNoise::ServerQuantisation`] each agent
+//! the exact state. With [`crate::config::ObservationMode::Quantised`] each agent
 //! instead sees the world at the precision of rcssserver 14's `see` and `sense_body`
 //! messages. Spec §10 of `rcss-physics.md` gives the precision of the trainer's and
-//! `sense_body`'s values only; the vision rules below are rcssserver 14.0.3's:
+//! `sense_body`'s values only; the vision rules below are rcssserver 14.0.3's, computed by
+//! [`soccer_sim::vision`]'s functions (`quantize`, `quantize_distance`, `change_rates`,
+//! `quantize_change`), which the `see` replay tests check against the real server:
 //!
 //! * **Distance** to a moving object (`VisualSenderPlayerV1::calcQuantDist`, with
 //!   `Quantize(v, q) = rint(v / q) * q` and `EPS = 1e-10` from `utility.h`):
@@ -36,44 +38,50 @@
 //! What is *not* modelled, each a deliberate simplification:
 //! * Self-localisation: the observer's own position, body angle and effort are exact (the
 //!   server lets a player infer them from landmarks seen at `quantize_step_l` = 0.01, and
-//!   its body angle is not in any message; modelling flag-based localisation is beyond
-//!   this option).
+//!   its body angle is not in any message; [`crate::config::ObservationMode::ServerVision`]
+//!   models that, with the world model of [`crate::worldmodel`]).
 //! * The view cone, the visible distance and the random omission of far objects' details
 //!   (`unum_far_length` 20 m): the paper gave full 360-degree vision, so every object is
 //!   seen in full every cycle, and no random draw is made. The simulator's noise stream is
 //!   therefore the same with the option on or off, for the same commands.
 //! * The see period (150 ms at normal width): a `see` every cycle.
+//!
+//! All three are what [`crate::config::ObservationMode::ServerVision`] adds.
 
+use soccer_sim::vision::{self as sv, DIR_CHG_QSTEP, DIST_CHG_QSTEP};
 use soccer_sim::Vec2;
 
 use crate::physics::{dir_deg, norm_deg, polar_deg, BallKin, Kin};
 
-/// `EPS` of rcssserver's `utility.h`, added before the logarithm.
-pub const SERVER_EPS: f64 = 1.0e-10;
-/// The server's `quantize_step` for moving objects (`server.conf` default).
-pub const QUANTIZE_STEP: f64 = 0.1;
-/// The server's `quantize_step_l` for landmarks (not used: self-localisation is exact).
-pub const QUANTIZE_STEP_LANDMARK: f64 = 0.01;
-/// Final rounding of every seen distance, m.
-pub const DIST_ROUNDING: f64 = 0.1;
-/// Quantisation step of `dist_chg / dist` (per cycle).
-pub const DIST_CHG_STEP: f64 = 0.02;
-/// Quantisation step of `dir_chg`, degrees per cycle (`dirQStep`).
-pub const DIR_CHG_STEP: f64 = 0.1;
-/// Quantisation step of `sense_body`'s speed, m/cycle.
+/// Quantisation step of `dist_chg / dist` (per cycle): `soccer_sim::vision::DIST_CHG_QSTEP`.
+pub const DIST_CHG_STEP: f64 = DIST_CHG_QSTEP;
+/// Quantisation step of `dir_chg`, degrees per cycle: `soccer_sim::vision::DIR_CHG_QSTEP`.
+pub const DIR_CHG_STEP: f64 = DIR_CHG_QSTEP;
+/// Quantisation step of `sense_body`'s speed, m/cycle (`BodySenderPlayerV6::sendVelocity`,
+/// as [`soccer_sim::vision::sense_body`] prints it).
 pub const SENSE_SPEED_STEP: f64 = 0.01;
+/// Final rounding of every seen distance, m (inside [`quantize_dist`]).
+const DIST_ROUNDING: f64 = 0.1;
 
-/// The server's `Quantize(v, q) = rint(v / q) * q` (`rint` rounds half to even).
+/// The server's `quantize_step` for moving objects, the default of
+/// [`soccer_sim::vision::VisionParams`].
+#[must_use]
+pub fn default_quantize_step() -> f64 {
+    sv::VisionParams::default().quantize_step
+}
+
+/// The server's `Quantize(v, q) = rint(v / q) * q` (`rint` rounds half to even):
+/// [`soccer_sim::vision::quantize`].
 #[must_use]
 pub fn quantize(v: f64, q: f64) -> f64 {
-    (v / q).round_ties_even() * q
+    sv::quantize(v, q)
 }
 
 /// A seen distance: `quantize(exp(quantize(ln(d + EPS), qstep)), 0.1)`
-/// (`VisualSenderPlayerV1::calcQuantDist`). Always finite and >= 0 for finite `d >= 0`.
+/// (`VisualSenderPlayerV1::calcQuantDist`, [`soccer_sim::vision::quantize_distance`]). Always finite and >= 0 for finite `d >= 0`.
 #[must_use]
 pub fn quantize_dist(d: f64, qstep: f64) -> f64 {
-    quantize(quantize((d + SERVER_EPS).ln(), qstep).exp(), DIST_ROUNDING)
+    sv::quantize_distance(d, qstep)
 }
 
 /// The largest error of [`quantize_dist`] at true distance `d`, m.
@@ -115,21 +123,9 @@ pub fn see(pos: Vec2, vel: Vec2, face_deg: f64, obj_pos: Vec2, obj_vel: Vec2, qs
     let d = rel.r();
     let dist = quantize_dist(d, qstep);
     let dir = round_deg(norm_deg(dir_deg(rel) - face_deg));
-    let (dist_chg, dir_chg) = if d == 0.0 {
-        (0.0, 0.0)
-    } else {
-        let v = obj_vel - vel;
-        let e = rel / d;
-        let radial = v.x * e.x + v.y * e.y;
-        let tangential = (v.y * e.x - v.x * e.y) / d;
-        let dir_chg = tangential.to_degrees();
-        let dir_chg = if dir_chg == 0.0 {
-            0.0
-        } else {
-            quantize(dir_chg, DIR_CHG_STEP)
-        };
-        (dist * quantize(radial / d, DIST_CHG_STEP), dir_chg)
-    };
+    // The server's `calcVel` on the velocity relative to the observer's true one.
+    let chg = sv::quantize_change(sv::change_rates(rel, obj_vel - vel), dist);
+    let (dist_chg, dir_chg) = (chg.dist, chg.dir);
     Sight {
         dist,
         dir,
@@ -214,7 +210,7 @@ mod tests {
             (0.03, 0.0),
             (0.0, 0.0),
         ] {
-            let q = quantize_dist(d, QUANTIZE_STEP);
+            let q = quantize_dist(d, default_quantize_step());
             assert!((q - want).abs() < 1e-9, "d = {d}: {q} vs {want}");
         }
         // rint rounds half to even, as the server's Quantize does.
@@ -236,7 +232,7 @@ mod tests {
             90.0,
             Vec2::new(5.0, 0.0),
             Vec2::new(0.0, 0.5),
-            QUANTIZE_STEP,
+            default_quantize_step(),
         );
         // ln 5 = 1.609 -> 1.6 -> 4.953 -> 5.0.
         assert!((s.dist - 5.0).abs() < 1e-9);
@@ -263,13 +259,13 @@ mod tests {
     proptest! {
         #[test]
         fn quantised_distances_are_idempotent_bounded_and_finite(d in 0.0..60.0f64) {
-            let q = quantize_dist(d, QUANTIZE_STEP);
+            let q = quantize_dist(d, default_quantize_step());
             prop_assert!(q.is_finite() && q >= 0.0);
-            prop_assert!((q - d).abs() <= dist_error_bound(d, QUANTIZE_STEP), "{} -> {}", d, q);
+            prop_assert!((q - d).abs() <= dist_error_bound(d, default_quantize_step()), "{} -> {}", d, q);
             // A multiple of 0.1.
             prop_assert!((q / 0.1 - (q / 0.1).round()).abs() < 1e-9);
             // Seeing a seen distance again changes nothing.
-            prop_assert_eq!(quantize_dist(q, QUANTIZE_STEP), q);
+            prop_assert_eq!(quantize_dist(q, default_quantize_step()), q);
         }
 
         #[test]

@@ -476,7 +476,7 @@ fn every_alternative_changes_what_it_says() {
         (
             "C2 quantised",
             DribbleConfig {
-                observation_noise: ObservationNoise::ServerQuantisation,
+                observation: ObservationMode::Quantised,
                 ..default.clone()
             },
             &cycle,
@@ -646,7 +646,7 @@ fn exact_observation(env: &DribbleEnv) -> dribble_task::Observation {
 
 fn c2() -> DribbleConfig {
     DribbleConfig {
-        observation_noise: dribble_task::ObservationNoise::ServerQuantisation,
+        observation: dribble_task::ObservationMode::Quantised,
         ..Default::default()
     }
 }
@@ -770,7 +770,7 @@ mod properties {
         /// distance; the direction to the adversary by 0.5 deg.
         #[test]
         fn quantised_observations_are_finite_and_within_the_error_bound(seed in any::<u64>()) {
-            use dribble_task::vision::{dist_error_bound, QUANTIZE_STEP};
+            use dribble_task::vision::{default_quantize_step, dist_error_bound};
             let mut env = DribbleEnv::new(c2(), seed).unwrap();
             let mut rng = Pcg64Mcg::seed_from_u64(seed);
             let angle = |a: f64, b: f64| {
@@ -792,8 +792,8 @@ mod properties {
                     let p = w.players()[d.0].pos();
                     let bound = |q: soccer_sim::Vec2| {
                         let r = (q - p).r();
-                        let seen = r + dist_error_bound(r, QUANTIZE_STEP);
-                        dist_error_bound(r, QUANTIZE_STEP) + seen * 0.5f64.to_radians()
+                        let seen = r + dist_error_bound(r, default_quantize_step());
+                        dist_error_bound(r, default_quantize_step()) + seen * 0.5f64.to_radians()
                     };
                     let err = bound(w.ball().pos()) + bound(w.players()[a.0].pos());
                     prop_assert!((o.dist_ball_adversary - e.dist_ball_adversary).abs() <= err + 1e-9);

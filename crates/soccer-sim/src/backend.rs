@@ -5,12 +5,23 @@
 //! trainer's and the players' view of the server: read the state of this cycle, send at
 //! most one main command per player, move the ball and players, restore stamina, then
 //! end the cycle.
+//!
+//! A task that plays without fullstate also reads what each player *senses*: three
+//! methods with defaults, so that a world without senses needs nothing.
+//! [`SoccerWorld::set_sensing`] switches a player's senses on, [`SoccerWorld::sensations`]
+//! gives the `see` and `sense_body` messages it received for this cycle's think
+//! ([`Sensations`], as [`crate::vision`] types), and [`SoccerWorld::turn_neck`] sends the
+//! neck command that may go with a main command. The embedded [`World`] builds the
+//! messages from its state with [`crate::vision`] (the see timing of synchronous mode by
+//! each player's [`VisualClock`], a vision stream of its own for the random dropping of far
+//! fields); a live-server client parses the ones the server sent.
 
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use crate::error::CommandError;
 use crate::params::{PlayerType, ServerParams};
+use crate::vision::{self, See, SeePhase, SenseBody, VisionParams, VisualClock};
 use crate::world::{Command, PlayerId, World};
 use crate::Vec2;
 
@@ -41,6 +52,26 @@ pub struct PlayerView {
     /// Remaining stamina capacity.
     pub capacity: f64,
 }
+
+/// What a player sensed for one think phase, with fullstate off: the cycle's `sense_body`
+/// and the `see` messages that arrived since the previous think, in arrival order. In
+/// synchronous mode that is a `see` sent after the previous cycle's `(done)` (stamped
+/// `time − 1`, showing that cycle's state after the trainer's commands) and one sent at
+/// the start of this cycle (stamped `time`), each when the player's visual clock has one
+/// due ([`VisualClock`]: with the normal view, two `see` in three cycles).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Sensations {
+    /// The cycle of the think phase.
+    pub time: u64,
+    /// The cycle's `sense_body` (`None` if none arrived).
+    pub sense_body: Option<SenseBody>,
+    /// The `see` messages, oldest first.
+    pub sees: Vec<See>,
+}
+
+/// XOR-ed into the seed of [`SoccerWorld::reseed_noise`] for the embedded world's vision
+/// stream, so that it is independent of the physics noise.
+pub const STREAM_VISION: u64 = 0x5EE5_0000_0000_0017;
 
 /// Why a world could not carry out an operation.
 #[derive(Debug, thiserror::Error)]
@@ -100,6 +131,115 @@ pub trait SoccerWorld {
         self.player(id)
             .is_some_and(|p| (self.ball().pos - p.pos).r2() <= k * k)
     }
+    /// Switches the server's senses of player `id` on or off: from the next
+    /// [`step`](Self::step) on, [`sensations`](Self::sensations) gives what it sensed. The
+    /// default refuses: a world without senses.
+    fn set_sensing(&mut self, id: PlayerId, on: bool) -> Result<(), WorldError> {
+        let _ = on;
+        Err(WorldError::Backend(format!(
+            "this world gives player {} no senses (no see or sense_body)",
+            id.0
+        )))
+    }
+    /// What player `id` sensed for this cycle's think, when its senses are on (the default:
+    /// `None`, nothing).
+    fn sensations(&self, id: PlayerId) -> Option<&Sensations> {
+        let _ = id;
+        None
+    }
+    /// `(turn_neck moment)` for player `id` in this cycle (degrees, beside its main
+    /// command; it acts in the step, as the server does). The default refuses.
+    fn turn_neck(&mut self, id: PlayerId, moment: f64) -> Result<(), WorldError> {
+        let _ = moment;
+        Err(WorldError::Backend(format!(
+            "this world takes no turn_neck for player {}",
+            id.0
+        )))
+    }
+}
+
+/// The embedded world's senses: the players that sense, their visual clocks and what they
+/// sensed, and the vision stream.
+#[derive(Debug, Clone)]
+pub(crate) struct Senses<R> {
+    params: VisionParams,
+    rng: R,
+    players: Vec<PlayerSenses>,
+}
+
+#[derive(Debug, Clone)]
+struct PlayerSenses {
+    id: PlayerId,
+    clock: VisualClock,
+    /// The `see` messages sent after the current cycle's `(done)`.
+    late: Vec<See>,
+    /// What the player sensed for the current think.
+    now: Sensations,
+}
+
+impl<R: Rng + SeedableRng> Senses<R> {
+    fn new(seed: u64) -> Self {
+        Senses {
+            params: VisionParams::default(),
+            rng: R::seed_from_u64(seed ^ STREAM_VISION),
+            players: Vec::new(),
+        }
+    }
+
+    /// Restarts the vision stream from `seed` and each clock at a phase and counter drawn
+    /// from it (a server's clocks run on from whenever the player connected).
+    fn reseed(&mut self, seed: u64) {
+        self.rng = R::seed_from_u64(seed ^ STREAM_VISION);
+        for p in &mut self.players {
+            p.clock = random_clock(&self.params, &mut self.rng);
+            p.late.clear();
+            p.now.sees.clear();
+        }
+    }
+}
+
+fn random_clock<R: Rng>(params: &VisionParams, rng: &mut R) -> VisualClock {
+    let period = VisualClock::new(params, 0, 0)
+        .map(|c| c.period())
+        .unwrap_or(1);
+    let phase = rng.random_range(0..period);
+    // The counter of the normal view's interval (4 ticks).
+    let count = rng.random_range(0..4);
+    VisualClock::new(params, phase, count).expect("the default vision parameters validate")
+}
+
+impl<R: Rng + SeedableRng> World<R> {
+    /// The `see` messages of every sensing player in `phase` of the current cycle.
+    fn run_clocks(&mut self, senses: &mut Senses<R>, phase: SeePhase) {
+        let time = self.time();
+        for p in &mut senses.players {
+            let Some(pl) = self.player(p.id) else {
+                continue;
+            };
+            let n = p.clock.run(time, phase, pl.view(), pl.synch_see());
+            for _ in 0..n {
+                if let Ok(see) = vision::see(self, p.id, &senses.params, &mut senses.rng) {
+                    p.late.push(see);
+                }
+            }
+        }
+    }
+
+    /// The sensations of every sensing player for the current think (after the step).
+    fn sense_now(&mut self, senses: &mut Senses<R>) {
+        let time = self.time();
+        for p in &mut senses.players {
+            p.now = Sensations {
+                time,
+                sense_body: vision::sense_body(self, p.id).ok(),
+                sees: std::mem::take(&mut p.late),
+            };
+        }
+        self.run_clocks(senses, SeePhase::BeforeThink);
+        for p in &mut senses.players {
+            p.now.sees.append(&mut p.late);
+        }
+    }
 }
 
 impl<R: Rng + SeedableRng> SoccerWorld for World<R> {
@@ -146,12 +286,69 @@ impl<R: Rng + SeedableRng> SoccerWorld for World<R> {
         World::recover(self);
         Ok(())
     }
+    /// Also restarts the vision stream (from `seed ^ STREAM_VISION`) and the sensing
+    /// players' visual clocks, when some player senses.
     fn reseed_noise(&mut self, seed: u64) {
         *self.rng_mut() = R::seed_from_u64(seed);
+        if let Some(s) = self.senses_slot() {
+            s.reseed(seed);
+        }
     }
+    /// With senses on, the `see` messages due after this cycle's `(done)` are built from
+    /// the state before the step, and the next cycle's `sense_body` and early `see` after
+    /// it.
     fn step(&mut self) -> Result<(), WorldError> {
-        World::step(self);
+        match self.senses_slot().take() {
+            None => World::step(self),
+            Some(mut senses) => {
+                self.run_clocks(&mut senses, SeePhase::AfterDone);
+                World::step(self);
+                self.sense_now(&mut senses);
+                *self.senses_slot() = Some(senses);
+            }
+        }
         Ok(())
+    }
+    /// The clock of a new sensing player starts at a phase and counter drawn from the
+    /// vision stream (seeded from the last [`reseed_noise`](SoccerWorld::reseed_noise), or
+    /// 0).
+    fn set_sensing(&mut self, id: PlayerId, on: bool) -> Result<(), WorldError> {
+        if World::player(self, id).is_none() {
+            return Err(CommandError::NoSuchPlayer(id.0).into());
+        }
+        let mut senses = self
+            .senses_slot()
+            .take()
+            .unwrap_or_else(|| Box::new(Senses::new(0)));
+        senses.players.retain(|p| p.id != id);
+        if on {
+            let clock = random_clock(&senses.params, &mut senses.rng);
+            let now = Sensations {
+                time: self.time(),
+                sense_body: vision::sense_body(self, id).ok(),
+                sees: Vec::new(),
+            };
+            senses.players.push(PlayerSenses {
+                id,
+                clock,
+                late: Vec::new(),
+                now,
+            });
+        }
+        if !senses.players.is_empty() {
+            *self.senses_slot() = Some(senses);
+        }
+        Ok(())
+    }
+    fn sensations(&self, id: PlayerId) -> Option<&Sensations> {
+        self.senses()?
+            .players
+            .iter()
+            .find(|p| p.id == id)
+            .map(|p| &p.now)
+    }
+    fn turn_neck(&mut self, id: PlayerId, moment: f64) -> Result<(), WorldError> {
+        Ok(World::turn_neck(self, id, moment)?)
     }
     fn kickable_area(&self) -> f64 {
         World::kickable_area(self)

@@ -48,7 +48,7 @@ pub mod params;
 pub mod vision;
 pub mod world;
 
-pub use backend::{BallView, PlayerView, SoccerWorld, WorldError};
+pub use backend::{BallView, PlayerView, Sensations, SoccerWorld, WorldError, STREAM_VISION};
 pub use error::{CommandError, ParamError};
 pub use geom::Vec2;
 pub use params::{Noise, PlayerType, ServerParams};
