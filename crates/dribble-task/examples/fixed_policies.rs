@@ -9,11 +9,16 @@
 //! cargo run --release -p dribble-task --example fixed_policies -- --c18    # keepaway hysteresis
 //! cargo run --release -p dribble-task --example fixed_policies -- --c2     # quantised vision
 //! cargo run --release -p dribble-task --example fixed_policies -- --c28-off
+//! cargo run --release -p dribble-task --example fixed_policies -- --observation server_vision
+//! cargo run --release -p dribble-task --example fixed_policies -- \
+//!     --observation server_vision --observers adversary
 //! ```
 //! The flags combine (`-- 2000 --c2 --c18`): `--c18` sets
-//! `skills.intercept_choice = KeepawayHysteresis`, `--c2` sets
-//! `observation_noise = ServerQuantisation`, `--c28-off` sets `skills.holder_rule = false`;
-//! everything else is the default configuration.
+//! `skills.intercept_choice = KeepawayHysteresis`, `--c2` sets `observation = quantised`,
+//! `--observation MODE` sets `observation` (`exact`, `quantised`, `server_vision`),
+//! `--observers WHO` sets `observers` (`both`, `dribbler`, `adversary`), `--c28-off` sets
+//! `skills.holder_rule = false`; everything else is the default configuration. `--help`
+//! prints this list.
 //! The configurations run in file order in one environment per policy, so the stamina
 //! schedule (restore before every 5th episode) applies as in the test protocol (§6.3).
 //! The random policy draws from a stream seeded by each configuration's noise seed.
@@ -22,8 +27,8 @@ use std::error::Error;
 use std::time::Instant;
 
 use dribble_task::{
-    test_configs_v1, DribbleAction, DribbleConfig, DribbleEnv, InterceptChoice, ObservationNoise,
-    Outcome,
+    test_configs_v1, DribbleAction, DribbleConfig, DribbleEnv, InterceptChoice, ObservationMode,
+    Observers, Outcome,
 };
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -34,12 +39,28 @@ const RANDOM_POLICY_STREAM: u64 = 0x0AC7_0000_0000_00A5;
 fn main() -> Result<(), Box<dyn Error>> {
     let mut n = 10_000usize;
     let mut config = DribbleConfig::default();
-    for arg in std::env::args().skip(1) {
+    let mut args = std::env::args().skip(1);
+    // A quoted word as a TOML / serde value: `server_vision` → ObservationMode::ServerVision.
+    fn value<T: serde::de::DeserializeOwned>(flag: &str, v: Option<String>) -> Result<T, String> {
+        let v = v.ok_or_else(|| format!("{flag} needs a value"))?;
+        serde_json::from_str(&format!("{v:?}")).map_err(|e| format!("{flag} {v}: {e}"))
+    }
+    while let Some(arg) = args.next() {
         match arg.as_str() {
+            "--help" | "-h" => {
+                println!(
+                    "fixed_policies [N] [--c18] [--c2] [--c28-off] \\\n    \
+                     [--observation exact|quantised|server_vision] \\\n    \
+                     [--observers both|dribbler|adversary]"
+                );
+                return Ok(());
+            }
             "--c18" => config.skills.intercept_choice = InterceptChoice::KeepawayHysteresis,
-            "--c2" => config.observation_noise = ObservationNoise::ServerQuantisation,
+            "--c2" => config.observation = ObservationMode::Quantised,
             "--c28-off" => config.skills.holder_rule = false,
-            s => n = s.parse()?,
+            "--observation" => config.observation = value(&arg, args.next())?,
+            "--observers" => config.observers = value::<Observers>(&arg, args.next())?,
+            s => n = s.parse().map_err(|e| format!("{s}: {e} (a count or a flag; --help)"))?,
         }
     }
     let configs = test_configs_v1();

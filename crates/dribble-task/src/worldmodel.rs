@@ -37,8 +37,8 @@
 //!   both fit, otherwise the one seen longer ago (the ball first); a ball in the close range
 //!   is felt wherever the head points, so then the neck looks at the player. A lost object
 //!   is searched for by sweeping the neck across its range (±90° of the body, so the head
-//!   covers ±135°); [`WorldModel::search_turn`] is the body turn that goes with it when the
-//!   ball is lost.
+//!   covers ±135°); when the ball is lost the body turns too ([`WorldModel::search_turn`],
+//!   a cone's width a cycle) and the head leads the turn from the end of the neck's range.
 //!
 //! A new episode ([`WorldModel::reset`]) forgets everything and reads only `see` messages
 //! stamped from the placement on, since the coach's moves are not sensed.
@@ -559,6 +559,18 @@ impl WorldModel {
         };
         let target_neck = match aim {
             Some(a) => clip(norm_deg(a - next.body), self.neck_range.0, self.neck_range.1),
+            // Searching with the body too: the head leads the turn from the end of the
+            // neck's range, so that the cone moves on with the body instead of against it.
+            None if matches!(main, Some(Command::Turn { moment }) if moment != 0.0) => {
+                let Some(Command::Turn { moment }) = main else {
+                    unreachable!("matched above")
+                };
+                if moment > 0.0 {
+                    self.neck_range.1
+                } else {
+                    self.neck_range.0
+                }
+            }
             None => {
                 // Sweep: a cone width further each cycle, back from the end of the range.
                 let mut n = self.me.neck_deg + self.sweep * 2.0 * half;
