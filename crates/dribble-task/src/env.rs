@@ -382,8 +382,10 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     }
 
     /// The start of an episode with the server's senses: each world model starts afresh,
-    /// then the world runs (no player acting, the neck policy looking) until every
-    /// observing agent has seen the placement, at most [`MAX_SETTLE_CYCLES`].
+    /// then the world runs (no player acting; in the first cycle each observing agent turns
+    /// its neck to the end of its range, [`WorldModel::start_look`], then the neck policy
+    /// looks) until every observing agent has seen the placement, at most
+    /// [`MAX_SETTLE_CYCLES`].
     fn settle(&mut self) -> Result<(), WorldError> {
         self.settle_cycles = 0;
         if self.models.iter().all(Option::is_none) {
@@ -398,9 +400,15 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         while self.settle_cycles < MAX_SETTLE_CYCLES
             && !self.models.iter().flatten().all(WorldModel::has_seen)
         {
+            let first = self.settle_cycles == 0;
             for (slot, id) in [(0usize, self.drib), (1, self.adv)] {
                 if let Some(m) = self.models[slot].as_mut() {
-                    let neck = m.neck_command(None);
+                    // The coach's moves keep the neck: the first look sets it.
+                    let neck = if first {
+                        Some(m.start_look(m.time()))
+                    } else {
+                        m.neck_command(None)
+                    };
                     if let Some(n) = neck {
                         self.world.turn_neck(id, n)?;
                     }

@@ -40,8 +40,9 @@
 //!   covers ±135°); when the ball is lost the body turns too ([`WorldModel::search_turn`],
 //!   a cone's width a cycle) and the head leads the turn from the end of the neck's range.
 //!
-//! A new episode ([`WorldModel::reset`]) forgets everything and reads only `see` messages
-//! stamped from the placement on, since the coach's moves are not sensed.
+//! A new episode ([`WorldModel::reset`]) forgets everything, turns the neck to the end of
+//! its range ([`WorldModel::start_look`]) and reads only `see` messages stamped after the
+//! placement, since the coach's moves are not sensed.
 
 use soccer_sim::vision::{
     distance_range, LineId, ObjectName, See, SeenObject, SenseBody, VisionParams,
@@ -212,6 +213,17 @@ impl WorldModel {
         self.sensed_speed = None;
         self.main = None;
         self.neck = None;
+        self.sweep = 1.0;
+    }
+
+    /// The first look of an episode placed in cycle `time`: the `turn_neck` moment that
+    /// takes the neck to the end of its range whatever its angle (the server's clip makes
+    /// that exact), so that every episode starts with the same neck, whatever the last
+    /// one left. The `see` messages of the placement cycle itself, which still show the
+    /// old neck, are ignored.
+    pub fn start_look(&mut self, time: u64) -> f64 {
+        self.accept_from = time + 1;
+        self.neck_moment.0 - self.neck_range.1
     }
 
     /// The cycle the model is at.
@@ -482,7 +494,10 @@ impl WorldModel {
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map_or(self.me.pos, |(_, p)| p);
         let sigma_dir = (1.0 / 12f64.sqrt()).to_radians();
-        for _ in 0..6 {
+        let w_dir = 1.0 / (sigma_dir * sigma_dir);
+        // Each flag's direction relative to the head, as a unit vector.
+        let rel: Vec<Vec2> = flags.iter().map(|f| polar_deg(1.0, f.2)).collect();
+        for _ in 0..4 {
             let mut h = [[0.0f64; 3]; 3];
             let mut g = [0.0f64; 3];
             let mut add = |j: [f64; 3], r: f64, w: f64| {
@@ -493,30 +508,27 @@ impl WorldModel {
                     }
                 }
             };
-            let th = face.to_radians();
-            for &(f, dist, dir) in &flags {
+            let head = polar_deg(1.0, face);
+            for (&(f, dist, _), u) in flags.iter().zip(&rel) {
                 let delta = f - pos;
                 let d2 = delta.r2().max(1e-6);
                 let d = d2.sqrt();
-                let bearing = delta.y.atan2(delta.x);
-                let r = norm_rad(bearing - th - dir.to_radians());
-                add(
-                    [delta.y / d2, -delta.x / d2, -1.0],
-                    r,
-                    1.0 / (sigma_dir * sigma_dir),
-                );
-                if let Some((m, sigma)) = dist {
-                    add([-delta.x / d, -delta.y / d, 0.0], d - m, 1.0 / (sigma * sigma));
+                // The seen direction, global; the residual angle from it to the flag is
+                // small, so its sine stands for it.
+                let m = Vec2::new(head.x * u.x - head.y * u.y, head.x * u.y + head.y * u.x);
+                let r = (m.x * delta.y - m.y * delta.x) / d;
+                add([delta.y / d2, -delta.x / d2, -1.0], r, w_dir);
+                if let Some((mean, sigma)) = dist {
+                    add([-delta.x / d, -delta.y / d, 0.0], d - mean, 1.0 / (sigma * sigma));
                 }
             }
             if let Some(l) = line {
-                let r = norm_rad(l.to_radians() - th);
-                add([0.0, 0.0, -1.0], r, 1.0 / (sigma_dir * sigma_dir));
+                add([0.0, 0.0, -1.0], norm_deg(l - face).to_radians(), w_dir);
             }
             let step = solve3(h, [-g[0], -g[1], -g[2]])?;
             pos += Vec2::new(step[0], step[1]);
             face = norm_deg(face + step[2].to_degrees());
-            if step[0].abs() + step[1].abs() < 1e-6 && step[2].abs() < 1e-8 {
+            if step[0].abs() + step[1].abs() < 1e-5 && step[2].abs() < 1e-7 {
                 break;
             }
         }
@@ -653,10 +665,6 @@ fn line_normal_deg(line: LineId, pos: Vec2) -> f64 {
             }
         }
     }
-}
-
-fn norm_rad(a: f64) -> f64 {
-    norm_deg(a.to_degrees()).to_radians()
 }
 
 /// Solves the 3 × 3 system `h x = b` (Cramer's rule); `None` when it is singular.

@@ -163,8 +163,13 @@ pub trait SoccerWorld {
 #[derive(Debug, Clone)]
 pub(crate) struct Senses<R> {
     params: VisionParams,
-    rng: R,
+    /// The vision seed and the cycle it was set in: each `see` draws from a generator of
+    /// its own, seeded from them, the player and the cycle, so that what one `see` draws
+    /// never moves another's draws.
+    seed: u64,
+    since: u64,
     players: Vec<PlayerSenses>,
+    _rng: std::marker::PhantomData<R>,
 }
 
 #[derive(Debug, Clone)]
@@ -178,31 +183,60 @@ struct PlayerSenses {
 }
 
 impl<R: Rng + SeedableRng> Senses<R> {
-    fn new(seed: u64) -> Self {
+    fn new(seed: u64, time: u64) -> Self {
         Senses {
             params: VisionParams::default(),
-            rng: R::seed_from_u64(seed ^ STREAM_VISION),
+            seed: seed ^ STREAM_VISION,
+            since: time,
             players: Vec::new(),
+            _rng: std::marker::PhantomData,
         }
     }
 
+    /// The generator of the `k`-th `see` of player `id` in cycle `time`.
+    fn see_rng(&self, id: PlayerId, time: u64, k: u32) -> R {
+        let mut h = self.seed;
+        for v in [id.0 as u64, time.wrapping_sub(self.since), u64::from(k)] {
+            // splitmix64's finaliser over the running value.
+            h = (h ^ v).wrapping_add(0x9E37_79B9_7F4A_7C15);
+            h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            h ^= h >> 31;
+        }
+        R::seed_from_u64(h)
+    }
+
+    /// The generator the clocks' phases and counters are drawn from.
+    fn clock_rng(&self, id: PlayerId) -> R {
+        self.see_rng(id, self.since, u32::MAX)
+    }
+
     /// Restarts the vision stream from `seed` and each clock at a phase and counter drawn
-    /// from it (a server's clocks run on from whenever the player connected).
-    fn reseed(&mut self, seed: u64) {
-        self.rng = R::seed_from_u64(seed ^ STREAM_VISION);
-        for p in &mut self.players {
-            p.clock = random_clock(&self.params, &mut self.rng);
+    /// from it (a server's clocks run on from whenever the player connected), the phase
+    /// counted from cycle `time`, so that the see timing from then on depends on `seed`
+    /// alone.
+    fn reseed(&mut self, seed: u64, time: u64) {
+        self.seed = seed ^ STREAM_VISION;
+        self.since = time;
+        for k in 0..self.players.len() {
+            let mut rng = self.clock_rng(self.players[k].id);
+            let p = &mut self.players[k];
+            p.clock = random_clock(&self.params, &mut rng, time);
             p.late.clear();
             p.now.sees.clear();
         }
     }
 }
 
-fn random_clock<R: Rng>(params: &VisionParams, rng: &mut R) -> VisualClock {
+/// A visual clock whose cycle `time` is a cycle of the timer's period drawn from `rng`, with
+/// a counter drawn too.
+fn random_clock<R: Rng>(params: &VisionParams, rng: &mut R, time: u64) -> VisualClock {
     let period = VisualClock::new(params, 0, 0)
         .map(|c| c.period())
         .unwrap_or(1);
-    let phase = rng.random_range(0..period);
+    let at = rng.random_range(0..period);
+    // ticks(t) reads cycle (t + phase) mod period of the schedule.
+    let phase = (at + period - (time % period as u64) as usize) % period;
     // The counter of the normal view's interval (4 ticks).
     let count = rng.random_range(0..4);
     VisualClock::new(params, phase, count).expect("the default vision parameters validate")
@@ -212,14 +246,18 @@ impl<R: Rng + SeedableRng> World<R> {
     /// The `see` messages of every sensing player in `phase` of the current cycle.
     fn run_clocks(&mut self, senses: &mut Senses<R>, phase: SeePhase) {
         let time = self.time();
-        for p in &mut senses.players {
-            let Some(pl) = self.player(p.id) else {
+        for k in 0..senses.players.len() {
+            let id = senses.players[k].id;
+            let Some(pl) = self.player(id) else {
                 continue;
             };
-            let n = p.clock.run(time, phase, pl.view(), pl.synch_see());
-            for _ in 0..n {
-                if let Ok(see) = vision::see(self, p.id, &senses.params, &mut senses.rng) {
-                    p.late.push(see);
+            let (view, synch) = (pl.view(), pl.synch_see());
+            let n = senses.players[k].clock.run(time, phase, view, synch);
+            for j in 0..n {
+                let nth = senses.players[k].late.len() as u32 + j;
+                let mut rng = senses.see_rng(id, time, nth);
+                if let Ok(see) = vision::see(self, id, &senses.params, &mut rng) {
+                    senses.players[k].late.push(see);
                 }
             }
         }
@@ -286,12 +324,15 @@ impl<R: Rng + SeedableRng> SoccerWorld for World<R> {
         World::recover(self);
         Ok(())
     }
-    /// Also restarts the vision stream (from `seed ^ STREAM_VISION`) and the sensing
-    /// players' visual clocks, when some player senses.
+    /// Also restarts vision from `seed ^ STREAM_VISION`, when some player senses: each
+    /// sensing player's visual clock at a phase and counter drawn from it, and the random
+    /// dropping of each later `see` from a generator seeded by it, the player and the
+    /// cycles since.
     fn reseed_noise(&mut self, seed: u64) {
         *self.rng_mut() = R::seed_from_u64(seed);
+        let time = self.time();
         if let Some(s) = self.senses_slot() {
-            s.reseed(seed);
+            s.reseed(seed, time);
         }
     }
     /// With senses on, the `see` messages due after this cycle's `(done)` are built from
@@ -310,19 +351,19 @@ impl<R: Rng + SeedableRng> SoccerWorld for World<R> {
         Ok(())
     }
     /// The clock of a new sensing player starts at a phase and counter drawn from the
-    /// vision stream (seeded from the last [`reseed_noise`](SoccerWorld::reseed_noise), or
-    /// 0).
+    /// vision seed (the last [`reseed_noise`](SoccerWorld::reseed_noise)'s, or 0).
     fn set_sensing(&mut self, id: PlayerId, on: bool) -> Result<(), WorldError> {
         if World::player(self, id).is_none() {
             return Err(CommandError::NoSuchPlayer(id.0).into());
         }
+        let time = self.time();
         let mut senses = self
             .senses_slot()
             .take()
-            .unwrap_or_else(|| Box::new(Senses::new(0)));
+            .unwrap_or_else(|| Box::new(Senses::new(0, time)));
         senses.players.retain(|p| p.id != id);
         if on {
-            let clock = random_clock(&senses.params, &mut senses.rng);
+            let clock = random_clock(&senses.params, &mut senses.clock_rng(id), time);
             let now = Sensations {
                 time: self.time(),
                 sense_body: vision::sense_body(self, id).ok(),
