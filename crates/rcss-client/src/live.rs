@@ -23,15 +23,29 @@
 //! Errors reach the task as `WorldError::Backend` with the [`ClientError`]'s text (cause
 //! and fix); [`LiveWorld::last_error`] keeps the typed error, for its
 //! [`ClientError::hint`].
+//!
+//! # Fullstate off
+//! With `server::fullstate_l` / `fullstate_r` off (the session's
+//! [`crate::Requirements`] then ask for neither), the truth still comes from the trainer's
+//! `see_global` (body angles rounded to a degree there) and each of this program's players'
+//! `sense_body` (stamina, effort, capacity; recovery unknown, -1); a side whose fullstate
+//! is on still gives the exact body angles. [`SoccerWorld::set_sensing`] switches on a
+//! player's senses: each cycle its `see` messages (the one after the previous `(done)`,
+//! stamped a cycle earlier, and the one before this `(think)`) and its `sense_body` are
+//! parsed into `soccer_sim::vision` types ([`vision_see`], [`vision_sense_body`]) for
+//! [`SoccerWorld::sensations`], and [`SoccerWorld::turn_neck`] sends `(turn_neck …)`.
 
+use soccer_sim::vision::{self, TeamNames, TextError, ViewMode, ViewQuality, ViewWidth};
 use soccer_sim::{
-    BallView, Command, PlayerId, PlayerType, PlayerView, ServerParams, SoccerWorld, Vec2,
-    WorldError,
+    BallView, Command, CommandCounts, PlayerId, PlayerType, PlayerView, Sensations, ServerParams,
+    SoccerWorld, Vec2, WorldError,
 };
 
 use crate::client::ByeHandle;
 use crate::command::{MoveTarget, PlayerCommand, TrainerCommand};
+use crate::client::PlayerCycle;
 use crate::error::ClientError;
+use crate::message::{See, SenseBody};
 use crate::params::{compare_server_params, map_player_type, ParamDifference};
 use crate::session::{Cycle, PlayerRef, Session, SessionConfig, WaitingForAdversary};
 
@@ -47,12 +61,113 @@ pub struct LiveWorld {
     views: [PlayerView; 2],
     time: u32,
     last_error: Option<ClientError>,
+    /// The team names by side, for reading `see` messages.
+    names: TeamNames,
+    /// Which of this program's players sense, and what they sensed for this think.
+    senses: [Option<Sensations>; 2],
+}
+
+/// A player's `see` as `soccer_sim::vision` reads it (team names mapped to sides with
+/// `names`).
+///
+/// # Errors
+/// An object that does not fit protocol 14 ([`TextError`]).
+pub fn vision_see(see: &See, names: &TeamNames) -> Result<vision::See, TextError> {
+    let mut text = format!("(see {}", see.time);
+    for o in &see.objects {
+        text.push_str(" ((");
+        for (i, w) in o.name.iter().enumerate() {
+            if i > 0 {
+                text.push(' ');
+            }
+            // The team name of a player is the one quoted word.
+            if i == 1 && o.name[0] == "p" {
+                text.push_str(&format!("\"{w}\""));
+            } else {
+                text.push_str(w);
+            }
+        }
+        text.push(')');
+        for v in &o.values {
+            text.push(' ');
+            text.push_str(&vision::fmt_g(*v));
+        }
+        for f in &o.flags {
+            text.push(' ');
+            text.push_str(f);
+        }
+        text.push(')');
+    }
+    text.push(')');
+    vision::See::parse(&text, names)
+}
+
+/// A player's `sense_body` as `soccer_sim::vision` reads it.
+///
+/// # Errors
+/// A view mode or a number that does not fit protocol 14 ([`TextError`]).
+pub fn vision_sense_body(sb: &SenseBody) -> Result<vision::SenseBody, TextError> {
+    let bad = |what: &str| TextError::Malformed(format!("sense_body: {what}"));
+    let (quality, width) = (&sb.view_mode.0, &sb.view_mode.1);
+    let view = ViewMode::new(
+        ViewWidth::from_name(width).ok_or_else(|| bad("view width"))?,
+        ViewQuality::from_name(quality).ok_or_else(|| bad("view quality"))?,
+    );
+    let int = |v: f64, what: &str| {
+        (v.is_finite() && v == v.trunc() && v.abs() <= 360.0)
+            .then_some(v as i32)
+            .ok_or_else(|| bad(what))
+    };
+    let c = &sb.counters;
+    Ok(vision::SenseBody {
+        time: u64::from(sb.time),
+        view,
+        stamina: sb.stamina.stamina,
+        effort: sb.stamina.effort,
+        capacity: sb.stamina.capacity.unwrap_or(-1.0),
+        speed: sb.speed,
+        speed_dir: int(sb.speed_dir_deg, "speed direction")?,
+        head_angle: int(sb.head_angle_deg, "head angle")?,
+        counts: CommandCounts {
+            kick: c.kick,
+            dash: c.dash,
+            turn: c.turn,
+            say: c.say,
+            turn_neck: c.turn_neck,
+            catch: c.catch,
+            r#move: c.r#move,
+            change_view: c.change_view,
+        },
+        collision: vision::Collision {
+            ball: sb.collisions.iter().any(|k| k == "ball"),
+            player: sb.collisions.iter().any(|k| k == "player"),
+            post: sb.collisions.iter().any(|k| k == "post"),
+        },
+    })
+}
+
+/// What one of this program's players sensed in `cycle`, as [`Sensations`].
+///
+/// # Errors
+/// A `see` or `sense_body` that `soccer_sim::vision` cannot read.
+pub fn sensations(pc: &PlayerCycle, names: &TeamNames) -> Result<Sensations, TextError> {
+    Ok(Sensations {
+        time: u64::from(pc.time),
+        sense_body: pc.sense_body.as_ref().map(vision_sense_body).transpose()?,
+        sees: pc
+            .see
+            .iter()
+            .map(|s| vision_see(s, names))
+            .collect::<Result<_, _>>()?,
+    })
 }
 
 /// The ball and the two players of a cycle: positions and velocities from the trainer's
-/// `see_global`, body angles and stamina from the left player's `fullstate`. Each player
-/// is found by its team and uniform number (`see_global`) and its side and uniform number
-/// (`fullstate`).
+/// `see_global`, body angles and stamina from a player's `fullstate` (the left one's, or
+/// the right one's); with fullstate off on both sides, the body angles from `see_global`
+/// and the stamina, effort and capacity of this program's players from their
+/// `sense_body` (the rest -1: unknown). Each player is found by its team and uniform
+/// number (`see_global`) and its side and uniform number (`fullstate`).
 ///
 /// # Errors
 /// [`ClientError::MissingState`] without see_global, fullstate or the ball;
@@ -63,7 +178,14 @@ pub fn read_cycle(
     players: &[PlayerRef; 2],
 ) -> Result<(BallView, [PlayerView; 2]), ClientError> {
     let sg = cycle.trainer.require_see_global()?;
-    let fs = cycle.left.require_fullstate()?;
+    // Any side's fullstate has both players' exact body and stamina; without one, the body
+    // comes from see_global (a rounded degree) and the stamina from each own player's
+    // sense_body.
+    let fs = cycle
+        .left
+        .fullstate
+        .as_ref()
+        .or(cycle.right.as_ref().and_then(|r| r.fullstate.as_ref()));
     let b = sg.ball.ok_or(ClientError::MissingState {
         time: cycle.time,
         missing: "the ball in see_global",
@@ -81,7 +203,8 @@ pub fn read_cycle(
         recovery: 0.0,
         capacity: 0.0,
     }; 2];
-    for (view, p) in views.iter_mut().zip(players) {
+    let own = [Some(&cycle.left), cycle.right.as_ref()];
+    for ((view, p), pc) in views.iter_mut().zip(players).zip(own) {
         let missing = |source| {
             if p.external {
                 ClientError::AdversaryLeft {
@@ -101,17 +224,34 @@ pub fn read_cycle(
         let g = sg
             .player(&p.team, p.unum)
             .ok_or_else(|| missing("see_global"))?;
-        let f = fs
-            .player(p.side, p.unum)
-            .ok_or_else(|| missing("fullstate"))?;
-        *view = PlayerView {
-            pos: Vec2::new(g.pos.0, g.pos.1),
-            vel: Vec2::new(g.vel.0, g.vel.1),
-            body_deg: f.body_deg,
-            stamina: f.stamina.stamina,
-            effort: f.stamina.effort,
-            recovery: f.stamina.recovery,
-            capacity: f.stamina.capacity.unwrap_or(-1.0),
+        let (pos, vel) = (Vec2::new(g.pos.0, g.pos.1), Vec2::new(g.vel.0, g.vel.1));
+        *view = match fs {
+            Some(fs) => {
+                let f = fs
+                    .player(p.side, p.unum)
+                    .ok_or_else(|| missing("fullstate"))?;
+                PlayerView {
+                    pos,
+                    vel,
+                    body_deg: f.body_deg,
+                    stamina: f.stamina.stamina,
+                    effort: f.stamina.effort,
+                    recovery: f.stamina.recovery,
+                    capacity: f.stamina.capacity.unwrap_or(-1.0),
+                }
+            }
+            None => {
+                let sb = pc.filter(|_| !p.external).and_then(|c| c.sense_body.as_ref());
+                PlayerView {
+                    pos,
+                    vel,
+                    body_deg: g.body_deg,
+                    stamina: sb.map_or(-1.0, |b| b.stamina.stamina),
+                    effort: sb.map_or(-1.0, |b| b.stamina.effort),
+                    recovery: -1.0,
+                    capacity: sb.map_or(-1.0, |b| b.stamina.capacity.unwrap_or(-1.0)),
+                }
+            }
         };
     }
     Ok((ball, views))
@@ -172,7 +312,14 @@ impl LiveWorld {
         let cycle = session.wait_cycle()?;
         let players = session.players().clone();
         let (ball, views) = read_cycle(&cycle, &players)?;
+        let mut by_side = [String::new(), String::new()];
+        for p in &players {
+            by_side[usize::from(p.side == crate::protocol::Side::Right)] = p.team.clone();
+        }
+        let [l, r] = by_side;
         Ok(LiveWorld {
+            names: TeamNames::new(l, r),
+            senses: [None, None],
             session,
             players,
             params: report.params,
@@ -396,6 +543,57 @@ impl SoccerWorld for LiveWorld {
         self.ball = ball;
         self.views = views;
         self.time = cycle.time;
+        for (k, pc) in [Some(&cycle.left), cycle.right.as_ref()].into_iter().enumerate() {
+            let (Some(slot), Some(pc)) = (self.senses[k].as_mut(), pc) else {
+                continue;
+            };
+            match sensations(pc, &self.names) {
+                Ok(s) => *slot = s,
+                Err(e) => {
+                    return Err(WorldError::Backend(format!(
+                        "cycle {}: the server sent a see or sense_body that does not read: \
+                         {e}: run a protocol-14 rcssserver (14.0.3)",
+                        cycle.time
+                    )))
+                }
+            }
+        }
         Ok(())
+    }
+    /// On for this program's players only (an external adversary senses for itself).
+    /// The first sensations are the next cycle's.
+    fn set_sensing(&mut self, id: PlayerId, on: bool) -> Result<(), WorldError> {
+        let k = Self::index(id)?;
+        if self.players[k].external {
+            return Err(WorldError::Backend(format!(
+                "player {k} is the external adversary {}: its senses are its own program's",
+                self.players[k]
+            )));
+        }
+        self.senses[k] = on.then(|| Sensations {
+            time: u64::from(self.time),
+            ..Sensations::default()
+        });
+        Ok(())
+    }
+    fn sensations(&self, id: PlayerId) -> Option<&Sensations> {
+        self.senses.get(id.0)?.as_ref()
+    }
+    fn turn_neck(&mut self, id: PlayerId, moment: f64) -> Result<(), WorldError> {
+        let k = Self::index(id)?;
+        let client = match k {
+            0 => Some(&mut self.session.left),
+            _ => self.session.right.as_mut(),
+        };
+        let Some(client) = client else {
+            return Err(WorldError::Backend(format!(
+                "player {k} is the external adversary {}: this program never commands it",
+                self.players[k]
+            )));
+        };
+        match client.send(&PlayerCommand::TurnNeck { angle: moment }) {
+            Ok(()) => Ok(()),
+            Err(e) => Err(self.backend(e)),
+        }
     }
 }

@@ -284,6 +284,9 @@ pub struct Session {
     pub right: Option<PlayerClient>,
     /// Left and right player as the server knows them (fixed at connection).
     players: [PlayerRef; 2],
+    /// Whether each side's `fullstate` is required ([`Requirements`]): without it a
+    /// player's cycle carries its `see` and `sense_body` only.
+    fullstate: [bool; 2],
 }
 
 /// Runs `connect`, retrying refusals that go away by themselves
@@ -439,6 +442,10 @@ impl Session {
             left,
             right,
             players,
+            fullstate: [
+                config.requirements.fullstate_l,
+                config.requirements.fullstate_r,
+            ],
         };
         let (trainer_cycle, left_cycle) = session.serve_time0(config)?;
         if let Adversary::External { team, wait } = &config.adversary {
@@ -602,7 +609,8 @@ impl Session {
 
     /// Reads the next cycle from this program's clients (left, right, trainer) up to their
     /// `(think)`, and checks that they are at the same time and carry their exact state
-    /// (`fullstate` for the players, `see_global` for the trainer).
+    /// (`fullstate` for the players whose side's fullstate the requirements ask for,
+    /// `see_global` for the trainer).
     ///
     /// # Errors
     /// Any client error; [`ClientError::OutOfStep`] if the times differ;
@@ -622,9 +630,14 @@ impl Session {
                 trainer: trainer.time,
             });
         }
-        left.require_fullstate()?;
-        if let Some(r) = &right {
-            r.require_fullstate()?;
+        let side = |p: &PlayerClient| usize::from(p.side() == Side::Right);
+        if self.fullstate[side(&self.left)] {
+            left.require_fullstate()?;
+        }
+        if let (Some(r), Some(rc)) = (&right, &self.right) {
+            if self.fullstate[side(rc)] {
+                r.require_fullstate()?;
+            }
         }
         trainer.require_see_global()?;
         Ok(Cycle {

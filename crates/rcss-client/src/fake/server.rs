@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
+use soccer_sim::vision::{self, SeePhase, TeamNames, VisionParams, VisualClock};
 use soccer_sim::{Command, CommandKind, PlayerId, ServerParams, Side, Vec2, World};
 
 pub use soccer_sim::vision::fmt_g;
@@ -510,6 +511,8 @@ struct PlayerConn {
     commands: u32,
     /// Left the game (bye or a failed message): disabled, off-pitch, number kept.
     gone: bool,
+    /// With its side's fullstate off: its visual clock, for its `see` messages.
+    clock: Option<VisualClock>,
     /// Got `(think)` and owes a `(done)`.
     awaiting: bool,
 }
@@ -548,6 +551,8 @@ struct Server {
     think_since: Instant,
     silent: bool,
     report: SimReport,
+    /// The random dropping of far fields in `see` messages.
+    vision_rng: Pcg64Mcg,
 }
 
 const MODE_NAMES: [&str; 2] = ["play_on", "before_kick_off"];
@@ -585,6 +590,7 @@ impl Server {
             think_since: Instant::now(),
             silent: false,
             report: SimReport::empty(),
+            vision_rng: Pcg64Mcg::seed_from_u64(0x5EE5),
             cfg,
         };
         for (team, used) in s.cfg.ghosts.clone() {
@@ -602,6 +608,7 @@ impl Server {
                         commands: 0,
                         gone: true,
                         awaiting: false,
+                        clock: None,
                     });
                 }
             }
@@ -765,7 +772,53 @@ impl Server {
         let _ = self.world.move_player(id, pos, Some(0.0), Some(Vec2::ZERO));
     }
 
+    /// Whether a side's players get `fullstate`: yes unless `param_overrides` sets its
+    /// `fullstate_l` / `fullstate_r` to 0; then they get `see` messages instead.
+    fn fullstate_on(&self, side: Side) -> bool {
+        let name = match side {
+            Side::Left => "fullstate_l",
+            Side::Right => "fullstate_r",
+        };
+        !self
+            .cfg
+            .param_overrides
+            .iter()
+            .any(|(n, v)| n == name && v.trim() == "0")
+    }
+
+    /// The `see` messages player `k` is due in `phase` of the current cycle, as text.
+    fn sees(&mut self, k: usize, phase: SeePhase) -> Vec<String> {
+        let time = u64::from(self.time);
+        let (id, gone) = (self.players[k].id, self.players[k].gone);
+        let Some(p) = self.world.player(id) else {
+            return Vec::new();
+        };
+        let (view, synch) = (p.view(), p.synch_see());
+        let Some(clock) = self.players[k].clock.as_mut().filter(|_| !gone) else {
+            return Vec::new();
+        };
+        let n = clock.run(time, phase, view, synch);
+        let mut names = [String::new(), String::new()];
+        for t in &self.teams {
+            names[usize::from(t.side == Side::Right)] = t.name.clone();
+        }
+        let [l, r] = names;
+        let names = TeamNames::new(l, r);
+        (0..n)
+            .filter_map(|_| {
+                vision::see(&self.world, id, &VisionParams::default(), &mut self.vision_rng).ok()
+            })
+            .map(|see| see.to_text(&names))
+            .collect()
+    }
+
     fn step(&mut self) {
+        // The see messages due after every (done), before the step.
+        for k in 0..self.players.len() {
+            for see in self.sees(k, SeePhase::AfterDone) {
+                self.send_to_player(k, &see);
+            }
+        }
         self.in_think = false;
         self.trainer_awaiting = false;
         for p in &mut self.players {
@@ -904,6 +957,9 @@ impl Server {
             "player {team} {unum} ({}) connected from {from}",
             side.letter()
         ));
+        let clock = (!self.fullstate_on(side))
+            .then(|| VisualClock::new(&VisionParams::default(), 0, 0).ok())
+            .flatten();
         self.players.push(PlayerConn {
             conn: Some(conn),
             team,
@@ -914,6 +970,7 @@ impl Server {
             commands: 0,
             gone: false,
             awaiting: false,
+            clock,
         });
     }
 
@@ -1193,7 +1250,8 @@ impl Server {
             fmt_g(p.capacity()),
             fmt_g(speed),
             fmt_g(dir),
-            fmt_int_deg(p.neck_deg()),
+            // (int) deg(neck): truncated, as the server prints head_angle.
+            p.neck_deg().trunc() + 0.0,
             c[0],
             c[1],
             c[2],
@@ -1258,12 +1316,15 @@ impl Server {
             order.reverse();
         }
         for &k in &order {
-            let (sb, fs) = (
-                self.sense_body(&self.players[k]),
-                self.fullstate(&self.players[k]),
-            );
+            let sb = self.sense_body(&self.players[k]);
             self.send_to_player(k, &sb);
-            self.send_to_player(k, &fs);
+            if self.fullstate_on(self.players[k].side) {
+                let fs = self.fullstate(&self.players[k]);
+                self.send_to_player(k, &fs);
+            }
+            for see in self.sees(k, SeePhase::BeforeThink) {
+                self.send_to_player(k, &see);
+            }
         }
         if self.eye {
             let sg = format!("(see_global {} {})", self.time, self.see_global_body());
