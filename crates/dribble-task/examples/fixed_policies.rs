@@ -60,7 +60,11 @@ fn main() -> Result<(), Box<dyn Error>> {
             "--c28-off" => config.skills.holder_rule = false,
             "--observation" => config.observation = value(&arg, args.next())?,
             "--observers" => config.observers = value::<Observers>(&arg, args.next())?,
-            s => n = s.parse().map_err(|e| format!("{s}: {e} (a count or a flag; --help)"))?,
+            s => {
+                n = s
+                    .parse()
+                    .map_err(|e| format!("{s}: {e} (a count or a flag; --help)"))?
+            }
         }
     }
     let configs = test_configs_v1();

@@ -680,7 +680,9 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                 (p.me, p.opp, p.ball, forecast_vel)
             }
             ObservationMode::ServerVision => {
-                let m = self.models[slot].as_ref().expect("mode() checked the model");
+                let m = self.models[slot]
+                    .as_ref()
+                    .expect("mode() checked the model");
                 let (me, opp, ball) = (m.me_kin(), m.opp_kin(), m.ball_kin());
                 let mut forecast_vel = ball.vel;
                 if !dribbler

@@ -63,8 +63,8 @@ pub use env::{DribbleEnv, EpisodeSummary, Step, StepInfo};
 pub use observation::Observation;
 pub use record::{EpisodeRecord, Frame};
 pub use skills::speed_for_distance;
-pub use worldmodel::WorldModel;
 pub use start::{
     generate_start_configs, read_start_configs, test_configs_v1, write_start_configs, Placement,
     StartConfig, StartError, TEST_CONFIGS_V1_SEED,
 };
+pub use worldmodel::WorldModel;

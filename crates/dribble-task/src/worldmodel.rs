@@ -420,16 +420,18 @@ impl WorldModel {
 
     fn update_ball(&mut self, time: u64, o: &SeenObject, (pos, err): (Vec2, f64)) {
         let decay = self.phys.ball_decay;
-        let vel = self.changed_velocity(o, self.me.face_deg()).unwrap_or_else(|| {
-            let consistent = !self.ball.is_lost() && (self.ball.pos - pos).r() <= 2.0 * err;
-            match self.ball_prev {
-                _ if consistent => self.ball.vel,
-                Some((t, prev)) if time > t && time - t <= 2 => {
-                    velocity_from_sightings(prev, pos, time - t, decay)
+        let vel = self
+            .changed_velocity(o, self.me.face_deg())
+            .unwrap_or_else(|| {
+                let consistent = !self.ball.is_lost() && (self.ball.pos - pos).r() <= 2.0 * err;
+                match self.ball_prev {
+                    _ if consistent => self.ball.vel,
+                    Some((t, prev)) if time > t && time - t <= 2 => {
+                        velocity_from_sightings(prev, pos, time - t, decay)
+                    }
+                    _ => Vec2::ZERO,
                 }
-                _ => Vec2::ZERO,
-            }
-        });
+            });
         self.ball.pos = pos;
         self.ball.vel = vel;
         self.ball.confidence = 1.0;
@@ -463,7 +465,7 @@ impl WorldModel {
     /// line of one `see`; `None` when they do not determine them.
     fn localise(&self, see: &See) -> Option<(Vec2, f64)> {
         let ql = self.vision.quantize_step_l;
-        let mut flags: Vec<(Vec2, Option<(f64, f64)>, f64)> = Vec::new();
+        let mut flags: Vec<FlagSight> = Vec::new();
         let mut line: Option<f64> = None;
         for o in &see.objects {
             match o.name {
@@ -519,7 +521,11 @@ impl WorldModel {
                 let r = (m.x * delta.y - m.y * delta.x) / d;
                 add([delta.y / d2, -delta.x / d2, -1.0], r, w_dir);
                 if let Some((mean, sigma)) = dist {
-                    add([-delta.x / d, -delta.y / d, 0.0], d - mean, 1.0 / (sigma * sigma));
+                    add(
+                        [-delta.x / d, -delta.y / d, 0.0],
+                        d - mean,
+                        1.0 / (sigma * sigma),
+                    );
                 }
             }
             if let Some(l) = line {
@@ -570,7 +576,11 @@ impl WorldModel {
             }
         };
         let target_neck = match aim {
-            Some(a) => clip(norm_deg(a - next.body), self.neck_range.0, self.neck_range.1),
+            Some(a) => clip(
+                norm_deg(a - next.body),
+                self.neck_range.0,
+                self.neck_range.1,
+            ),
             // Searching with the body too: the head leads the turn from the end of the
             // neck's range, so that the cone moves on with the body instead of against it.
             None if matches!(main, Some(Command::Turn { moment }) if moment != 0.0) => {
@@ -617,6 +627,10 @@ impl WorldModel {
         Some(side * self.vision.visible_angle)
     }
 }
+
+/// A flag or goal of a `see`: its position, its distance (mean, standard deviation) when
+/// given, and its direction relative to the head (degrees).
+type FlagSight = (Vec2, Option<(f64, f64)>, f64);
 
 /// The velocity now of an object seen at `prev` and, `k` cycles later, at `now`, moving
 /// freely with `decay`: the displacement is `v0 (1 + decay + … + decay^(k−1))` and the

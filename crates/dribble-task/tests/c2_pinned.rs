@@ -51,8 +51,8 @@ fn fingerprint(config: &DribbleConfig) -> Vec<([u32; 7], u32, u64)> {
 #[test]
 fn c2_is_pinned_on_the_first_test_configurations() {
     // The file C2's published numbers were measured with, by its old key and value.
-    let cfg: DribbleConfig = serde_json::from_str(r#"{"observation_noise": "ServerQuantisation"}"#)
-        .unwrap();
+    let cfg: DribbleConfig =
+        serde_json::from_str(r#"{"observation_noise": "ServerQuantisation"}"#).unwrap();
     assert_eq!(cfg.observation, ObservationMode::Quantised);
     assert_eq!(fingerprint(&cfg), PINNED_C2);
     // The new key says the same.
@@ -79,4 +79,3 @@ const PINNED_EXACT: [([u32; 7], u32, u64); 3] = [
 fn exact_is_pinned_on_the_first_test_configurations() {
     assert_eq!(fingerprint(&DribbleConfig::default()), PINNED_EXACT);
 }
-

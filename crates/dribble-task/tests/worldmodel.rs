@@ -93,7 +93,10 @@ fn own_motion_is_predicted_with_the_physics_between_sees() {
             );
         }
     }
-    assert!(unseen >= 3, "a normal view leaves a cycle in three without a see");
+    assert!(
+        unseen >= 3,
+        "a normal view leaves a cycle in three without a see"
+    );
 }
 
 #[test]
@@ -108,16 +111,29 @@ fn an_unseen_ball_rolls_with_the_ball_decay_and_loses_confidence() {
     );
     let mut m = WorldModel::new(&w, w.time());
     first_see(&mut w, me, &mut m);
-    assert!(m.ball().confidence >= BALL_CONF_DECAY, "seen in this cycle or the last");
+    assert!(
+        m.ball().confidence >= BALL_CONF_DECAY,
+        "seen in this cycle or the last"
+    );
     // Turn the body away (the ball leaves the cone), then stand: no more sightings.
-    cycle(&mut w, me, &mut m, Some(Command::Turn { moment: 180.0 }), false);
+    cycle(
+        &mut w,
+        me,
+        &mut m,
+        Some(Command::Turn { moment: 180.0 }),
+        false,
+    );
     let decay = w.params().ball_decay;
     let mut last = *m.ball();
     let seen_at = m.ball().last_seen.unwrap();
     for _ in 0..8 {
         cycle(&mut w, me, &mut m, None, false);
         let b = *m.ball();
-        assert_eq!(b.last_seen, Some(seen_at), "the ball is behind the observer");
+        assert_eq!(
+            b.last_seen,
+            Some(seen_at),
+            "the ball is behind the observer"
+        );
         assert!((b.pos - (last.pos + last.vel)).r() < 1e-12);
         assert!((b.vel - last.vel * decay).r() < 1e-12);
         assert!((b.confidence - last.confidence * BALL_CONF_DECAY).abs() < 1e-12);
@@ -230,7 +246,11 @@ fn outcomes(env: &mut DribbleEnv, n: usize) -> Vec<(usize, u32, u32)> {
             let s = env.step(DribbleAction::ALL[k % DribbleAction::COUNT]);
             k += 1;
             if s.terminated || s.truncated {
-                out.push((s.info.outcome.unwrap().index(), s.info.episode_cycles, settle));
+                out.push((
+                    s.info.outcome.unwrap().index(),
+                    s.info.episode_cycles,
+                    settle,
+                ));
                 break;
             }
         }
@@ -283,7 +303,10 @@ fn observers_choose_who_senses() {
     assert_eq!(ids(Observers::Dribbler), (true, false));
     assert_eq!(ids(Observers::Adversary), (false, true));
     // Each mode plays other episodes than the exact one, and than each other.
-    let exact = outcomes(&mut DribbleEnv::new(DribbleConfig::default(), 2).unwrap(), 30);
+    let exact = outcomes(
+        &mut DribbleEnv::new(DribbleConfig::default(), 2).unwrap(),
+        30,
+    );
     let mut seen = vec![exact];
     for o in [Observers::Both, Observers::Dribbler, Observers::Adversary] {
         let got = outcomes(&mut DribbleEnv::new(server_vision(o), 2).unwrap(), 30);
@@ -339,10 +362,17 @@ fn a_world_without_senses_is_refused_for_server_vision() {
         }
     }
     let mut w = World::new(ServerParams::default(), Pcg64Mcg::seed_from_u64(1)).unwrap();
-    let d = w.add_player(Side::Left, 1, Vec2::new(-8.0, 0.0), 0.0).unwrap();
-    let a = w.add_player(Side::Right, 1, Vec2::new(5.0, 0.0), 0.0).unwrap();
+    let d = w
+        .add_player(Side::Left, 1, Vec2::new(-8.0, 0.0), 0.0)
+        .unwrap();
+    let a = w
+        .add_player(Side::Right, 1, Vec2::new(5.0, 0.0), 0.0)
+        .unwrap();
     let e = DribbleEnv::with_world(server_vision(Observers::Both), NoSenses(w), d, a, 1)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("server_vision") && e.contains("no senses"), "{e}");
+    assert!(
+        e.contains("server_vision") && e.contains("no senses"),
+        "{e}"
+    );
 }

@@ -42,8 +42,8 @@ use soccer_sim::{
 };
 
 use crate::client::ByeHandle;
-use crate::command::{MoveTarget, PlayerCommand, TrainerCommand};
 use crate::client::PlayerCycle;
+use crate::command::{MoveTarget, PlayerCommand, TrainerCommand};
 use crate::error::ClientError;
 use crate::message::{See, SenseBody};
 use crate::params::{compare_server_params, map_player_type, ParamDifference};
@@ -241,7 +241,9 @@ pub fn read_cycle(
                 }
             }
             None => {
-                let sb = pc.filter(|_| !p.external).and_then(|c| c.sense_body.as_ref());
+                let sb = pc
+                    .filter(|_| !p.external)
+                    .and_then(|c| c.sense_body.as_ref());
                 PlayerView {
                     pos,
                     vel,
@@ -543,7 +545,10 @@ impl SoccerWorld for LiveWorld {
         self.ball = ball;
         self.views = views;
         self.time = cycle.time;
-        for (k, pc) in [Some(&cycle.left), cycle.right.as_ref()].into_iter().enumerate() {
+        for (k, pc) in [Some(&cycle.left), cycle.right.as_ref()]
+            .into_iter()
+            .enumerate()
+        {
             let (Some(slot), Some(pc)) = (self.senses[k].as_mut(), pc) else {
                 continue;
             };

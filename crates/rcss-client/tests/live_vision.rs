@@ -61,9 +61,19 @@ fn server_vision_episodes_on_the_live_path_with_fullstate_off_match_the_embedded
     let starts = generate_start_configs(20_110_831, EPISODES, &placement(&config));
     let (mut same, mut live_wins, mut sim_wins) = (0usize, 0usize, 0usize);
     let mut live_sees = 0usize;
+    // The yardstick: the embedded simulator against itself with other vision draws (the
+    // physics is noiseless, so another noise seed changes the see timing and drops only).
+    let mut sim_again = DribbleEnv::new(config.clone(), 0).expect("env");
+    let mut same_embedded = 0usize;
     for s in &starts {
         let a = episode(&mut live_env, s).expect("the live episode runs to its end");
         let b = episode(&mut sim_env, s).expect("the embedded episode runs");
+        let reseeded = StartConfig {
+            noise_seed: s.noise_seed ^ 0xA5A5,
+            ..*s
+        };
+        let c = episode(&mut sim_again, &reseeded).expect("the embedded episode runs");
+        same_embedded += usize::from(b.0 == c.0);
         same += usize::from(a.0 == b.0);
         live_wins += usize::from(a.0 == Outcome::Win);
         sim_wins += usize::from(b.0 == Outcome::Win);
@@ -79,17 +89,25 @@ fn server_vision_episodes_on_the_live_path_with_fullstate_off_match_the_embedded
     }
     eprintln!(
         "server_vision, fullstate off: {same}/{EPISODES} episodes end with the same outcome on \
-         the live path and the embedded simulator; wins {live_wins} live, {sim_wins} embedded"
+         the live path and the embedded simulator ({same_embedded}/{EPISODES} between two \
+         embedded runs with other vision draws); wins {live_wins} live, {sim_wins} embedded"
     );
-    assert!(live_sees > 0, "the dribbler's sensations carry see messages");
+    assert!(
+        live_sees > 0,
+        "the dribbler's sensations carry see messages"
+    );
     // The two paths see through independent vision streams and visual clocks (the fake
     // server's run on from its start, the embedded ones restart from each start's noise
     // seed), so their episodes part where a see comes a cycle earlier or later, or a far
     // field is dropped in one and not the other: agreement in distribution, not episode
-    // for episode.
-    assert!(same * 100 >= EPISODES * 60, "{same}/{EPISODES}");
+    // for episode: the live path must agree with the embedded one about as well as the
+    // embedded one agrees with itself under other draws, and win as often.
     assert!(
-        live_wins.abs_diff(sim_wins) * 100 <= EPISODES * 15,
+        same + EPISODES / 10 >= same_embedded,
+        "{same} vs {same_embedded} of {EPISODES}"
+    );
+    assert!(
+        live_wins.abs_diff(sim_wins) * 100 <= EPISODES * 5,
         "wins {live_wins} live, {sim_wins} embedded"
     );
     let report = server.finish();

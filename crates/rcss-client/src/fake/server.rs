@@ -806,7 +806,13 @@ impl Server {
         let names = TeamNames::new(l, r);
         (0..n)
             .filter_map(|_| {
-                vision::see(&self.world, id, &VisionParams::default(), &mut self.vision_rng).ok()
+                vision::see(
+                    &self.world,
+                    id,
+                    &VisionParams::default(),
+                    &mut self.vision_rng,
+                )
+                .ok()
             })
             .map(|see| see.to_text(&names))
             .collect()
