@@ -80,20 +80,28 @@ fn a_cycle_of_the_dribble_transcript_reads_into_the_world_view() {
             (f.stamina.stamina, f.stamina.capacity)
         );
     }
-    // A cycle without the dribbler's fullstate is an error, not garbage.
+    // Without the dribbler's fullstate the right player's gives the same view; without any
+    // (fullstate off on both sides) the bodies come from see_global (rounded degrees) and
+    // each player's stamina from its own sense_body, recovery unknown (-1). (Whether a
+    // fullstate must arrive is the session's check, by its requirements.)
     cycle.left.fullstate = None;
-    let e = read_cycle(&cycle, &players).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            ClientError::MissingState {
-                missing: "fullstate",
-                ..
-            }
-        ),
-        "{e}"
-    );
-    assert!(e.to_string().contains("server::fullstate_l=true"), "{e}");
+    if cycle.right.as_ref().is_some_and(|r| r.fullstate.is_some()) {
+        let (_, again) = read_cycle(&cycle, &players).expect("the right player's fullstate");
+        assert_eq!(again, views);
+    }
+    if let Some(r) = cycle.right.as_mut() {
+        r.fullstate = None;
+    }
+    let (_, bare) = read_cycle(&cycle, &players).expect("see_global and sense_body");
+    let own = [Some(&cycle.left), cycle.right.as_ref()];
+    for (k, p) in players.iter().enumerate() {
+        let g = sg.player(&p.team, 1).unwrap();
+        assert_eq!((bare[k].pos.x, bare[k].pos.y), g.pos);
+        assert_eq!(bare[k].body_deg, g.body_deg);
+        assert_eq!(bare[k].recovery, -1.0);
+        let sb = own[k].and_then(|c| c.sense_body.as_ref());
+        assert_eq!(bare[k].stamina, sb.map_or(-1.0, |b| b.stamina.stamina), "{k}");
+    }
 }
 
 #[test]
