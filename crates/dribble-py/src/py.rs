@@ -290,6 +290,19 @@ fn obs_array<'py>(py: Python<'py>, obs: &[f64; OBS_LEN]) -> Bound<'py, PyArray1<
     PyArray1::from_slice(py, obs)
 }
 
+static UINT64: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+
+/// `numpy.uint64(v)`: a seed in every Gymnasium info (a Python int above 2**63 does not fit
+/// the int64 arrays that `SyncVectorEnv` gathers infos in).
+fn uint64(py: Python<'_>, v: u64) -> PyResult<Bound<'_, PyAny>> {
+    UINT64
+        .get_or_try_init(py, || {
+            py.import("numpy")?.getattr("uint64").map(Bound::unbind)
+        })?
+        .bind(py)
+        .call1((v,))
+}
+
 fn reset_dict<'py>(py: Python<'py>, info: &ResetInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (episode, config) = match info.kind {
@@ -298,8 +311,11 @@ fn reset_dict<'py>(py: Python<'py>, info: &ResetInfo) -> PyResult<Bound<'py, PyD
     };
     d.set_item(intern!(py, "episode_index"), episode)?;
     d.set_item(intern!(py, "config_index"), config)?;
-    d.set_item(intern!(py, "noise_seed"), info.start.noise_seed)?;
-    d.set_item(intern!(py, "tie_break_seed"), info.tie_break_seed())?;
+    d.set_item(intern!(py, "noise_seed"), uint64(py, info.start.noise_seed)?)?;
+    d.set_item(
+        intern!(py, "tie_break_seed"),
+        uint64(py, info.tie_break_seed())?,
+    )?;
     d.set_item(intern!(py, "restored"), info.restored)?;
     d.set_item(intern!(py, "dribbler_stamina"), info.dribbler_stamina)?;
     d.set_item(intern!(py, "adversary_stamina"), info.adversary_stamina)?;
@@ -723,12 +739,20 @@ fn layout_of(layout: &Bound<'_, PyAny>) -> PyResult<Layout> {
             ))),
         };
     }
-    let groups: Vec<(Vec<u32>, Vec<u32>)> = layout.extract().map_err(|_| {
-        value_err("layout must be \"joint\", \"per_variable\" or a list of (continuous, ints) pairs of index lists")
-    })?;
-    Ok(Layout::Groups(
-        groups.iter().map(|(c, i)| Group::new(c, i)).collect(),
-    ))
+    let bad = || {
+        value_err(
+            "layout must be \"joint\", \"per_variable\" or a list of (continuous, ints) pairs of index lists",
+        )
+    };
+    let groups: Vec<Vec<Vec<u32>>> = layout.extract().map_err(|_| bad())?;
+    let mut out = Vec::with_capacity(groups.len());
+    for g in &groups {
+        match g.as_slice() {
+            [c, i] => out.push(Group::new(c, i)),
+            _ => return Err(bad()),
+        }
+    }
+    Ok(Layout::Groups(out))
 }
 
 /// A tile coder and its index table (the Rust half of `dribble.TileCoder`).

@@ -431,11 +431,11 @@ mod tests {
             restored,
             [true, false, false, false, false, true, false]
         );
-        // Stamina carried over: episode 1 starts below the maximum after a HoldBall episode.
+        // Stamina carried over: episode 1 starts below the maximum after a dribbled one.
         env.seed(9);
         env.reset_run().unwrap();
         let full = env.stamina();
-        play(&mut env, 0);
+        play(&mut env, 4);
         let (_, info) = env.reset_run().unwrap();
         assert!(info.dribbler_stamina < full.0, "{info:?}");
     }
