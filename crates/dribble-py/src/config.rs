@@ -87,8 +87,8 @@ pub fn merge(base: &mut toml::Table, over: toml::Table) {
 /// An unknown key or a value of the wrong type ([`TaskConfigError::Key`], naming the key),
 /// or a value out of range ([`TaskConfigError::Invalid`]).
 pub fn task_from_table(table: toml::Table) -> Result<DribbleConfig, TaskConfigError> {
-    let config: DribbleConfig =
-        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+    let config: DribbleConfig = serde_path_to_error::deserialize(toml::Value::Table(table))
+        .map_err(|e| {
             let key = e.path().to_string();
             let message = e.inner().to_string().trim().replace('\n', " ");
             TaskConfigError::Key { key, message }
@@ -124,12 +124,18 @@ mod tests {
             ("max_cycle = 5", "max_cycle", "unknown field"),
             ("[skills]\nholder = true", "skills.holder", "unknown field"),
             ("max_cycles = \"many\"", "max_cycles", "invalid type"),
-            ("observation_noise = \"Noisy\"", "observation_noise", "unknown variant"),
+            (
+                "observation_noise = \"Noisy\"",
+                "observation_noise",
+                "unknown variant",
+            ),
         ] {
             let e = task_from_table(table(text)).unwrap_err().to_string();
             assert!(e.contains(&format!("`{key}`")) && e.contains(words), "{e}");
         }
-        let e = task_from_table(table("max_cycles = 0")).unwrap_err().to_string();
+        let e = task_from_table(table("max_cycles = 0"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("max_cycles"), "{e}");
         let e = task_from_table(table("adversary_min_distance_m = nan"))
             .unwrap_err()
@@ -146,7 +152,11 @@ mod tests {
         );
         let c = task_from_table(base).unwrap();
         assert_eq!(
-            (c.max_cycles, c.stamina_restore_period, c.skills.intercept_max_cycles),
+            (
+                c.max_cycles,
+                c.stamina_restore_period,
+                c.skills.intercept_max_cycles
+            ),
             (300, 1, 20)
         );
         assert!(c.skills.holder_rule);

@@ -6,7 +6,9 @@ use std::sync::Arc;
 
 use dribble_task::{DribbleConfig, EpisodeSummary, Outcome, StartConfig};
 use numpy::ndarray::{Array2, Array3};
-use numpy::{PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::intern;
@@ -231,7 +233,8 @@ impl PyStartConfigs {
         adversary_min_distance_m: f64,
         adversary_faces_ball: bool,
     ) -> PyResult<Self> {
-        if !(adversary_min_distance_m.is_finite() && (0.0..=8.0).contains(&adversary_min_distance_m))
+        if !(adversary_min_distance_m.is_finite()
+            && (0.0..=8.0).contains(&adversary_min_distance_m))
         {
             return Err(value_err(format!(
                 "adversary_min_distance_m = {adversary_min_distance_m} must be finite and in [0, 8]"
@@ -243,7 +246,9 @@ impl PyStartConfigs {
             faces_ball: adversary_faces_ball,
         };
         Ok(PyStartConfigs {
-            configs: Arc::new(dribble_task::generate_start_configs(seed, count, &placement)),
+            configs: Arc::new(dribble_task::generate_start_configs(
+                seed, count, &placement,
+            )),
         })
     }
 
@@ -311,7 +316,10 @@ fn reset_dict<'py>(py: Python<'py>, info: &ResetInfo) -> PyResult<Bound<'py, PyD
     };
     d.set_item(intern!(py, "episode_index"), episode)?;
     d.set_item(intern!(py, "config_index"), config)?;
-    d.set_item(intern!(py, "noise_seed"), uint64(py, info.start.noise_seed)?)?;
+    d.set_item(
+        intern!(py, "noise_seed"),
+        uint64(py, info.start.noise_seed)?,
+    )?;
     d.set_item(
         intern!(py, "tie_break_seed"),
         uint64(py, info.tie_break_seed())?,
@@ -335,10 +343,28 @@ fn summary_items(py: Python<'_>, d: &Bound<'_, PyDict>, s: &EpisodeSummary) -> P
     Ok(())
 }
 
-fn step_tuple<'py>(
-    py: Python<'py>,
-    s: &StepOut,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, Bound<'py, PyDict>)> {
+/// `(obs, reward, terminated, truncated, info)` of one environment.
+type StepTuple<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
+
+/// The same for a vector environment, as arrays.
+type VecStepTuple<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyDict>,
+);
+
+/// One key of a vector info: its name, its array and its mask (None: every environment).
+type InfoItem<'py> = (&'static str, Bound<'py, PyAny>, Option<Vec<bool>>);
+
+fn step_tuple<'py>(py: Python<'py>, s: &StepOut) -> PyResult<StepTuple<'py>> {
     let d = PyDict::new(py);
     d.set_item(intern!(py, "duration"), s.duration)?;
     d.set_item(intern!(py, "episode_cycles"), s.episode_cycles)?;
@@ -347,7 +373,13 @@ fn step_tuple<'py>(
     if let Some(sum) = &s.summary {
         summary_items(py, &d, sum)?;
     }
-    Ok((obs_array(py, &s.obs), s.reward, s.terminated, s.truncated, d))
+    Ok((
+        obs_array(py, &s.obs),
+        s.reward,
+        s.terminated,
+        s.truncated,
+        d,
+    ))
 }
 
 fn action_of(a: &Bound<'_, PyAny>) -> PyResult<i64> {
@@ -444,7 +476,13 @@ impl CoreEnv {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
         let a = action_of(action)?;
         let s = self
             .env
@@ -490,7 +528,7 @@ struct CoreVecEnv {
 fn with_masks<'py>(
     py: Python<'py>,
     d: &Bound<'py, PyDict>,
-    items: Vec<(&'static str, Bound<'py, PyAny>, Option<Vec<bool>>)>,
+    items: Vec<InfoItem<'py>>,
     n: usize,
 ) -> PyResult<()> {
     for (k, v, mask) in items {
@@ -584,7 +622,9 @@ impl CoreVecEnv {
 
     #[getter]
     fn task_json(&self) -> String {
-        self.core.env(0).map_or_else(String::new, |e| task_to_json(e.config()))
+        self.core
+            .env(0)
+            .map_or_else(String::new, |e| task_to_json(e.config()))
     }
 
     /// Resets every environment (`seeds`: one run seed each; `config_indices`: a test
@@ -615,18 +655,11 @@ impl CoreVecEnv {
     }
 
     /// Steps every environment; the GIL is released while they run.
-    #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         actions: PyReadonlyArray1<'py, i64>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<VecStepTuple<'py>> {
         let a = actions.as_slice().map_err(value_err)?;
         let core = &mut self.core;
         let items = py.detach(|| core.step(a)).map_err(|e| vec_err(py, e))?;
@@ -802,21 +835,21 @@ impl CoreTiles {
         })
     }
 
+    #[pyo3(signature = (x, ints, readonly))]
     fn indices<'py>(
         &mut self,
         py: Python<'py>,
         x: PyReadonlyArray1<'py, f64>,
-        ints: PyReadonlyArray1<'py, i32>,
+        ints: Option<PyReadonlyArray1<'py, i32>>,
         readonly: bool,
     ) -> PyResult<Bound<'py, PyArray1<u32>>> {
         let mut out = vec![0u32; self.t.num_active()];
+        let i = match &ints {
+            Some(i) => i.as_slice().map_err(value_err)?,
+            None => &[],
+        };
         self.t
-            .encode(
-                x.as_slice().map_err(value_err)?,
-                ints.as_slice().map_err(value_err)?,
-                readonly,
-                &mut out,
-            )
+            .encode(x.as_slice().map_err(value_err)?, i, readonly, &mut out)
             .map_err(tiles_err)?;
         Ok(PyArray1::from_vec(py, out))
     }
@@ -852,7 +885,9 @@ impl CoreTiles {
     }
 
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        self.t.save(&path).map_err(|e| PyOSError::new_err(e.to_string()))
+        self.t
+            .save(&path)
+            .map_err(|e| PyOSError::new_err(e.to_string()))
     }
 
     #[staticmethod]
@@ -979,9 +1014,7 @@ impl CorePolicy {
         };
         let c = configs.configs.clone();
         let core = &self.core;
-        let s = py
-            .detach(|| core.episodes(&c, &task))
-            .map_err(value_err)?;
+        let s = py.detach(|| core.episodes(&c, &task)).map_err(value_err)?;
         summaries_dict(py, &s)
     }
 
@@ -1036,6 +1069,35 @@ fn tie_break_seed(noise_seed: u64) -> u64 {
     crate::task_env::tie_break_seed(noise_seed)
 }
 
+/// Benchmark helper: `actions` in one environment of the default task from run `seed`
+/// (reset after every end), entirely in Rust, the GIL released. Returns (macro-steps,
+/// episodes started, seconds): the Rust step that `bench/bench.py` compares
+/// `DribbleEnv.step` with, on the same trajectories.
+#[pyfunction]
+fn bench_rust_steps(
+    py: Python<'_>,
+    seed: u64,
+    actions: PyReadonlyArray1<'_, i64>,
+) -> PyResult<(usize, usize, f64)> {
+    let a = actions.as_slice().map_err(value_err)?;
+    let mut env = TaskEnv::new(DribbleConfig::default(), false).map_err(value_err)?;
+    py.detach(|| {
+        let start = std::time::Instant::now();
+        env.seed(seed);
+        env.reset_run()?;
+        let mut episodes = 1;
+        for &x in a {
+            let s = env.step(x)?;
+            if s.terminated || s.truncated {
+                env.reset_run()?;
+                episodes += 1;
+            }
+        }
+        Ok::<_, EnvError>((a.len(), episodes, start.elapsed().as_secs_f64()))
+    })
+    .map_err(value_err)
+}
+
 /// The Rust half of the `dribble` package.
 #[pymodule]
 #[pyo3(name = "_dribble")]
@@ -1047,6 +1109,7 @@ fn dribble_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyStartConfigs>()?;
     m.add_function(wrap_pyfunction!(task_json, m)?)?;
     m.add_function(wrap_pyfunction!(tie_break_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_rust_steps, m)?)?;
     m.add("TableFull", m.py().get_type::<TableFull>())?;
     m.add(
         "OUTCOMES",

@@ -37,7 +37,12 @@ struct Canvas {
 
 impl Canvas {
     fn new(width: usize, height: usize, fill: [u8; 3]) -> Self {
-        let pixels = fill.iter().copied().cycle().take(width * height * 3).collect();
+        let pixels = fill
+            .iter()
+            .copied()
+            .cycle()
+            .take(width * height * 3)
+            .collect();
         Canvas {
             img: Image {
                 height,
@@ -141,9 +146,7 @@ fn poses(env: &TaskEnv) -> ((Vec2, f64), (Vec2, f64), Vec2) {
     let inner = env.inner();
     let w = inner.world();
     let (d, a) = inner.player_ids();
-    let pose = |id| {
-        SoccerWorld::player(w, id).map_or((Vec2::ZERO, 0.0), |p| (p.pos, p.body_deg))
-    };
+    let pose = |id| SoccerWorld::player(w, id).map_or((Vec2::ZERO, 0.0), |p| (p.pos, p.body_deg));
     (pose(d), pose(a), SoccerWorld::ball(w).pos)
 }
 

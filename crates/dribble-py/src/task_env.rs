@@ -365,15 +365,17 @@ pub fn observation_from(x: &[f64]) -> Result<Observation, String> {
             x.len()
         ));
     }
-    let pos_y = match x[0] {
-        v if v == -1.0 => -1,
-        v if v == 0.0 => 0,
-        v if v == 1.0 => 1,
-        v => {
-            return Err(format!(
-                "observation[0] (pos_y) must be -1, 0 or 1, got {v}"
-            ))
-        }
+    let pos_y = if x[0] == -1.0 {
+        -1
+    } else if x[0] == 0.0 {
+        0
+    } else if x[0] == 1.0 {
+        1
+    } else {
+        return Err(format!(
+            "observation[0] (pos_y) must be -1, 0 or 1, got {}",
+            x[0]
+        ));
     };
     Ok(Observation {
         pos_y,
@@ -427,10 +429,7 @@ mod tests {
             restored.push(info.restored);
             play(&mut env, 0);
         }
-        assert_eq!(
-            restored,
-            [true, false, false, false, false, true, false]
-        );
+        assert_eq!(restored, [true, false, false, false, false, true, false]);
         // Stamina carried over: episode 1 starts below the maximum after a dribbled one.
         env.seed(9);
         env.reset_run().unwrap();
@@ -458,7 +457,10 @@ mod tests {
                 assert_eq!(got.obs, want.observation.to_array());
                 assert_eq!(got.duration, want.duration_cycles);
                 if got.terminated {
-                    assert_eq!(got.summary.map(|s| s.cycles), want.info.summary.map(|s| s.cycles));
+                    assert_eq!(
+                        got.summary.map(|s| s.cycles),
+                        want.info.summary.map(|s| s.cycles)
+                    );
                     break;
                 }
             }

@@ -62,7 +62,9 @@ pub struct Tiles {
 fn table_for(capacity: Option<u32>) -> Result<IndexTable, TilesError> {
     match capacity {
         None => Ok(IndexTable::growable()),
-        Some(0) => Err(TilesError::Config("capacity must be at least 1 tile".into())),
+        Some(0) => Err(TilesError::Config(
+            "capacity must be at least 1 tile".into(),
+        )),
         Some(n) => Ok(IndexTable::new(Capacity::Fixed(n))),
     }
 }
@@ -418,24 +420,44 @@ mod tests {
         assert!(e.unwrap_err().to_string().contains("pos_y"));
         let e = t.encode(&[0.0, 1.0, f64::NAN, 3.0, 4.0], &[], false, &mut got);
         assert!(e.unwrap_err().to_string().contains("value 2 is not finite"));
-        assert_eq!(Tiles::study(true, false, 32, true, None).unwrap().num_active(), 160);
+        assert_eq!(
+            Tiles::study(true, false, 32, true, None)
+                .unwrap()
+                .num_active(),
+            160
+        );
     }
 
     #[test]
     fn fixed_tables_refuse_and_batches_name_rows() {
-        let mut t = Tiles::generic(&[1.0], 4, Displacement::Uniform, &[], 0, Layout::Joint, Some(4))
-            .unwrap();
+        let mut t = Tiles::generic(
+            &[1.0],
+            4,
+            Displacement::Uniform,
+            &[],
+            0,
+            Layout::Joint,
+            Some(4),
+        )
+        .unwrap();
         let mut out = vec![0; 4];
         t.encode(&[0.0], &[], false, &mut out).unwrap();
         assert!(matches!(
             t.encode(&[9.0], &[], false, &mut out),
-            Err(TilesError::Full { capacity: 4, row: None })
+            Err(TilesError::Full {
+                capacity: 4,
+                row: None
+            })
         ));
         assert_eq!(t.len(), 4);
         let mut out = vec![0; 8];
-        let e = t.encode_batch(&[0.0, 50.0], &[], false, &mut out).unwrap_err();
+        let e = t
+            .encode_batch(&[0.0, 50.0], &[], false, &mut out)
+            .unwrap_err();
         assert!(matches!(e, TilesError::Full { row: Some(1), .. }), "{e}");
-        let e = t.encode_batch(&[0.0, f64::INFINITY], &[], true, &mut out).unwrap_err();
+        let e = t
+            .encode_batch(&[0.0, f64::INFINITY], &[], true, &mut out)
+            .unwrap_err();
         assert!(e.to_string().contains("row 1"), "{e}");
         let e = t.encode_batch(&[0.0], &[], true, &mut out).unwrap_err();
         assert!(e.to_string().contains("batch"), "{e}");
@@ -445,12 +467,17 @@ mod tests {
     fn bytes_round_trip_and_damage_is_refused() {
         let mut t = Tiles::study(true, true, 16, false, Some(100_000)).unwrap();
         let mut out = vec![0; t.num_active()];
-        t.encode(&[0.0, 1.0, 2.0, 3.0, 4.0], &[], false, &mut out).unwrap();
+        t.encode(&[0.0, 1.0, 2.0, 3.0, 4.0], &[], false, &mut out)
+            .unwrap();
         let bytes = t.to_bytes();
         let mut back = Tiles::from_bytes(&bytes).unwrap();
-        assert_eq!((back.len(), back.capacity(), back.kind()), (t.len(), Some(100_000), "1d"));
+        assert_eq!(
+            (back.len(), back.capacity(), back.kind()),
+            (t.len(), Some(100_000), "1d")
+        );
         let mut again = vec![0; out.len()];
-        back.encode(&[0.0, 1.0, 2.0, 3.0, 4.0], &[], true, &mut again).unwrap();
+        back.encode(&[0.0, 1.0, 2.0, 3.0, 4.0], &[], true, &mut again)
+            .unwrap();
         assert_eq!(again, out);
         let mut bad = bytes.clone();
         let last = bad.len() - 1;

@@ -120,7 +120,7 @@ impl VecCore {
     fn run<T: Send>(&mut self, f: impl Fn(usize, &mut TaskEnv, &mut bool) -> T + Sync) -> Vec<T> {
         let work = |(i, (e, a)): (usize, (&mut TaskEnv, &mut bool))| f(i, e, a);
         match &self.pool {
-            Some(pool) => pool.install(|| {
+            Some(pool) if self.envs.len() > 1 => pool.install(|| {
                 self.envs
                     .par_iter_mut()
                     .zip(self.autoreset.par_iter_mut())
@@ -128,7 +128,7 @@ impl VecCore {
                     .map(work)
                     .collect()
             }),
-            None => self
+            _ => self
                 .envs
                 .iter_mut()
                 .zip(self.autoreset.iter_mut())
@@ -230,7 +230,8 @@ impl VecCore {
                     reset: Some(info),
                 })
             } else {
-                env.step(actions[i]).map(|step| VecItem { step, reset: None })
+                env.step(actions[i])
+                    .map(|step| VecItem { step, reset: None })
             };
             if let Ok(it) = &r {
                 *auto = it.step.terminated || it.step.truncated;
@@ -310,7 +311,9 @@ mod tests {
             })
         ));
         let c = dribble_task::test_configs_v1();
-        assert!(v.reset(None, Some(&[Some(0), None, Some(10_000)]), &c).is_err());
+        assert!(v
+            .reset(None, Some(&[Some(0), None, Some(10_000)]), &c)
+            .is_err());
         assert!(VecCore::new(&DribbleConfig::default(), 0, 1, false).is_err());
     }
 }

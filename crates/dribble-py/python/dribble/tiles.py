@@ -91,7 +91,6 @@ class TileCoder:
             self._low = lo
         else:
             self._low = None
-        self._no_ints = np.zeros(0, dtype=np.int32)
 
     @classmethod
     def _wrap(cls, core: Any, low: Any) -> "TileCoder":
@@ -205,8 +204,9 @@ class TileCoder:
     # -- coding
 
     def _point(self, x: Any) -> np.ndarray:
-        a = _reals(x, "x")
-        if a.shape != (self.dims,):
+        fast = type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous
+        a = x if fast else _reals(x, "x")
+        if a.shape != (self._core.dims,):
             raise ValueError(f"x must have shape ({self.dims},), got {a.shape}")
         if self._low is not None:
             a = a - self._low
@@ -217,9 +217,10 @@ class TileCoder:
         unless ``readonly``, where an unseen tile is :data:`dribble.UNSEEN`."""
         a = self._point(x)
         if ints is None:
-            i = self._no_ints
-        else:
-            i = _ints(ints, "ints")
+            if self._core.num_ints:
+                raise ValueError(f"ints must have shape ({self._core.num_ints},), got None")
+            return self._core.indices(a, None, readonly)
+        i = _ints(ints, "ints")
         if i.shape != (self.num_ints,):
             raise ValueError(f"ints must have shape ({self.num_ints},), got {i.shape}")
         return self._core.indices(a, i, bool(readonly))
