@@ -1018,7 +1018,8 @@ impl CorePolicy {
         summaries_dict(py, &s)
     }
 
-    /// `dribble eval` (`Policy::evaluate`): the result as `dribble eval --json` prints it.
+    /// `dribble eval` (`Policy::evaluate`): its `EvalResult` as JSON (episodes, wins,
+    /// outcomes, mean_cycles, complete).
     #[pyo3(signature = (configs, restore_every_episode=false, threads=1))]
     fn evaluate(
         &self,
@@ -1032,16 +1033,7 @@ impl CorePolicy {
         let r = py
             .detach(|| core.evaluate(c, None, restore_every_episode, threads))
             .map_err(value_err)?;
-        let j = serde_json::json!({
-            "win_rate": r.win_rate(),
-            "timeout_rate": r.timeout_rate(),
-            "episodes": r.episodes,
-            "wins": r.wins,
-            "outcomes": r.outcomes,
-            "mean_cycles": r.mean_cycles,
-            "complete": r.complete,
-        });
-        Ok(j.to_string())
+        serde_json::to_string(&r).map_err(value_err)
     }
 
     #[getter]

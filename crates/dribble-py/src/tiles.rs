@@ -239,28 +239,6 @@ impl Tiles {
         }
     }
 
-    /// The active tiles of one point (`x` of [`dims`](Self::dims) values, `ints` of
-    /// [`num_ints`](Self::num_ints)), written into `out` ([`num_active`](Self::num_active)
-    /// entries). New tiles are inserted unless `readonly`, where an unseen tile is
-    /// `tilecoding::UNSEEN` (`u32::MAX`). A refused point inserts nothing.
-    ///
-    /// # Errors
-    /// A bad value or length, or a full table.
-    pub fn indices(
-        &mut self,
-        x: &[f64],
-        ints: &[i32],
-        readonly: bool,
-        out: &mut [u32],
-    ) -> Result<(), TilesError> {
-        self.indices_row(x, ints, readonly, out)
-            .map_err(|e| self.tile_error(e, None))
-            .map_err(|e| match e {
-                TilesError::Input(m) if m.is_empty() => TilesError::Input("bad input".into()),
-                e => e,
-            })
-    }
-
     fn indices_row(
         &mut self,
         x: &[f64],
@@ -309,11 +287,13 @@ impl Tiles {
         Ok(())
     }
 
-    /// One point, with the checks of [`indices`](Self::indices) and messages that name the
-    /// value at fault.
+    /// The active tiles of one point (`x` of [`dims`](Self::dims) values, `ints` of
+    /// [`num_ints`](Self::num_ints)), written into `out` ([`num_active`](Self::num_active)
+    /// entries). New tiles are inserted unless `readonly`, where an unseen tile is
+    /// `tilecoding::UNSEEN` (`u32::MAX`). A refused point inserts nothing.
     ///
     /// # Errors
-    /// As [`indices`](Self::indices).
+    /// A bad value or length (the message names the value), or a full table.
     pub fn encode(
         &mut self,
         x: &[f64],
@@ -322,7 +302,8 @@ impl Tiles {
         out: &mut [u32],
     ) -> Result<(), TilesError> {
         self.check_study_point(x, None)?;
-        self.indices(x, ints, readonly, out)
+        self.indices_row(x, ints, readonly, out)
+            .map_err(|e| self.tile_error(e, None))
     }
 
     /// A batch: `xs` holds `n` points of [`dims`](Self::dims) values row after row, `ints`
@@ -331,7 +312,7 @@ impl Tiles {
     /// before the failing one keep their new tiles and the error names the row.
     ///
     /// # Errors
-    /// As [`indices`](Self::indices), for the first failing row.
+    /// As [`encode`](Self::encode), for the first failing row.
     pub fn encode_batch(
         &mut self,
         xs: &[f64],

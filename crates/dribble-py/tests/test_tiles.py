@@ -91,25 +91,22 @@ def generic_case(draw):
 @given(generic_case())
 def test_generic_coders_equal_the_rust_crate(tile_reference, case):
     coder, pts, ints = case
-    t = TileCoder(
-        coder["widths"],
-        coder["tilings"],
-        offsets=coder["offsets"],
-        wrap=coder["wrap"],
-        ints=coder["ints"],
-        layout=coder["layout"],
-    )
+
+    def make() -> TileCoder:
+        return TileCoder(
+            coder["widths"],
+            coder["tilings"],
+            offsets=coder["offsets"],
+            wrap=coder["wrap"],
+            ints=coder["ints"],
+            layout=coder["layout"],
+        )
+
+    t = make()
     want = reference(tile_reference, coder, pts, ints)
     got = [t.indices(p, i).tolist() for p, i in zip(pts, ints)]
     assert got == want
-    fresh = TileCoder(
-        coder["widths"],
-        coder["tilings"],
-        offsets=coder["offsets"],
-        wrap=coder["wrap"],
-        ints=coder["ints"],
-        layout=coder["layout"],
-    )
+    fresh = make()
     batch = fresh.indices_batch(np.array(pts), np.array(ints, dtype=np.int64).reshape(len(pts), coder["ints"]))
     assert batch.dtype == np.uint32 and batch.tolist() == want
 

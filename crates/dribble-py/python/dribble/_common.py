@@ -47,3 +47,28 @@ def config_arg(config: Any) -> Any:
     if isinstance(config, os.PathLike):
         return os.fspath(config)
     return config
+
+
+RESET_OPTIONS = {"config_index", "test_configs"}
+
+
+def apply_reset_options(options: dict[str, Any] | None, core: Any) -> Any:
+    """Checks the options of ``reset``, installs ``test_configs`` in ``core`` and returns
+    ``config_index`` (or None)."""
+    options = options or {}
+    unknown = set(options) - RESET_OPTIONS
+    if unknown:
+        raise ValueError(
+            f"unknown reset option(s) {sorted(unknown)}; the options are {sorted(RESET_OPTIONS)}"
+        )
+    if "test_configs" in options:
+        configs = as_configs(options["test_configs"])
+        core.set_configs(configs if configs is not None else StartConfigs.test_v1())
+    return options.get("config_index")
+
+
+def check_render_mode(mode: str | None, modes: list[str]) -> str | None:
+    """``mode`` if it is one of ``modes`` or None."""
+    if mode is not None and mode not in modes:
+        raise ValueError(f"render_mode must be one of {modes} or None, got {mode!r}")
+    return mode

@@ -10,16 +10,13 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _dribble
-from ._common import as_configs, as_index, as_seed, config_arg
+from ._common import apply_reset_options, as_configs, as_index, as_seed, check_render_mode, config_arg
 
 #: Lower bounds of the five observation values (spec §5.1).
 OBS_LOW = np.array([-1.0, 0.0, 0.0, 0.0, 0.0], dtype=np.float64)
 #: Upper bounds: angles below 360; the distance is at most about 28.3 m on the field and
 #: unbounded during the race beyond the right line.
 OBS_HIGH = np.array([1.0, 360.0, 360.0, 360.0, np.inf], dtype=np.float64)
-
-_OPTIONS = {"config_index", "test_configs"}
-
 
 def make_observation_space() -> spaces.Box:
     """``Box`` of ``[pos_y, ang_dribbler, ang_dribbler_adversary, ang_ball_adversary,
@@ -90,11 +87,7 @@ class DribbleEnv(gym.Env):
         test_configs: Any = None,
         **task: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
-            )
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self._core = _dribble.CoreEnv(
             config_arg(config),
             task or None,
@@ -121,22 +114,13 @@ class DribbleEnv(gym.Env):
         if seed is not None:
             seed = as_seed(seed)
         super().reset(seed=seed)
-        options = options or {}
-        unknown = set(options) - _OPTIONS
-        if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {sorted(unknown)}; the options are {sorted(_OPTIONS)}"
-            )
-        if "test_configs" in options:
-            configs = as_configs(options["test_configs"])
-            self._core.set_configs(configs if configs is not None else _dribble.StartConfigs.test_v1())
+        index = apply_reset_options(options, self._core)
         if seed is not None:
             self._core.seed(seed)
             self._seeded = True
         elif not self._seeded:
             self._core.seed(int(self.np_random.integers(0, 2**63)))
             self._seeded = True
-        index = options.get("config_index")
         if index is not None:
             return self._core.reset_config(as_index(index))
         return self._core.reset_run()

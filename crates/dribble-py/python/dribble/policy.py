@@ -95,7 +95,11 @@ class Policy:
         """``dribble eval`` itself: ``win_rate``, ``timeout_rate``, ``episodes``, ``wins``,
         ``outcomes`` and ``mean_cycles``, as ``dribble eval --json`` prints them."""
         c = _configs(configs, count)
-        return json.loads(self._core.evaluate(c, bool(restore_every_episode), int(threads)))
+        r = json.loads(self._core.evaluate(c, bool(restore_every_episode), int(threads)))
+        n = r["episodes"]
+        r["win_rate"] = r["outcomes"]["win"] / n if n else 0.0
+        r["timeout_rate"] = r["outcomes"]["timeout"] / n if n else 0.0
+        return r
 
 
 def load_policy(path: str | os.PathLike) -> Policy:

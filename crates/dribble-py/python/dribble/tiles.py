@@ -56,7 +56,7 @@ class TileCoder:
         low: the origin of the tiles, one value per continuous input (default 0): a tile
             boundary of tiling 0 lies at ``low``.
 
-    :meth:`study_5d` and :meth:`study_1d` give the study's two layouts over the
+    :meth:`study` (:meth:`study_5d`, :meth:`study_1d`) gives the study's two layouts over the
     environment's observation (``dribble_task::features``), and :meth:`from_bounds` a
     coder with a number of tiles between bounds.
 
@@ -124,37 +124,37 @@ class TileCoder:
         return cls(widths, tilings, wrap=periods, low=lo, **kwargs)
 
     @classmethod
-    def study_5d(
+    def study(
         cls,
+        layout: str = "5d",
         *,
         tilings: int = 32,
         offsets: str = "uniform",
         wrap_angles: bool = True,
         capacity: int | None = None,
     ) -> "TileCoder":
-        """The study's 5-D CMAC (spec §5.3): 32 active tiles over an observation of
-        :class:`dribble.DribbleEnv` (``pos_y`` must be -1, 0 or 1)."""
-        return cls._study(False, tilings, offsets, wrap_angles, capacity)
-
-    @classmethod
-    def study_1d(
-        cls,
-        *,
-        tilings: int = 32,
-        offsets: str = "uniform",
-        wrap_angles: bool = True,
-        capacity: int | None = None,
-    ) -> "TileCoder":
-        """Stone's 1-D CMACs (spec §5.4): one group of tilings per observation value, 160
-        active tiles."""
-        return cls._study(True, tilings, offsets, wrap_angles, capacity)
-
-    @classmethod
-    def _study(cls, one_d: bool, tilings: int, offsets: str, wrap: bool, capacity: Any) -> "TileCoder":
+        """One of the study's layouts over an observation of :class:`dribble.DribbleEnv`
+        (``pos_y`` must be -1, 0 or 1): ``"5d"``, the 5-D CMAC (spec §5.3, 32 active tiles
+        with 32 tilings), or ``"1d"``, Stone's 1-D CMACs (§5.4, one group of tilings per
+        value, 160 active tiles). Angles have 20-degree tiles (wrapping at 360 unless
+        ``wrap_angles`` is False), the distance 3 m tiles; ``offsets`` is ``"uniform"``
+        or ``"odd"``."""
+        if layout not in ("5d", "1d"):
+            raise ValueError(f'layout must be "5d" or "1d", got {layout!r}')
         if offsets not in ("uniform", "odd"):
             raise ValueError(f'offsets must be "uniform" or "odd", got {offsets!r}')
-        core = _dribble.CoreTiles.study(one_d, offsets == "odd", int(tilings), bool(wrap), capacity)
+        core = _dribble.CoreTiles.study(layout == "1d", offsets == "odd", int(tilings), bool(wrap_angles), capacity)
         return cls._wrap(core, None)
+
+    @classmethod
+    def study_5d(cls, **kwargs: Any) -> "TileCoder":
+        """``study("5d", **kwargs)``: the study's 5-D CMAC."""
+        return cls.study("5d", **kwargs)
+
+    @classmethod
+    def study_1d(cls, **kwargs: Any) -> "TileCoder":
+        """``study("1d", **kwargs)``: Stone's 1-D CMACs."""
+        return cls.study("1d", **kwargs)
 
     # -- properties
 

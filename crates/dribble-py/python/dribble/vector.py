@@ -13,11 +13,8 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from . import _dribble
-from ._common import as_configs, as_index, as_seed, config_arg
+from ._common import apply_reset_options, as_configs, as_index, as_seed, check_render_mode, config_arg
 from .env import make_action_space, make_observation_space
-
-_OPTIONS = {"config_index", "test_configs"}
-
 
 class DribbleVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` dribbling tasks stepped together in Rust, the GIL released, over
@@ -62,17 +59,13 @@ class DribbleVectorEnv(gym.vector.VectorEnv):
         test_configs: Any = None,
         **task: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
-            )
         n = as_index(num_envs, "num_envs")
         if n < 1:
             raise ValueError(f"num_envs must be at least 1, got {n}")
         t = (os.cpu_count() or 1) if threads is None else as_index(threads, "threads")
         if t < 1:
             raise ValueError(f"threads must be at least 1, got {t}")
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self._core = _dribble.CoreVecEnv(
             n,
             t,
@@ -118,17 +111,8 @@ class DribbleVectorEnv(gym.vector.VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         seeds = self._seeds(seed)
         super().reset(seed=seed if isinstance(seed, int) else None)
-        options = options or {}
-        unknown = set(options) - _OPTIONS
-        if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {sorted(unknown)}; the options are {sorted(_OPTIONS)}"
-            )
-        if "test_configs" in options:
-            configs = as_configs(options["test_configs"])
-            self._core.set_configs(configs if configs is not None else _dribble.StartConfigs.test_v1())
+        ci = apply_reset_options(options, self._core)
         indices = None
-        ci = options.get("config_index")
         if ci is not None:
             if np.ndim(ci) == 0:
                 ci = [ci] * self.num_envs
