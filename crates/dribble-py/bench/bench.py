@@ -9,8 +9,9 @@ environments on 1 and 2 threads, Gymnasium's CartPole-v1 as the yardstick, and t
 coder per 5-D lookup (one point and batched) against numpy-ml's tiles3 and tile-coder-rs
 when they are installed (benchmark-only: `pip install numpy-ml tile-coder-rs`; numpy-ml's
 package does not import on Python >= 3.10, so its tiles3.py is loaded from its file).
-Medians of --repeat runs. The last line is `vector_steps_per_s: X` (64 environments, all
-cores).
+Medians of --repeat runs, wall time and the process's CPU time (every thread): on a
+shared machine the CPU time is the cost, the wall time what was obtained. The last line
+is `vector_steps_per_s: X` (64 environments, all cores, wall time).
 """
 
 from __future__ import annotations
@@ -30,14 +31,20 @@ import dribble
 from dribble import _dribble
 
 
+CPU: list[float] = []
+
+
 def median_time(fn: Callable[[], object], repeat: int) -> float:
-    """Median seconds of `fn` (a float it returns is its own timing)."""
-    times = []
+    """Median wall seconds of `fn` (a float it returns is its own timing); the median CPU
+    seconds of the process (every thread) is appended to CPU."""
+    times, cpu = [], []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = fn()
         elapsed = time.perf_counter() - t
+        cpu.append(time.process_time() - c)
         times.append(r if isinstance(r, float) else elapsed)
+    CPU.append(statistics.median(cpu))
     return statistics.median(times)
 
 
@@ -108,7 +115,7 @@ def main() -> None:
     cores = os.cpu_count() or 1
     print(f"machine: {platform.processor() or platform.machine()}, {cores} cores, Python {platform.python_version()}")
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    rows: list[tuple[str, str, str]] = []
+    rows: list[tuple[str, ...]] = []
 
     # -- single environment: Python vs the same trajectories in Rust alone
     n = int(50_000 * a.scale)
@@ -118,14 +125,15 @@ def main() -> None:
     t_rust = median_time(lambda: _dribble.bench_rust_steps(7, actions)[2], a.repeat)
     _, episodes, _ = _dribble.bench_rust_steps(7, actions)
     t_make = median_time(made_env("dribble/Dribble-v0", alist, 7), a.repeat)
-    rows.append(("DribbleEnv.step, random actions (reset after each end)", f"{n / t_py:,.0f} steps/s", f"{1e6 * t_py / n:.2f} µs/step"))
-    rows.append(("the same trajectories in Rust alone", f"{n / t_rust:,.0f} steps/s", f"{1e6 * t_rust / n:.2f} µs/step"))
-    rows.append(("overhead of the Python step (difference)", "", f"{1e6 * (t_py - t_rust) / n:.2f} µs/step"))
-    rows.append(("gymnasium.make('dribble/Dribble-v0') (with its wrappers)", f"{n / t_make:,.0f} steps/s", f"{1e6 * t_make / n:.2f} µs/step"))
+    c_py, c_rust, c_make = CPU[-3:]
+    rows.append(("DribbleEnv.step, random actions (reset after each end)", f"{n / t_py:,.0f} steps/s", f"{1e6 * t_py / n:.2f} µs", f"{1e6 * c_py / n:.2f} µs"))
+    rows.append(("the same trajectories in Rust alone", f"{n / t_rust:,.0f} steps/s", f"{1e6 * t_rust / n:.2f} µs", f"{1e6 * c_rust / n:.2f} µs"))
+    rows.append(("overhead of the Python step (difference)", "", f"{1e6 * (t_py - t_rust) / n:.2f} µs", f"{1e6 * (c_py - c_rust) / n:.2f} µs"))
+    rows.append(("gymnasium.make('dribble/Dribble-v0') (with its wrappers)", f"{n / t_make:,.0f} steps/s", f"{1e6 * t_make / n:.2f} µs", f"{1e6 * c_make / n:.2f} µs"))
     cp = int(200_000 * a.scale)
     cp_actions = np.random.default_rng(2).integers(0, 2, size=cp).tolist()
     t_cp = median_time(made_env("CartPole-v1", cp_actions, 7), a.repeat)
-    rows.append(("gymnasium.make('CartPole-v1'), random actions", f"{cp / t_cp:,.0f} steps/s", f"{1e6 * t_cp / cp:.2f} µs/step"))
+    rows.append(("gymnasium.make('CartPole-v1'), random actions", f"{cp / t_cp:,.0f} steps/s", f"{1e6 * t_cp / cp:.2f} µs", f"{1e6 * CPU[-1] / cp:.2f} µs"))
     print(f"({n} macro-steps, {episodes} episodes, {n / episodes:.2f} macro-steps per episode)")
 
     # -- vector environment
@@ -135,7 +143,8 @@ def main() -> None:
             steps = max(50, int(60_000 * a.scale) // envs)
             t = median_time(vector_env(envs, threads, steps, 3), a.repeat)
             rate = steps * envs / t
-            rows.append((f"DribbleVectorEnv, {envs} envs, {threads} thread(s)", f"{rate:,.0f} steps/s", f"{1e6 * t / (steps * envs):.2f} µs/step"))
+            per = steps * envs
+            rows.append((f"DribbleVectorEnv, {envs} envs, {threads} thread(s)", f"{rate:,.0f} steps/s", f"{1e6 * t / per:.2f} µs", f"{1e6 * CPU[-1] / per:.2f} µs"))
             if envs == 64 and threads == cores:
                 vector_rate = rate
 
@@ -145,9 +154,9 @@ def main() -> None:
     tc = dribble.TileCoder.study_5d()
     tc.indices_batch(x)  # fill the table: the timings below are warm lookups
     t_batch = median_time(lambda: tc.indices_batch(x), a.repeat)
-    rows.append(("TileCoder.study_5d().indices_batch, warm table", f"{m / t_batch:,.0f} points/s", f"{1e6 * t_batch / m:.3f} µs/point"))
+    rows.append(("TileCoder.study_5d().indices_batch, warm table", f"{m / t_batch:,.0f} points/s", f"{1e6 * t_batch / m:.3f} µs", f"{1e6 * CPU[-1] / m:.3f} µs"))
     t_fill = median_time(lambda: dribble.TileCoder.study_5d().indices_batch(x), a.repeat)
-    rows.append(("  the same into a fresh table (inserting)", f"{m / t_fill:,.0f} points/s", f"{1e6 * t_fill / m:.3f} µs/point"))
+    rows.append(("  the same into a fresh table (inserting)", f"{m / t_fill:,.0f} points/s", f"{1e6 * t_fill / m:.3f} µs", f"{1e6 * CPU[-1] / m:.3f} µs"))
     k = min(m, int(20_000 * a.scale))
     points = [x[i] for i in range(k)]
 
@@ -157,7 +166,7 @@ def main() -> None:
             ind(pt)
 
     t_single = median_time(singles, a.repeat)
-    rows.append(("TileCoder.study_5d().indices, one point a call", f"{k / t_single:,.0f} points/s", f"{1e6 * t_single / k:.3f} µs/point"))
+    rows.append(("TileCoder.study_5d().indices, one point a call", f"{k / t_single:,.0f} points/s", f"{1e6 * t_single / k:.3f} µs", f"{1e6 * CPU[-1] / k:.3f} µs"))
     tiles3 = load_tiles3()
     if tiles3 is not None:
         iht = tiles3.IHT(1 << 23)
@@ -169,9 +178,9 @@ def main() -> None:
 
         t3()
         t_t3 = median_time(t3, a.repeat)
-        rows.append(("numpy-ml tiles3.tileswrap (pure Python), warm IHT", f"{k / t_t3:,.0f} points/s", f"{1e6 * t_t3 / k:.3f} µs/point"))
+        rows.append(("numpy-ml tiles3.tileswrap (pure Python), warm IHT", f"{k / t_t3:,.0f} points/s", f"{1e6 * t_t3 / k:.3f} µs", f"{1e6 * CPU[-1] / k:.3f} µs"))
     else:
-        rows.append(("numpy-ml tiles3", "not installed", ""))
+        rows.append(("numpy-ml tiles3", "not installed", "", ""))
     try:
         import tile_coder_rs
 
@@ -186,15 +195,15 @@ def main() -> None:
                 g(5, tiles, 32, bounds, offsets, strats, pt)
 
         t_rs = median_time(tcrs, a.repeat)
-        rows.append(("tile-coder-rs get_tc_indices (hashless grid), one point a call", f"{k / t_rs:,.0f} points/s", f"{1e6 * t_rs / k:.3f} µs/point"))
+        rows.append(("tile-coder-rs get_tc_indices (hashless grid), one point a call", f"{k / t_rs:,.0f} points/s", f"{1e6 * t_rs / k:.3f} µs", f"{1e6 * CPU[-1] / k:.3f} µs"))
     except ImportError:
-        rows.append(("tile-coder-rs", "not installed", ""))
+        rows.append(("tile-coder-rs", "not installed", "", ""))
 
     print()
-    print("| what | rate | per item |")
-    print("|---|---:|---:|")
+    print("| what | rate | wall time per item | CPU time per item (all threads) |")
+    print("|---|---:|---:|---:|")
     for r in rows:
-        print(f"| {r[0]} | {r[1]} | {r[2]} |")
+        print("| " + " | ".join(r) + " |")
     print()
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(f"vector_steps_per_s: {vector_rate:.0f}")
