@@ -514,10 +514,6 @@ impl CoreEnv {
 // ---------------------------------------------------------------------------------------
 // The vector environment.
 
-fn i64s(v: impl Iterator<Item = i64>) -> Vec<i64> {
-    v.collect()
-}
-
 /// N environments stepped in one call (the Rust half of `dribble.DribbleVectorEnv`).
 #[pyclass(module = "dribble._dribble", name = "CoreVecEnv")]
 struct CoreVecEnv {
@@ -557,12 +553,12 @@ fn vec_reset_info<'py>(py: Python<'py>, infos: &[ResetInfo]) -> PyResult<Bound<'
         vec![
             (
                 "episode_index",
-                PyArray1::from_vec(py, i64s(infos.iter().map(run))).into_any(),
+                PyArray1::from_vec(py, infos.iter().map(run).collect()).into_any(),
                 Some(infos.iter().map(|i| run(i) >= 0).collect()),
             ),
             (
                 "config_index",
-                PyArray1::from_vec(py, i64s(infos.iter().map(cfg))).into_any(),
+                PyArray1::from_vec(py, infos.iter().map(cfg).collect()).into_any(),
                 Some(infos.iter().map(|i| cfg(i) >= 0).collect()),
             ),
             (
