@@ -206,9 +206,7 @@ impl PyStartConfigs {
     /// The committed 10,000 fixed test configurations of `dribble eval` (spec §2.5).
     #[staticmethod]
     fn test_v1() -> Self {
-        PyStartConfigs {
-            configs: Arc::new(dribble_task::test_configs_v1()),
-        }
+        PyStartConfigs { configs: test_v1() }
     }
 
     /// Reads a CSV file as `dribble eval --configs-file` does (rows checked).
@@ -396,11 +394,15 @@ fn image<'py>(py: Python<'py>, img: render::Image) -> PyResult<Bound<'py, PyArra
     Ok(PyArray3::from_owned_array(py, a))
 }
 
+/// The 10,000 fixed test configurations, parsed once per process.
+fn test_v1() -> Arc<Vec<StartConfig>> {
+    static SET: std::sync::OnceLock<Arc<Vec<StartConfig>>> = std::sync::OnceLock::new();
+    SET.get_or_init(|| Arc::new(dribble_task::test_configs_v1()))
+        .clone()
+}
+
 fn configs_of(configs: Option<PyRef<'_, PyStartConfigs>>) -> Arc<Vec<StartConfig>> {
-    configs.map_or_else(
-        || Arc::new(dribble_task::test_configs_v1()),
-        |c| c.configs.clone(),
-    )
+    configs.map_or_else(test_v1, |c| c.configs.clone())
 }
 
 /// One environment (the Rust half of `dribble.DribbleEnv`).
