@@ -110,7 +110,7 @@ class DribbleVectorEnv(gym.vector.VectorEnv):
         self, *, seed: Any = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         seeds = self._seeds(seed)
-        super().reset(seed=seed if isinstance(seed, int) else None)
+        super().reset(seed=as_seed(seed) if seed is not None and np.ndim(seed) == 0 else None)
         ci = apply_reset_options(options, self._core)
         indices = None
         if ci is not None:
