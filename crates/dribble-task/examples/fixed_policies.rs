@@ -1,4 +1,4 @@
-//! Measures the fixed policies on the fixed test configurations (issue 5, Report): the
+//! Measures the fixed policies on the fixed test configurations: the
 //! success rate of always-X for each of the five actions and of a uniformly random policy,
 //! with the breakdown by outcome, the mean cycles per episode and episodes per second on
 //! one core.
@@ -8,7 +8,7 @@
 //! cargo run --release -p dribble-task --example fixed_policies -- 1000    # the first 1,000
 //! cargo run --release -p dribble-task --example fixed_policies -- --c18    # keepaway hysteresis
 //! cargo run --release -p dribble-task --example fixed_policies -- --c2     # quantised vision
-//! cargo run --release -p dribble-task --example fixed_policies -- --c28-off
+//! cargo run --release -p dribble-task --example fixed_policies -- --c28-on # holder rule
 //! cargo run --release -p dribble-task --example fixed_policies -- --observation server_vision
 //! cargo run --release -p dribble-task --example fixed_policies -- \
 //!     --observation server_vision --observers adversary
@@ -16,11 +16,12 @@
 //! The flags combine (`-- 2000 --c2 --c18`): `--c18` sets
 //! `skills.intercept_choice = KeepawayHysteresis`, `--c2` sets `observation = quantised`,
 //! `--observation MODE` sets `observation` (`exact`, `quantised`, `server_vision`),
-//! `--observers WHO` sets `observers` (`both`, `dribbler`, `adversary`), `--c28-off` sets
-//! `skills.holder_rule = false`; everything else is the default configuration. `--help`
+//! `--observers WHO` sets `observers` (`both`, `dribbler`, `adversary`), `--c28-on` sets
+//! `skills.holder_rule = true` (a stronger adversary than the study's); everything else is the default configuration. `--help`
 //! prints this list.
 //! The configurations run in file order in one environment per policy, so the stamina
-//! schedule (restore before every 5th episode) applies as in the test protocol (§6.3).
+//! schedule (restore before every 5th episode) applies as in the test protocol
+//! (`../shared/spec/dribble-task.md` §6.3).
 //! The random policy draws from a stream seeded by each configuration's noise seed.
 
 use std::error::Error;
@@ -49,7 +50,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         match arg.as_str() {
             "--help" | "-h" => {
                 println!(
-                    "fixed_policies [N] [--c18] [--c2] [--c28-off] \\\n    \
+                    "fixed_policies [N] [--c18] [--c2] [--c28-on] \\\n    \
                      [--observation exact|quantised|server_vision] \\\n    \
                      [--observers both|dribbler|adversary]"
                 );
@@ -57,7 +58,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             }
             "--c18" => config.skills.intercept_choice = InterceptChoice::KeepawayHysteresis,
             "--c2" => config.observation = ObservationMode::Quantised,
-            "--c28-off" => config.skills.holder_rule = false,
+            "--c28-on" => config.skills.holder_rule = true,
             "--observation" => config.observation = value(&arg, args.next())?,
             "--observers" => config.observers = value::<Observers>(&arg, args.next())?,
             s => {
