@@ -100,7 +100,11 @@ fn a_cycle_of_the_dribble_transcript_reads_into_the_world_view() {
         assert_eq!(bare[k].body_deg, g.body_deg);
         assert_eq!(bare[k].recovery, -1.0);
         let sb = own[k].and_then(|c| c.sense_body.as_ref());
-        assert_eq!(bare[k].stamina, sb.map_or(-1.0, |b| b.stamina.stamina), "{k}");
+        assert_eq!(
+            bare[k].stamina,
+            sb.map_or(-1.0, |b| b.stamina.stamina),
+            "{k}"
+        );
     }
 }
 
