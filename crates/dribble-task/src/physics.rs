@@ -5,10 +5,27 @@
 
 use soccer_sim::{Command, ServerParams, SoccerWorld, Vec2};
 
+/// `x.rem_euclid(360.0)`, bit for bit, without the `fmod` call in the common cases:
+/// within one turn either side of `[0, 360)` the remainder is `x`, `x + 360` or
+/// `x - 360`, and `rem_euclid` computes exactly these (`fmod` is exact; the subtraction
+/// is exact by Sterbenz's lemma; the addition is the one `rem_euclid` itself makes).
+#[inline]
+fn rem_euclid_360(x: f64) -> f64 {
+    if (0.0..360.0).contains(&x) {
+        x
+    } else if (-360.0..0.0).contains(&x) {
+        x + 360.0
+    } else if (360.0..720.0).contains(&x) {
+        x - 360.0
+    } else {
+        x.rem_euclid(360.0)
+    }
+}
+
 /// Wraps an angle in degrees into (-180, 180] with the Euclidean remainder.
 #[must_use]
 pub fn norm_deg(a: f64) -> f64 {
-    let r = (a + 180.0).rem_euclid(360.0) - 180.0;
+    let r = rem_euclid_360(a + 180.0) - 180.0;
     // rem_euclid gives [0, 360), so r is in [-180, 180); move -180 to +180.
     if r <= -180.0 {
         r + 360.0
@@ -20,7 +37,7 @@ pub fn norm_deg(a: f64) -> f64 {
 /// The paper's [0, 360) form of an angle in degrees (Euclidean remainder).
 #[must_use]
 pub fn deg_0_360(a: f64) -> f64 {
-    let r = a.rem_euclid(360.0);
+    let r = rem_euclid_360(a);
     // A tiny negative input rounds to exactly 360.0; keep the half-open range.
     if r >= 360.0 {
         0.0
@@ -83,7 +100,23 @@ pub(crate) struct BallKin {
     pub vel: Vec2,
 }
 
-/// The physical constants the skills need (default player type).
+/// The largest `n` of the tables of powers in [`Phys`]: the interception loop's longest
+/// horizon (100 cycles, where the ball stops, §4.2 step 6).
+pub(crate) const POW_TABLE_MAX: u32 = 100;
+
+/// `base.powi(n)` for `n` in `0..=POW_TABLE_MAX`, each computed exactly as `powi` computes
+/// it, so that a lookup gives the same bits as the call it replaces.
+fn powers(base: f64) -> [f64; POW_TABLE_MAX as usize + 1] {
+    let mut t = [1.0; POW_TABLE_MAX as usize + 1];
+    for (n, v) in t.iter_mut().enumerate() {
+        // black_box: the exponent stays a run-time value, as at the call sites.
+        *v = base.powi(std::hint::black_box(n as i32));
+    }
+    t
+}
+
+/// The physical constants the skills need (default player type), with tables of the
+/// powers of the decays that the forward simulations use every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Phys {
     pub player_size: f64,
@@ -103,6 +136,34 @@ pub(crate) struct Phys {
     pub kick_power_rate: f64,
     pub max_power: f64,
     pub max_moment: f64,
+    /// `player_decay^n` for `n <= POW_TABLE_MAX`.
+    player_decay_pow: [f64; POW_TABLE_MAX as usize + 1],
+    /// `ball_decay^n` for `n <= POW_TABLE_MAX`.
+    ball_decay_pow: [f64; POW_TABLE_MAX as usize + 1],
+    /// Squared lengths below which a dash's acceleration and the resulting velocity are
+    /// certainly within `player_accel_max` and `player_speed_max` (the caps less a
+    /// relative 1e-9, squared), so [`Phys::dash_after`] can skip the exact tests.
+    accel_surely_within2: f64,
+    speed_surely_within2: f64,
+}
+
+/// `(c (1 - 1e-9))^2`: for `|v|^2` at most this, `|v| = sqrt(|v|^2)` is below `c` whatever
+/// the rounding.
+fn surely_within2(c: f64) -> f64 {
+    let lo = c * (1.0 - 1e-9);
+    lo * lo
+}
+
+/// `v` scaled down to length `cap` if it is longer (the exact test, off the common path).
+#[cold]
+#[inline(never)]
+fn cap_length(v: Vec2, cap: f64) -> Vec2 {
+    let r = v.r();
+    if r > cap {
+        v * (cap / r)
+    } else {
+        v
+    }
 }
 
 impl Phys {
@@ -126,6 +187,28 @@ impl Phys {
             kick_power_rate: pt.kick_power_rate,
             max_power: sp.maxpower,
             max_moment: sp.maxmoment,
+            player_decay_pow: powers(pt.player_decay),
+            ball_decay_pow: powers(sp.ball_decay),
+            accel_surely_within2: surely_within2(sp.player_accel_max),
+            speed_surely_within2: surely_within2(pt.player_speed_max),
+        }
+    }
+
+    /// `player_decay.powi(n)` (a table lookup for `0 <= n <= POW_TABLE_MAX`).
+    #[inline]
+    pub fn player_decay_powi(&self, n: i32) -> f64 {
+        match usize::try_from(n) {
+            Ok(i) if i < self.player_decay_pow.len() => self.player_decay_pow[i],
+            _ => self.player_decay.powi(n),
+        }
+    }
+
+    /// `ball_decay.powi(n)` (a table lookup for `0 <= n <= POW_TABLE_MAX`).
+    #[inline]
+    pub fn ball_decay_powi(&self, n: i32) -> f64 {
+        match usize::try_from(n) {
+            Ok(i) if i < self.ball_decay_pow.len() => self.ball_decay_pow[i],
+            _ => self.ball_decay.powi(n),
         }
     }
 
@@ -168,25 +251,33 @@ impl Phys {
                 n.body = norm_deg(k.body + self.turn_amount(k, moment));
                 n
             }
-            Some(Command::Dash { power, .. }) => {
-                let power = clip(power, -self.max_power, self.max_power);
-                let mut acc = polar_deg(k.effort * power * self.dash_power_rate, k.body);
-                let a = acc.r();
-                if a > self.player_accel_max {
-                    acc *= self.player_accel_max / a;
-                }
-                let mut vel = k.vel + acc;
-                let s = vel.r();
-                if s > self.player_speed_max {
-                    vel *= self.player_speed_max / s;
-                }
-                Kin {
-                    pos: k.pos + vel,
-                    vel: vel * self.player_decay,
-                    ..*k
-                }
-            }
+            Some(Command::Dash { power, .. }) => self.dash_after(k, power, polar_deg(1.0, k.body)),
             Some(Command::Kick { .. }) | None => self.coast(k),
+        }
+    }
+
+    /// The player's state after one dash of `power` at angle 0, `body` being the unit
+    /// vector of its body direction (`polar_deg(1, k.body)`, which callers that dash
+    /// several times in the same direction compute once).
+    #[inline]
+    pub fn dash_after(&self, k: &Kin, power: f64, body: Vec2) -> Kin {
+        let power = clip(power, -self.max_power, self.max_power);
+        // body * r has the bits of polar_deg(r, k.body): both are (r cos, r sin).
+        let mut acc = body * (k.effort * power * self.dash_power_rate);
+        // The caps `if |v| > cap { v *= cap / |v| }`, decided on |v|^2 when it is clearly
+        // below (the common case), so that no square root or division lies on the path
+        // from one simulated cycle to the next.
+        if acc.r2() > self.accel_surely_within2 {
+            acc = cap_length(acc, self.player_accel_max);
+        }
+        let mut vel = k.vel + acc;
+        if vel.r2() > self.speed_surely_within2 {
+            vel = cap_length(vel, self.player_speed_max);
+        }
+        Kin {
+            pos: k.pos + vel,
+            vel: vel * self.player_decay,
+            ..*k
         }
     }
 
@@ -249,6 +340,27 @@ mod tests {
                 (norm_deg(a) - want).abs() < 1e-9,
                 "norm({a}) = {}",
                 norm_deg(a)
+            );
+        }
+    }
+
+    #[test]
+    fn the_remainder_shortcut_is_rem_euclid_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(360);
+        let mut edges = vec![0.0, -0.0, 360.0, -360.0, 720.0, -720.0, 1e-300, -1e-300];
+        for e in [0.0f64, 360.0, -360.0, 720.0, -720.0] {
+            edges.push(e.next_up());
+            edges.push(e.next_down());
+        }
+        for x in edges
+            .into_iter()
+            .chain((0..100_000).map(|_| rng.random_range(-2000.0..2000.0)))
+        {
+            assert_eq!(
+                rem_euclid_360(x).to_bits(),
+                x.rem_euclid(360.0).to_bits(),
+                "{x}"
             );
         }
     }

@@ -174,6 +174,51 @@ impl Hysteresis {
     }
 }
 
+/// How far a player can still get (§4.2 step 4's exact lower bound): with `m` cycles
+/// left and speed `v` (its velocity as stored, after the decay), the simulated motion
+/// model moves it at most `R(v, m)`, so a target farther than `R + K` cannot end within K.
+///
+/// A cycle moves the player by `|v|` (a turn: coasting) or by `|v + a|`, capped at the
+/// speed limit (a dash), with `|a| <= A = min(effort * max_power * dash_power_rate,
+/// player_accel_max)`; either way by at most `v + A`, and the next speed is the move
+/// times the decay `d`. Bounding every move by `v + A` gives `v_{t+1} = (v_t + A) d`,
+/// whose moves sum to
+/// `R(v, m) = m A / (1 - d) + (v - A d / (1 - d)) (1 - d^m) / (1 - d)`.
+/// The test keeps a margin of 1e-6 m, far above the rounding of the simulation.
+#[derive(Debug, Clone, Copy)]
+struct Reach<'a> {
+    phys: &'a Phys,
+    /// `A / (1 - d)`: the bound's speed in the long run.
+    top: f64,
+    /// `A d / (1 - d)`: the stored speed in the long run.
+    rest: f64,
+}
+
+impl<'a> Reach<'a> {
+    /// The margin, metres.
+    const MARGIN: f64 = 1e-6;
+
+    fn new(phys: &'a Phys, effort: f64) -> Self {
+        let a = (effort * phys.max_power * phys.dash_power_rate).min(phys.player_accel_max);
+        let d = phys.player_decay;
+        Reach {
+            phys,
+            top: a / (1.0 - d),
+            rest: a * d / (1.0 - d),
+        }
+    }
+
+    /// Whether the player in state `s` may end within `k` of `target` after `m` more
+    /// cycles; false only if it certainly cannot.
+    fn may_end_within(&self, s: &Kin, target: Vec2, m: u32, k: f64) -> bool {
+        let d = self.phys.player_decay;
+        let geo = (1.0 - self.phys.player_decay_powi(m as i32)) / (1.0 - d);
+        let r = f64::from(m) * self.top + (s.vel.r() - self.rest) * geo;
+        let lim = r + k + Self::MARGIN;
+        (s.pos - target).r2() <= lim * lim
+    }
+}
+
 impl Ctx<'_> {
     fn k(&self) -> f64 {
         self.phys.k
@@ -233,13 +278,13 @@ impl Ctx<'_> {
 
     // ----- dashing -------------------------------------------------------------------
 
-    /// `dash_power_to(target, n)` from state `k` (§3.2).
-    fn dash_power_to_from(&self, k: &Kin, target: Vec2, n: u32) -> f64 {
+    /// `dash_power_to(target, n)` from state `k` whose body direction has the unit
+    /// vector `u` (§3.2).
+    fn dash_power_to_from(&self, k: &Kin, u: Vec2, target: Vec2, n: u32) -> f64 {
         let ph = self.phys;
-        let u = polar_deg(1.0, k.body);
         let d = dot(target - k.pos, u);
         let n = n.max(1);
-        let denom = 1.0 - ph.player_decay.powi(n as i32);
+        let denom = 1.0 - ph.player_decay_powi(n as i32);
         let mut s = if denom > 1e-12 {
             d * (1.0 - ph.player_decay) / denom
         } else {
@@ -252,7 +297,7 @@ impl Ctx<'_> {
     }
 
     pub fn dash_power_to(&self, target: Vec2, n: u32) -> f64 {
-        self.dash_power_to_from(&self.me, target, n)
+        self.dash_power_to_from(&self.me, polar_deg(1.0, self.me.body), target, n)
     }
 
     // ----- kicking -------------------------------------------------------------------
@@ -468,49 +513,75 @@ impl Ctx<'_> {
     /// The ball forecast of §4.2 step 1.
     fn forecast(&self, i: u32) -> Vec2 {
         let r = self.phys.ball_decay;
-        self.ball.pos + self.forecast_vel * ((1.0 - r.powi(i as i32)) / (1.0 - r))
+        self.ball.pos
+            + self.forecast_vel * ((1.0 - self.phys.ball_decay_powi(i as i32)) / (1.0 - r))
     }
 
     /// The interception cycle and point of §4.2 (by default the first reachable cycle;
     /// keepaway's hysteresis with [`InterceptChoice::KeepawayHysteresis`], C18), or
     /// `(100, resting point)` when none is reachable.
+    #[cfg(test)]
     pub fn intercept_point(&self) -> (u32, Vec2) {
+        self.intercept_point_from(polar_deg(1.0, self.me.body))
+    }
+
+    /// [`Self::intercept_point`], `u0` being the unit vector of the player's body
+    /// direction.
+    fn intercept_point_from(&self, u0: Vec2) -> (u32, Vec2) {
         match self.opts.intercept_choice {
-            InterceptChoice::FirstReachable => self.intercept_point_first(),
+            InterceptChoice::FirstReachable => self.intercept_point_first(u0),
             InterceptChoice::KeepawayHysteresis => {
-                let (i, p) = self.intercept_point_hysteresis();
+                let (i, p) = self.intercept_point_hysteresis(u0);
                 self.chosen_intercept.set(Some(p));
                 (i, p)
             }
         }
     }
 
-    /// The player's position after `i` cycles of the move-to-point controller aimed at
-    /// `target` (§4.2 step 4).
-    fn simulate_approach(&self, target: Vec2, i: u32) -> Vec2 {
+    /// §4.2 step 4: the player's final distance to `target` after `i` cycles of the
+    /// move-to-point controller aimed at it, if that is within K; `None` otherwise.
+    ///
+    /// The simulation stops as soon as `reach` (made for this player) shows that the
+    /// remaining cycles cannot bring the player within K of the target, so the answer is
+    /// the full simulation's. `u0` is the unit vector of the player's body direction.
+    fn approach_within_k(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
+        let ph = self.phys;
+        let k = self.k();
         let mut s = self.me;
+        let mut u = u0;
         for step in 0..i {
-            let c = self.move_to_point(&s, target, i - step);
-            s = self.phys.after(&s, Some(c));
+            let left = i - step;
+            if !reach.may_end_within(&s, target, left, k) {
+                return None;
+            }
+            match self.move_to_point_from(&s, u, target, left) {
+                Command::Dash { power, .. } => s = ph.dash_after(&s, power, u),
+                c => {
+                    s = ph.after(&s, Some(c));
+                    u = polar_deg(1.0, s.body);
+                }
+            }
         }
-        s.pos
+        let d = (s.pos - target).r();
+        (d <= k).then_some(d)
     }
 
     /// §4.2 with keepaway's hysteresis (C18): the loop runs while `i <= 40` (the option
     /// `intercept_max_cycles`), `i <= i_first + 20` and the previous forecast is inside
     /// the pitch; a forecast outside the pitch is skipped (as keepaway's `isInField`
     /// test); [`Hysteresis`] chooses.
-    fn intercept_point_hysteresis(&self) -> (u32, Vec2) {
-        self.intercept_point_hysteresis_pruned(true)
+    fn intercept_point_hysteresis(&self, u0: Vec2) -> (u32, Vec2) {
+        self.intercept_point_hysteresis_pruned(true, u0)
     }
 
     /// [`Self::intercept_point_hysteresis`]; `prune` skips the simulation of cycles that
     /// cannot change the choice ([`Hysteresis::could_use`]); the tests check that the
     /// result is the same without it.
-    fn intercept_point_hysteresis_pruned(&self, prune: bool) -> (u32, Vec2) {
+    fn intercept_point_hysteresis_pruned(&self, prune: bool, u0: Vec2) -> (u32, Vec2) {
         let ph = self.phys;
         let k = self.k();
         let mut choice = Hysteresis::new(k, self.old_intercept);
+        let reach = Reach::new(ph, self.me.effort);
         let outside = |p: Vec2| p.x.abs() > PITCH_HALF_LENGTH || p.y.abs() > PITCH_HALF_WIDTH;
         let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
@@ -534,8 +605,7 @@ impl Ctx<'_> {
             if prune && !choice.could_use(i, bi, ball_speed) {
                 continue;
             }
-            let final_dist = (self.simulate_approach(bi, i) - bi).r();
-            if final_dist <= k {
+            if let Some(final_dist) = self.approach_within_k(&reach, u0, bi, i) {
                 choice.visit(&Reachable {
                     i,
                     ball: bi,
@@ -549,27 +619,22 @@ impl Ctx<'_> {
     }
 
     /// §4.2 with the first reachable cycle (C18 default).
-    fn intercept_point_first(&self) -> (u32, Vec2) {
+    fn intercept_point_first(&self, u0: Vec2) -> (u32, Vec2) {
         let ph = self.phys;
         let k = self.k();
+        let reach = Reach::new(ph, self.me.effort);
+        let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
-            if i > 0 {
-                let prev = self.forecast(i - 1);
-                if prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH {
-                    break;
-                }
+            if i > 0 && (prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH) {
+                break;
             }
             let bi = self.forecast(i);
+            prev = bi;
             let ci = ph.coast_pos(&self.me, i.min(4));
             if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k {
                 continue;
             }
-            let mut s = self.me;
-            for step in 0..i {
-                let c = self.move_to_point(&s, bi, i - step);
-                s = ph.after(&s, Some(c));
-            }
-            if (s.pos - bi).r() <= k {
+            if self.approach_within_k(&reach, u0, bi, i).is_some() {
                 return (i, bi);
             }
         }
@@ -578,9 +643,10 @@ impl Ctx<'_> {
 
     /// `intercept` (§3.6 with §4.2 step 7).
     pub fn intercept(&self) -> Command {
-        let (i, target) = self.intercept_point();
+        let u0 = polar_deg(1.0, self.me.body);
+        let (i, target) = self.intercept_point_from(u0);
         if i < 3 {
-            if let Some(c) = self.close_intercept() {
+            if let Some(c) = self.close_intercept_from(u0) {
                 return c;
             }
         }
@@ -588,17 +654,31 @@ impl Ctx<'_> {
         if (ci - target).r() < 0.5 {
             return self.turn_toward(self.heading());
         }
-        self.move_to_point(&self.me, target, i)
+        self.move_to_point_from(&self.me, u0, target, i)
     }
 
     /// The move-to-point controller (§4.3) from state `k`, target `t`, `n` cycles left.
+    #[cfg(test)]
     pub fn move_to_point(&self, k: &Kin, t: Vec2, n: u32) -> Command {
+        self.move_to_point_from(k, polar_deg(1.0, k.body), t, n)
+    }
+
+    /// [`Self::move_to_point`] from state `k` whose body direction has the unit vector
+    /// `u` (`polar_deg(1, k.body)`).
+    ///
+    /// The angle `alpha` to the target (an `atan2`) is computed only when the command
+    /// depends on it: the turn test reads only its size against 7 and 90 degrees, and
+    /// against 90 the sign of `dot(u, t - f)` answers whenever it is clearly away from 0
+    /// (a margin of 1e-9 of `|t - f|`, some 5e-8 degrees, far above the rounding of
+    /// `alpha`), so the decision is the one `alpha` would give.
+    fn move_to_point_from(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Command {
         let ph = self.phys;
         let kk = self.k();
         let f = ph.coast_pos(k, n.min(4));
         let th = k.body;
-        let alpha = norm_deg(dir_deg(t - f) - th);
-        let e = cross(polar_deg(1.0, th), t - f).abs();
+        let w = t - f;
+        let alpha = || norm_deg(dir_deg(w) - th);
+        let e = cross(u, w).abs();
         let dist = (t - k.pos).r();
         let ratio = if dist <= 10.0 {
             0.9
@@ -607,12 +687,31 @@ impl Ctx<'_> {
         } else {
             3.0
         };
-        let angle_ok = match self.opts.move_turn_test {
-            MoveTurnTest::WithAngle => alpha.abs() > 7.0,
-            MoveTurnTest::Literal => true,
+        let with_angle = match self.opts.move_turn_test {
+            MoveTurnTest::WithAngle => true,
+            MoveTurnTest::Literal => false,
         };
-        let need_turn = angle_ok && (e > ratio * kk || ((f - t).r() > 2.5 && alpha.abs() > 90.0));
-        if need_turn {
+        // need_turn = (!with_angle || |alpha| > 7) && (e > ratio K || (|f - t| > 2.5 && |alpha| > 90)).
+        let turn_alpha = if e > ratio * kk {
+            let a = alpha();
+            (!with_angle || a.abs() > 7.0).then_some(a)
+        } else {
+            let wr = w.r();
+            if wr > 2.5 {
+                // |alpha| > 90 implies |alpha| > 7.
+                let d = dot(u, w);
+                let margin = 1e-9 * wr;
+                if d > margin {
+                    None
+                } else {
+                    let a = alpha();
+                    (d < -margin || a.abs() > 90.0).then_some(a)
+                }
+            } else {
+                None
+            }
+        };
+        if let Some(alpha) = turn_alpha {
             let factor = 1.0 + ph.inertia_moment * k.vel.r();
             let max_turn = ph.max_moment / factor;
             if alpha.abs() > max_turn && n < 4 && dist < 2.5 {
@@ -625,11 +724,18 @@ impl Ctx<'_> {
             }
             return turn(clip(alpha * factor, -ph.max_moment, ph.max_moment));
         }
-        dash(self.dash_power_to_from(k, t, n))
+        dash(self.dash_power_to_from(k, u, t, n))
     }
 
     /// The full `close_intercept` (§3.6): can I have the ball within one or two cycles?
+    #[cfg(test)]
     pub fn close_intercept(&self) -> Option<Command> {
+        self.close_intercept_from(polar_deg(1.0, self.me.body))
+    }
+
+    /// [`Self::close_intercept`], `d` being the unit vector of the player's body
+    /// direction.
+    fn close_intercept_from(&self, d: Vec2) -> Option<Command> {
         let ph = self.phys;
         let k = self.k();
         let me = self.me;
@@ -645,12 +751,11 @@ impl Ctx<'_> {
 
         // One-dash candidates on the body line through p1.
         let test = |target: Vec2| -> Option<Command> {
-            let c = dash(self.dash_power_to(target, 1));
-            let after = ph.after(&me, Some(c));
-            ((after.pos - b1).r() < 0.95 * k).then_some(c)
+            let power = self.dash_power_to_from(&me, d, target, 1);
+            let after = ph.dash_after(&me, power, d);
+            ((after.pos - b1).r() < 0.95 * k).then_some(dash(power))
         };
         let rad = ph.touch() + ph.kickable_margin / 6.0;
-        let d = polar_deg(1.0, me.body);
         let rel = p1 - b1;
         let bq = dot(d, rel);
         let cq = rel.r2() - rad * rad;
@@ -694,10 +799,10 @@ impl Ctx<'_> {
             if let Some(c) = self.collide_with_ball(moment) {
                 return Some(c);
             }
-            let brake = dash(self.dash_power_to(me.pos, 1));
-            let after = ph.coast(&ph.after(&me, Some(brake)));
+            let brake = self.dash_power_to_from(&me, d, me.pos, 1);
+            let after = ph.coast(&ph.dash_after(&me, brake, d));
             if (after.pos - b2).r() < 0.8 * k {
-                return Some(brake);
+                return Some(dash(brake));
             }
         }
         if keep_t1 {
@@ -1230,10 +1335,11 @@ mod tests {
             let j = rng.random_range(0..30);
             let jitter = polar_deg(rng.random_range(0.0..0.5), rng.random_range(-180.0..180.0));
             c.old_intercept = Some(c.forecast(j) + jitter);
-            let a = c.intercept_point_hysteresis_pruned(true);
-            let b = c.intercept_point_hysteresis_pruned(false);
+            let u0 = polar_deg(1.0, c.me.body);
+            let a = c.intercept_point_hysteresis_pruned(true, u0);
+            let b = c.intercept_point_hysteresis_pruned(false, u0);
             assert_eq!(a, b);
-            if a.0 != c.intercept_point_first().0 {
+            if a.0 != c.intercept_point_first(u0).0 {
                 kept += 1;
             }
         }

@@ -397,7 +397,41 @@ impl SarsaAgent {
 }
 
 /// `out[a] = Σ_f weights[f · A + a]` over `features`, skipping indices beyond the table.
+///
+/// Each sum is taken in feature order (the same additions in the same order whatever the action
+/// count); up to 8 actions the rows have a length known to the compiler, which unrolls them.
 fn accumulate(weights: &[f64], features: &[u32], out: &mut [f64]) {
+    match out.len() {
+        1 => accumulate_n::<1>(weights, features, out),
+        2 => accumulate_n::<2>(weights, features, out),
+        3 => accumulate_n::<3>(weights, features, out),
+        4 => accumulate_n::<4>(weights, features, out),
+        5 => accumulate_n::<5>(weights, features, out),
+        6 => accumulate_n::<6>(weights, features, out),
+        7 => accumulate_n::<7>(weights, features, out),
+        8 => accumulate_n::<8>(weights, features, out),
+        _ => accumulate_any(weights, features, out),
+    }
+}
+
+/// [`accumulate`] for `N` actions.
+#[inline]
+fn accumulate_n<const N: usize>(weights: &[f64], features: &[u32], out: &mut [f64]) {
+    let mut q = [0.0; N];
+    for &f in features {
+        let start = f as usize * N;
+        if let Some(row) = weights.get(start..start + N) {
+            let row: &[f64; N] = row.try_into().expect("a row of N weights");
+            for (q, w) in q.iter_mut().zip(row) {
+                *q += w;
+            }
+        }
+    }
+    out.copy_from_slice(&q);
+}
+
+/// [`accumulate`] for any number of actions.
+fn accumulate_any(weights: &[f64], features: &[u32], out: &mut [f64]) {
     let n = out.len();
     out.fill(0.0);
     for &f in features {
