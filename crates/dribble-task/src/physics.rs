@@ -261,7 +261,13 @@ impl Phys {
     /// several times in the same direction compute once).
     #[inline]
     pub fn dash_after(&self, k: &Kin, power: f64, body: Vec2) -> Kin {
-        let power = clip(power, -self.max_power, self.max_power);
+        self.dash_after_clipped(k, clip(power, -self.max_power, self.max_power), body)
+    }
+
+    /// [`Self::dash_after`] for a power already within `±max_power` (clipping it again
+    /// would change nothing).
+    #[inline]
+    pub fn dash_after_clipped(&self, k: &Kin, power: f64, body: Vec2) -> Kin {
         // body * r has the bits of polar_deg(r, k.body): both are (r cos, r sin).
         let mut acc = body * (k.effort * power * self.dash_power_rate);
         // The caps `if |v| > cap { v *= cap / |v| }`, decided on |v|^2 when it is clearly

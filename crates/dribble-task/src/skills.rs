@@ -174,49 +174,108 @@ impl Hysteresis {
     }
 }
 
-/// How far a player can still get (§4.2 step 4's exact lower bound): with `m` cycles
-/// left and speed `v` (its velocity as stored, after the decay), the simulated motion
-/// model moves it at most `R(v, m)`, so a target farther than `R + K` cannot end within K.
+/// How far a player can still get: §4.2 step 4's exact lower bound, which rules out a
+/// cycle before (or while) its reachability is simulated.
 ///
-/// A cycle moves the player by `|v|` (a turn: coasting) or by `|v + a|`, capped at the
-/// speed limit (a dash), with `|a| <= A = min(effort * max_power * dash_power_rate,
-/// player_accel_max)`; either way by at most `v + A`, and the next speed is the move
-/// times the decay `d`. Bounding every move by `v + A` gives `v_{t+1} = (v_t + A) d`,
-/// whose moves sum to
-/// `R(v, m) = m A / (1 - d) + (v - A d / (1 - d)) (1 - d^m) / (1 - d)`.
-/// The test keeps a margin of 1e-6 m, far above the rounding of the simulation.
+/// In the simulated motion model a cycle moves the player by its stored velocity `v`
+/// (after the decay `d`) plus the dash's acceleration `a`, `|a| <= A = min(effort *
+/// max_power * dash_power_rate, player_accel_max)` (a turn: `a = 0`), the sum capped at
+/// the speed limit; the stored velocity is then that move times `d`.
+///
+/// * While the cap cannot bind (`max(|v|, A d / (1 - d)) + A` below the limit, which then
+///   holds for every later cycle), the model is linear: after `m` cycles the player is at
+///   `p + v G_m + sum_j a_j G_(m - j + 1)`, with `G_n = (1 - d^n) / (1 - d)`, so within
+///   `A S_m` of the coasting point `p + v G_m`, where `S_m = sum_(n <= m) G_n =
+///   (m - d G_m) / (1 - d)`.
+/// * Otherwise every move is at most `|v_t| + A` and `|v_(t+1)| <= (|v_t| + A) d`, whose
+///   moves sum to `m A / (1 - d) + (|v| - A d / (1 - d)) G_m` around `p`.
+///
+/// A target farther than that plus K from the centre cannot end within K. The tests keep
+/// a relative margin of 1e-9 on the cap and 1e-6 m on the distance, far above the
+/// rounding of the simulation, so the bound never rules out a cycle the simulation
+/// would find reachable.
 #[derive(Debug, Clone, Copy)]
 struct Reach<'a> {
     phys: &'a Phys,
-    /// `A / (1 - d)`: the bound's speed in the long run.
+    /// Whether the bound applies at all (a decay in [0, 1), finite constants).
+    enabled: bool,
+    /// `A`.
+    a: f64,
+    /// `1 / (1 - d)`.
+    inv: f64,
+    /// `A / (1 - d)`: the capped bound's speed in the long run.
     top: f64,
     /// `A d / (1 - d)`: the stored speed in the long run.
     rest: f64,
+    /// `|v|^2` up to which the linear bound holds (negative: never).
+    linear_v2: f64,
+    /// `K` plus the margin.
+    k_margin: f64,
 }
 
 impl<'a> Reach<'a> {
     /// The margin, metres.
     const MARGIN: f64 = 1e-6;
 
-    fn new(phys: &'a Phys, effort: f64) -> Self {
-        let a = (effort * phys.max_power * phys.dash_power_rate).min(phys.player_accel_max);
+    fn new(phys: &'a Phys, effort: f64, k: f64) -> Self {
+        let a = (effort.abs() * phys.max_power * phys.dash_power_rate).min(phys.player_accel_max);
         let d = phys.player_decay;
+        let inv = 1.0 / (1.0 - d);
+        let rest = a * d * inv;
+        let room = phys.player_speed_max * (1.0 - 1e-9) - a;
+        let linear_v2 = if rest * (1.0 + 1e-9) <= room {
+            let v = room / (1.0 + 1e-9);
+            v * v
+        } else {
+            -1.0
+        };
         Reach {
             phys,
-            top: a / (1.0 - d),
-            rest: a * d / (1.0 - d),
+            enabled: (0.0..1.0).contains(&d)
+                && [a, inv, rest, room, k].iter().all(|x| x.is_finite()),
+            a,
+            inv,
+            top: a * inv,
+            rest,
+            linear_v2,
+            k_margin: k + Self::MARGIN,
         }
     }
 
-    /// Whether the player in state `s` may end within `k` of `target` after `m` more
+    /// Whether the player in state `s` may end within K of `target` after `m` more
     /// cycles; false only if it certainly cannot.
-    fn may_end_within(&self, s: &Kin, target: Vec2, m: u32, k: f64) -> bool {
-        let d = self.phys.player_decay;
-        let geo = (1.0 - self.phys.player_decay_powi(m as i32)) / (1.0 - d);
-        let r = f64::from(m) * self.top + (s.vel.r() - self.rest) * geo;
-        let lim = r + k + Self::MARGIN;
-        (s.pos - target).r2() <= lim * lim
+    #[inline]
+    fn may_end_within(&self, s: &Kin, target: Vec2, m: u32) -> bool {
+        if !self.enabled {
+            return true;
+        }
+        let ph = self.phys;
+        let g = (1.0 - ph.player_decay_powi(m as i32)) * self.inv;
+        let v2 = s.vel.r2();
+        let (centre, lim) = if v2 <= self.linear_v2 {
+            let spread = self.a * (f64::from(m) - ph.player_decay * g) * self.inv;
+            (s.pos + s.vel * g, spread + self.k_margin)
+        } else {
+            let r = f64::from(m) * self.top + (v2.sqrt() - self.rest) * g;
+            (s.pos, r + self.k_margin)
+        };
+        (centre - target).r2() <= lim * lim
     }
+}
+
+/// `cos(7 deg)`, for the move-to-point controller's 7 degree test (read with a margin of
+/// 1e-9, so the last digits do not matter).
+const COS_7_DEG: f64 = 0.992_546_151_641_322;
+
+/// What the move-to-point controller does, decided without the angle to the target
+/// where the tests allow.
+#[derive(Debug, Clone, Copy)]
+enum Plan {
+    /// A dash of this power (within `±max_power`).
+    Dash(f64),
+    /// A turn; its moment needs the coasting point `f` and the angle `alpha` from the
+    /// body to the target seen from there, if already computed.
+    Turn { f: Vec2, alpha: Option<f64> },
 }
 
 impl Ctx<'_> {
@@ -549,15 +608,32 @@ impl Ctx<'_> {
         let k = self.k();
         let mut s = self.me;
         let mut u = u0;
+        // Whether the bound has already passed the current state.
+        let mut checked = false;
         for step in 0..i {
             let left = i - step;
-            if !reach.may_end_within(&s, target, left, k) {
+            if !checked && !reach.may_end_within(&s, target, left) {
                 return None;
             }
-            match self.move_to_point_from(&s, u, target, left) {
-                Command::Dash { power, .. } => s = ph.dash_after(&s, power, u),
-                c => {
-                    s = ph.after(&s, Some(c));
+            checked = false;
+            match self.move_to_point_plan(&s, u, target, left) {
+                Plan::Dash(power) => s = ph.dash_after_clipped(&s, power, u),
+                Plan::Turn { f, alpha } => {
+                    // A turn moves the player as coasting does, whatever its moment: the
+                    // bound (or, in the last cycle, the final test) reads the coasted
+                    // state before the turn's trigonometry is done.
+                    let coast = ph.coast(&s);
+                    if left == 1 {
+                        s = coast;
+                        break;
+                    }
+                    if !reach.may_end_within(&coast, target, left - 1) {
+                        return None;
+                    }
+                    checked = true;
+                    let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(target - f) - s.body));
+                    let moment = self.move_turn(&s, target, f, alpha, left);
+                    s = ph.after(&s, Some(turn(moment)));
                     u = polar_deg(1.0, s.body);
                 }
             }
@@ -581,7 +657,7 @@ impl Ctx<'_> {
         let ph = self.phys;
         let k = self.k();
         let mut choice = Hysteresis::new(k, self.old_intercept);
-        let reach = Reach::new(ph, self.me.effort);
+        let reach = Reach::new(ph, self.me.effort, k);
         let outside = |p: Vec2| p.x.abs() > PITCH_HALF_LENGTH || p.y.abs() > PITCH_HALF_WIDTH;
         let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
@@ -622,7 +698,7 @@ impl Ctx<'_> {
     fn intercept_point_first(&self, u0: Vec2) -> (u32, Vec2) {
         let ph = self.phys;
         let k = self.k();
-        let reach = Reach::new(ph, self.me.effort);
+        let reach = Reach::new(ph, self.me.effort, k);
         let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
             if i > 0 && (prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH) {
@@ -672,59 +748,95 @@ impl Ctx<'_> {
     /// (a margin of 1e-9 of `|t - f|`, some 5e-8 degrees, far above the rounding of
     /// `alpha`), so the decision is the one `alpha` would give.
     fn move_to_point_from(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Command {
-        let ph = self.phys;
+        match self.move_to_point_plan(k, u, t, n) {
+            Plan::Dash(p) => dash(p),
+            Plan::Turn { f, alpha } => {
+                let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(t - f) - k.body));
+                turn(self.move_turn(k, t, f, alpha, n))
+            }
+        }
+    }
+
+    /// [`Self::move_to_point_from`] as a [`Plan`].
+    ///
+    /// The turn test reads the angle `alpha` from the body to the target only through
+    /// its size against 7 and 90 degrees, which `dot(u, t - f)` against `|t - f|` times the
+    /// cosine tells whenever it is clearly away from the limit (a margin of 1e-9 of
+    /// `|t - f|`, some 5e-7 degrees, far above the rounding of `alpha`): then the decision
+    /// is the one `alpha` would give, without its `atan2`. The distance `|t - p|` (which
+    /// picks the tolerance ratio) is needed only when `e` exceeds the smallest ratio
+    /// times K.
+    #[inline(always)]
+    fn move_to_point_plan(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Plan {
         let kk = self.k();
-        let f = ph.coast_pos(k, n.min(4));
-        let th = k.body;
+        let f = self.phys.coast_pos(k, n.min(4));
         let w = t - f;
-        let alpha = || norm_deg(dir_deg(w) - th);
+        let alpha = || norm_deg(dir_deg(w) - k.body);
         let e = cross(u, w).abs();
-        let dist = (t - k.pos).r();
-        let ratio = if dist <= 10.0 {
-            0.9
-        } else if dist <= 20.0 {
-            2.0
-        } else {
-            3.0
-        };
         let with_angle = match self.opts.move_turn_test {
             MoveTurnTest::WithAngle => true,
             MoveTurnTest::Literal => false,
         };
         // need_turn = (!with_angle || |alpha| > 7) && (e > ratio K || (|f - t| > 2.5 && |alpha| > 90)).
-        let turn_alpha = if e > ratio * kk {
-            let a = alpha();
-            (!with_angle || a.abs() > 7.0).then_some(a)
-        } else {
+        // `beyond(cos)`: whether |alpha| exceeds the angle of this cosine, if clear.
+        let beyond = |cos: f64| -> Option<bool> {
             let wr = w.r();
-            if wr > 2.5 {
-                // |alpha| > 90 implies |alpha| > 7.
-                let d = dot(u, w);
-                let margin = 1e-9 * wr;
-                if d > margin {
-                    None
-                } else {
-                    let a = alpha();
-                    (d < -margin || a.abs() > 90.0).then_some(a)
-                }
+            let (c, lim, margin) = (dot(u, w), wr * cos, 1e-9 * wr);
+            if c < lim - margin {
+                Some(true)
+            } else if c > lim + margin {
+                Some(false)
             } else {
                 None
             }
         };
-        if let Some(alpha) = turn_alpha {
-            let factor = 1.0 + ph.inertia_moment * k.vel.r();
-            let max_turn = ph.max_moment / factor;
-            if alpha.abs() > max_turn && n < 4 && dist < 2.5 {
-                let back = norm_deg(alpha + 180.0);
-                let m = clip(back * factor, -ph.max_moment, ph.max_moment);
-                let nb = th + m / factor;
-                if cross(polar_deg(1.0, nb), t - f).abs() < 0.9 * kk {
-                    return turn(m);
+        let turn_alpha = if e > 0.9 * kk && e > tolerance_ratio((t - k.pos).r()) * kk {
+            if !with_angle {
+                Some(None)
+            } else {
+                match beyond(COS_7_DEG) {
+                    Some(true) => Some(None),
+                    Some(false) => None,
+                    None => {
+                        let a = alpha();
+                        (a.abs() > 7.0).then_some(Some(a))
+                    }
                 }
             }
-            return turn(clip(alpha * factor, -ph.max_moment, ph.max_moment));
+        } else if w.r() > 2.5 {
+            // |alpha| > 90 implies |alpha| > 7.
+            match beyond(0.0) {
+                Some(true) => Some(None),
+                Some(false) => None,
+                None => {
+                    let a = alpha();
+                    (a.abs() > 90.0).then_some(Some(a))
+                }
+            }
+        } else {
+            None
+        };
+        match turn_alpha {
+            Some(alpha) => Plan::Turn { f, alpha },
+            None => Plan::Dash(self.dash_power_to_from(k, u, t, n)),
         }
-        dash(self.dash_power_to_from(k, u, t, n))
+    }
+
+    /// The turn of the move-to-point controller (§4.3 steps 3 and 4): `alpha` is the
+    /// angle from the body to the target `t` seen from the coasting point `f`.
+    fn move_turn(&self, k: &Kin, t: Vec2, f: Vec2, alpha: f64, n: u32) -> f64 {
+        let ph = self.phys;
+        let factor = 1.0 + ph.inertia_moment * k.vel.r();
+        let max_turn = ph.max_moment / factor;
+        if alpha.abs() > max_turn && n < 4 && (t - k.pos).r() < 2.5 {
+            let back = norm_deg(alpha + 180.0);
+            let m = clip(back * factor, -ph.max_moment, ph.max_moment);
+            let nb = k.body + m / factor;
+            if cross(polar_deg(1.0, nb), t - f).abs() < 0.9 * self.k() {
+                return m;
+            }
+        }
+        clip(alpha * factor, -ph.max_moment, ph.max_moment)
     }
 
     /// The full `close_intercept` (§3.6): can I have the ball within one or two cycles?
@@ -810,6 +922,18 @@ impl Ctx<'_> {
         } else {
             d1
         }
+    }
+}
+
+/// The move-to-point controller's tolerance ratio for a target at distance `dist`
+/// (§4.3 step 2).
+fn tolerance_ratio(dist: f64) -> f64 {
+    if dist <= 10.0 {
+        0.9
+    } else if dist <= 20.0 {
+        2.0
+    } else {
+        3.0
     }
 }
 
