@@ -115,6 +115,11 @@ fn powers(base: f64) -> [f64; POW_TABLE_MAX as usize + 1] {
     t
 }
 
+/// `(1 - pow) / (1 - decay)`, the ball's travel factor for `pow = decay^n`.
+fn travel(pow: f64, decay: f64) -> f64 {
+    (1.0 - pow) / (1.0 - decay)
+}
+
 /// The physical constants the skills need (default player type), with tables of the
 /// powers of the decays that the forward simulations use every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,6 +145,8 @@ pub(crate) struct Phys {
     player_decay_pow: [f64; POW_TABLE_MAX as usize + 1],
     /// `ball_decay^n` for `n <= POW_TABLE_MAX`.
     ball_decay_pow: [f64; POW_TABLE_MAX as usize + 1],
+    /// `(1 - ball_decay^n) / (1 - ball_decay)` for `n <= POW_TABLE_MAX`.
+    ball_travel: [f64; POW_TABLE_MAX as usize + 1],
     /// Squared lengths below which a dash's acceleration and the resulting velocity are
     /// certainly within `player_accel_max` and `player_speed_max` (the caps less a
     /// relative 1e-9, squared), so [`Phys::dash_after`] can skip the exact tests.
@@ -189,6 +196,7 @@ impl Phys {
             max_moment: sp.maxmoment,
             player_decay_pow: powers(pt.player_decay),
             ball_decay_pow: powers(sp.ball_decay),
+            ball_travel: powers(sp.ball_decay).map(|p| travel(p, sp.ball_decay)),
             accel_surely_within2: surely_within2(sp.player_accel_max),
             speed_surely_within2: surely_within2(pt.player_speed_max),
         }
@@ -200,6 +208,16 @@ impl Phys {
         match usize::try_from(n) {
             Ok(i) if i < self.player_decay_pow.len() => self.player_decay_pow[i],
             _ => self.player_decay.powi(n),
+        }
+    }
+
+    /// How far a ball rolls in `n` cycles per m/cycle of initial speed,
+    /// `(1 - ball_decay^n) / (1 - ball_decay)` (a table lookup for `n <= POW_TABLE_MAX`).
+    #[inline]
+    pub fn ball_travel(&self, n: u32) -> f64 {
+        match self.ball_travel.get(n as usize) {
+            Some(&t) => t,
+            None => travel(self.ball_decay_powi(n as i32), self.ball_decay),
         }
     }
 

@@ -339,19 +339,36 @@ impl Ctx<'_> {
 
     /// `dash_power_to(target, n)` from state `k` whose body direction has the unit
     /// vector `u` (§3.2).
+    ///
+    /// Almost every dash of a chase is at full power: the planned speed reaches the cap
+    /// and the power the limit. Both are recognised before the divisions when the
+    /// quotient is clearly beyond the clip (a relative margin of 1e-9, far above the
+    /// rounding), so the result has the bits of the full computation, without two
+    /// divisions on the path from one simulated cycle to the next.
     fn dash_power_to_from(&self, k: &Kin, u: Vec2, target: Vec2, n: u32) -> f64 {
         let ph = self.phys;
         let d = dot(target - k.pos, u);
         let n = n.max(1);
         let denom = 1.0 - ph.player_decay_powi(n as i32);
         let mut s = if denom > 1e-12 {
-            d * (1.0 - ph.player_decay) / denom
+            let num = d * (1.0 - ph.player_decay);
+            if num >= ph.player_speed_max * denom * (1.0 + 1e-9) {
+                // num / denom > player_speed_max: the clip below gives the cap.
+                ph.player_speed_max
+            } else {
+                num / denom
+            }
         } else {
             d
         };
         s = clip(s, -ph.player_speed_max, ph.player_speed_max);
         s -= dot(k.vel, u);
-        let power = s / (ph.dash_power_rate * k.effort.max(1e-9));
+        let rate = ph.dash_power_rate * k.effort.max(1e-9);
+        if rate > 0.0 && s >= ph.max_power * rate * (1.0 + 1e-9) {
+            // s / rate > max_power: the clip gives the limit.
+            return ph.max_power;
+        }
+        let power = s / rate;
         clip(power, -ph.max_power, ph.max_power)
     }
 
@@ -571,9 +588,37 @@ impl Ctx<'_> {
 
     /// The ball forecast of §4.2 step 1.
     fn forecast(&self, i: u32) -> Vec2 {
-        let r = self.phys.ball_decay;
-        self.ball.pos
-            + self.forecast_vel * ((1.0 - self.phys.ball_decay_powi(i as i32)) / (1.0 - r))
+        self.ball.pos + self.forecast_vel * self.phys.ball_travel(i)
+    }
+
+    /// The player's coasting positions after 0 to 4 cycles, `c(i)` of §4.2 step 3 (the
+    /// bits of [`Phys::coast_pos`]).
+    fn coast_points(&self) -> [Vec2; 5] {
+        let mut c = [self.me.pos; 5];
+        let mut vel = self.me.vel;
+        for j in 1..5 {
+            c[j] = c[j - 1] + vel;
+            vel *= self.phys.player_decay;
+        }
+        c
+    }
+
+    /// §4.2 step 3's quick rejection of cycle `i` with coasting point `c` and forecast
+    /// `b`: `|c - b| / player_speed_max > i + K`, decided on the squared distance when it
+    /// is clearly away from the limit (a relative margin of 1e-9), else exactly.
+    fn quick_rejects(&self, c: Vec2, b: Vec2, i: u32) -> bool {
+        let vmax = self.phys.player_speed_max;
+        let lim = f64::from(i) + self.k();
+        let d2 = (c - b).r2();
+        let t = vmax * lim;
+        let t2 = t * t;
+        if d2 > t2 * (1.0 + 1e-9) {
+            true
+        } else if d2 < t2 * (1.0 - 1e-9) {
+            false
+        } else {
+            d2.sqrt() / vmax > lim
+        }
     }
 
     /// The interception cycle and point of §4.2 (by default the first reachable cycle;
@@ -658,6 +703,7 @@ impl Ctx<'_> {
         let k = self.k();
         let mut choice = Hysteresis::new(k, self.old_intercept);
         let reach = Reach::new(ph, self.me.effort, k);
+        let coast = self.coast_points();
         let outside = |p: Vec2| p.x.abs() > PITCH_HALF_LENGTH || p.y.abs() > PITCH_HALF_WIDTH;
         let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
@@ -674,8 +720,7 @@ impl Ctx<'_> {
                 (bi - prev).r()
             };
             prev = bi;
-            let ci = ph.coast_pos(&self.me, i.min(4));
-            if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k || outside(bi) {
+            if self.quick_rejects(coast[i.min(4) as usize], bi, i) || outside(bi) {
                 continue;
             }
             if prune && !choice.could_use(i, bi, ball_speed) {
@@ -699,6 +744,7 @@ impl Ctx<'_> {
         let ph = self.phys;
         let k = self.k();
         let reach = Reach::new(ph, self.me.effort, k);
+        let coast = self.coast_points();
         let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
             if i > 0 && (prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH) {
@@ -706,8 +752,7 @@ impl Ctx<'_> {
             }
             let bi = self.forecast(i);
             prev = bi;
-            let ci = ph.coast_pos(&self.me, i.min(4));
-            if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k {
+            if self.quick_rejects(coast[i.min(4) as usize], bi, i) {
                 continue;
             }
             if self.approach_within_k(&reach, u0, bi, i).is_some() {
