@@ -380,8 +380,20 @@ impl Ctx<'_> {
 
     /// `kick_close(phi, ratio)`: place the ball next to the body at relative angle `phi`.
     pub fn kick_close(&self, phi: f64, ratio: f64) -> Command {
+        self.kick_close_by(self.close_offset(phi, ratio))
+    }
+
+    /// Where [`Self::kick_close`] places the ball relative to the player's next position:
+    /// `polar(touch + ratio * kickable_margin, body + phi)`.
+    fn close_offset(&self, phi: f64, ratio: f64) -> Vec2 {
         let ph = self.phys;
-        let q = self.p1() + polar_deg(ph.touch() + ratio * ph.kickable_margin, self.me.body + phi);
+        polar_deg(ph.touch() + ratio * ph.kickable_margin, self.me.body + phi)
+    }
+
+    /// [`Self::kick_close`] with its offset from the player's next position.
+    fn kick_close_by(&self, offset: Vec2) -> Command {
+        let ph = self.phys;
+        let q = self.p1() + offset;
         let a = (q - self.ball.pos) - self.ball.vel;
         let p = a.r() / self.rate();
         let dir = norm_deg(dir_deg(a) - self.me.body);
@@ -512,10 +524,9 @@ impl Ctx<'_> {
         } else {
             0.0
         };
+        let offset = self.close_offset(phi, ratio);
         let spot = match self.opts.hold_placed_test {
-            HoldPlacedTest::KickTarget => {
-                p + polar_deg(ph.touch() + ratio * ph.kickable_margin, th + phi)
-            }
+            HoldPlacedTest::KickTarget => p + offset,
             HoldPlacedTest::ReferenceSpot => p + polar_deg(0.7, phi),
         };
         if (self.ball.pos - spot).r() < 0.3 {
@@ -525,7 +536,7 @@ impl Ctx<'_> {
                 return t;
             }
         }
-        self.kick_close(phi, ratio)
+        self.kick_close_by(offset)
     }
 
     // ----- Dribble (§3.4, §3.5) ------------------------------------------------------
@@ -823,23 +834,22 @@ impl Ctx<'_> {
             MoveTurnTest::Literal => false,
         };
         // need_turn = (!with_angle || |alpha| > 7) && (e > ratio K || (|f - t| > 2.5 && |alpha| > 90)).
-        // `beyond(cos)`: whether |alpha| exceeds the angle of this cosine, if clear.
-        let beyond = |cos: f64| -> Option<bool> {
-            let wr = w.r();
-            let (c, lim, margin) = (dot(u, w), wr * cos, 1e-9 * wr);
-            if c < lim - margin {
-                Some(true)
-            } else if c > lim + margin {
-                Some(false)
-            } else {
-                None
-            }
-        };
+        let c = dot(u, w);
         let turn_alpha = if e > 0.9 * kk && e > tolerance_ratio((t - k.pos).r()) * kk {
             if !with_angle {
                 Some(None)
             } else {
-                match beyond(COS_7_DEG) {
+                // |alpha| > 7 if cos(alpha) = c / |w| < cos 7, read on the squares (and
+                // certain for c <= 0, |alpha| >= 90).
+                let lim2 = w.r2() * (COS_7_DEG * COS_7_DEG);
+                let clear = if c <= 0.0 || c * c < lim2 * (1.0 - 1e-9) {
+                    Some(true)
+                } else if c * c > lim2 * (1.0 + 1e-9) {
+                    Some(false)
+                } else {
+                    None
+                };
+                match clear {
                     Some(true) => Some(None),
                     Some(false) => None,
                     None => {
@@ -848,9 +858,18 @@ impl Ctx<'_> {
                     }
                 }
             }
-        } else if w.r() > 2.5 {
-            // |alpha| > 90 implies |alpha| > 7.
-            match beyond(0.0) {
+        } else if beyond_2_5(w) {
+            // |alpha| > 90 (which implies |alpha| > 7) if c < 0; the margin 1e-9 (|w_x| +
+            // |w_y|) is at least 1e-9 |w|.
+            let margin = 1e-9 * (w.x.abs() + w.y.abs());
+            let clear = if c < -margin {
+                Some(true)
+            } else if c > margin {
+                Some(false)
+            } else {
+                None
+            };
+            match clear {
                 Some(true) => Some(None),
                 Some(false) => None,
                 None => {
@@ -967,6 +986,19 @@ impl Ctx<'_> {
         } else {
             d1
         }
+    }
+}
+
+/// `|w| > 2.5`, on the squared length when it is clearly away from the limit.
+#[inline]
+fn beyond_2_5(w: Vec2) -> bool {
+    let r2 = w.r2();
+    if r2 > 6.25 * (1.0 + 1e-9) {
+        true
+    } else if r2 < 6.25 * (1.0 - 1e-9) {
+        false
+    } else {
+        w.r() > 2.5
     }
 }
 
