@@ -350,18 +350,18 @@ impl Ctx<'_> {
         let d = dot(target - k.pos, u);
         let n = n.max(1);
         let denom = 1.0 - ph.player_decay_powi(n as i32);
+        let capped = |s: f64| clip(s, -ph.player_speed_max, ph.player_speed_max);
         let mut s = if denom > 1e-12 {
             let num = d * (1.0 - ph.player_decay);
             if num >= ph.player_speed_max * denom * (1.0 + 1e-9) {
-                // num / denom > player_speed_max: the clip below gives the cap.
+                // num / denom > player_speed_max: the clip gives the cap.
                 ph.player_speed_max
             } else {
-                num / denom
+                capped(num / denom)
             }
         } else {
-            d
+            capped(d)
         };
-        s = clip(s, -ph.player_speed_max, ph.player_speed_max);
         s -= dot(k.vel, u);
         let rate = ph.dash_power_rate * k.effort.max(1e-9);
         if rate > 0.0 && s >= ph.max_power * rate * (1.0 + 1e-9) {
@@ -656,22 +656,21 @@ impl Ctx<'_> {
     /// §4.2 step 4: the player's final distance to `target` after `i` cycles of the
     /// move-to-point controller aimed at it, if that is within K; `None` otherwise.
     ///
-    /// The simulation stops as soon as `reach` (made for this player) shows that the
+    /// The simulation gives up as soon as `reach` (made for this player) shows that the
     /// remaining cycles cannot bring the player within K of the target, so the answer is
-    /// the full simulation's. `u0` is the unit vector of the player's body direction.
+    /// the full simulation's. The bound is read at the start and after every turn (a turn
+    /// costs a cycle of acceleration); reading it after dashes too costs more than it
+    /// saves. `u0` is the unit vector of the player's body direction.
     fn approach_within_k(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
         let ph = self.phys;
         let k = self.k();
         let mut s = self.me;
         let mut u = u0;
-        // Whether the bound has already passed the current state.
-        let mut checked = false;
+        if i > 0 && !reach.may_end_within(&s, target, i) {
+            return None;
+        }
         for step in 0..i {
             let left = i - step;
-            if !checked && !reach.may_end_within(&s, target, left) {
-                return None;
-            }
-            checked = false;
             match self.move_to_point_plan(&s, u, target, left) {
                 Plan::Dash(power) => s = ph.dash_after_clipped(&s, power, u),
                 Plan::Turn { f, alpha } => {
@@ -686,16 +685,23 @@ impl Ctx<'_> {
                     if !reach.may_end_within(&coast, target, left - 1) {
                         return None;
                     }
-                    checked = true;
-                    let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(target - f) - s.body));
-                    let moment = self.move_turn(&s, target, f, alpha, left);
-                    s = ph.after(&s, Some(turn(moment)));
-                    u = polar_deg(1.0, s.body);
+                    (s, u) = self.turn_step(&s, target, f, alpha, left);
                 }
             }
         }
         let d = (s.pos - target).r();
         (d <= k).then_some(d)
+    }
+
+    /// The state after the move-to-point controller's turn in state `s` (target `t`,
+    /// coasting point `f`, angle `alpha` if known, `n` cycles left), with the unit vector
+    /// of its new body direction. Kept out of line, so that the dashes' loop stays small.
+    #[inline(never)]
+    fn turn_step(&self, s: &Kin, t: Vec2, f: Vec2, alpha: Option<f64>, n: u32) -> (Kin, Vec2) {
+        let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(t - f) - s.body));
+        let moment = self.move_turn(s, t, f, alpha, n);
+        let next = self.phys.after(s, Some(turn(moment)));
+        (next, polar_deg(1.0, next.body))
     }
 
     /// §4.2 with keepaway's hysteresis (C18): the loop runs while `i <= 40` (the option
