@@ -6,14 +6,14 @@
 use soccer_sim::{Command, ServerParams, SoccerWorld, Vec2};
 
 /// `x.rem_euclid(360.0)`, bit for bit, without the `fmod` call in the common cases:
-/// within one turn either side of `[0, 360)` the remainder is `x`, `x + 360` or
-/// `x - 360`, and `rem_euclid` computes exactly these (`fmod` is exact; the subtraction
+/// in `(-360, 720)` the remainder is `x + 360`, `x` or `x - 360`, and `rem_euclid` computes exactly these (`fmod` is exact; the subtraction
 /// is exact by Sterbenz's lemma; the addition is the one `rem_euclid` itself makes).
 #[inline]
 fn rem_euclid_360(x: f64) -> f64 {
     if (0.0..360.0).contains(&x) {
         x
-    } else if (-360.0..0.0).contains(&x) {
+    } else if x > -360.0 && x < 0.0 {
+        // (At -360 itself fmod gives -0.0, which rem_euclid keeps.)
         x + 360.0
     } else if (360.0..720.0).contains(&x) {
         x - 360.0

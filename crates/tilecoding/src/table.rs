@@ -1113,6 +1113,44 @@ impl Dense {
         Ok(self.assign(slot, 0))
     }
 
+    /// Every key, `width()` words each, in index order: indices are given out as
+    /// `0, 1, 2, …`, so key `i` goes to words `i · width ..`. `None` if some index below
+    /// `len` has no key (never the case; the caller then sorts [`Self::entries`]).
+    fn keys_in_index_order(&self) -> Option<Vec<i32>> {
+        let kw = self.width();
+        let mut keys = vec![0i32; self.len as usize * kw];
+        if self.slots.is_empty() || kw == 0 {
+            return (self.len == 0).then_some(keys);
+        }
+        let words = self.stride << self.bits;
+        let io = self.idx_off();
+        let tiled = matches!(self.shape, Shape::Tiled { .. });
+        let mut filled = 0usize;
+        for slot in self.region()[..words].chunks_exact(self.stride) {
+            if slot[0] == EMPTY {
+                continue;
+            }
+            let cell = &slot[1..1 + self.cell];
+            for (t, &idx) in slot[io..io + self.rec_len].iter().enumerate() {
+                if idx == EMPTY {
+                    continue;
+                }
+                let key = keys.get_mut(idx as usize * kw..(idx as usize + 1) * kw)?;
+                let rest = if tiled {
+                    key[0] = t as i32;
+                    &mut key[1..]
+                } else {
+                    &mut key[..]
+                };
+                for (k, &w) in rest.iter_mut().zip(cell) {
+                    *k = w as i32;
+                }
+                filled += 1;
+            }
+        }
+        (filled == self.len as usize).then_some(keys)
+    }
+
     /// Every key with its index (unordered).
     fn entries(&self) -> Vec<(u32, Vec<i32>)> {
         let mut out = Vec::with_capacity(self.len as usize);
@@ -1629,21 +1667,32 @@ struct SavedTable {
 
 impl From<IndexTable> for SavedTable {
     fn from(t: IndexTable) -> Self {
-        let entries = t.entries();
         let key_width = t.key_width().unwrap_or(0) as u32;
-        let (slots, tilings) = match &t.inner {
-            Inner::Dense(d) => match d.shape {
-                Shape::Tiled { tilings, .. } => (Vec::new(), tilings as u32),
-                _ => (Vec::new(), 0),
-            },
-            Inner::Unh(_) => (entries.iter().map(|e| e.0).collect(), 0),
+        let (keys, slots, tilings) = match &t.inner {
+            Inner::Dense(d) => {
+                let tilings = match d.shape {
+                    Shape::Tiled { tilings, .. } => tilings as u32,
+                    _ => 0,
+                };
+                // The keys in index order straight from the slots (the same list as the
+                // sorted entries, without a vector per key).
+                let keys = d
+                    .keys_in_index_order()
+                    .unwrap_or_else(|| t.entries().into_iter().flat_map(|e| e.1).collect());
+                (keys, Vec::new(), tilings)
+            }
+            Inner::Unh(_) => {
+                let entries = t.entries();
+                let slots = entries.iter().map(|e| e.0).collect();
+                (entries.into_iter().flat_map(|e| e.1).collect(), slots, 0)
+            }
         };
         SavedTable {
             format: FORMAT,
             scheme: t.scheme(),
             key_width,
             tilings,
-            keys: entries.into_iter().flat_map(|e| e.1).collect(),
+            keys,
             slots,
             lookups: t.lookups.into_inner(),
             probes: t.probes.into_inner(),
@@ -1695,9 +1744,13 @@ impl TryFrom<SavedTable> for IndexTable {
                     return Err(ConfigError::Corrupt("tilings without keys"));
                 }
                 for key in s.keys.chunks_exact(kw.max(1)) {
-                    let words: Vec<u32> = key.iter().map(|&w| w as u32).collect();
+                    let mut buf = [0u32; MAX_KEY_WORDS];
+                    for (b, &w) in buf.iter_mut().zip(key) {
+                        *b = w as u32;
+                    }
+                    let words = &buf[..key.len()];
                     let (t, cell) = if tilings == 0 {
-                        (0, &words[..])
+                        (0, words)
                     } else {
                         (words[0] as usize, &words[1..])
                     };
@@ -1835,6 +1888,46 @@ mod tests {
         let b = t.get_or_insert(&[5 + 2048, 0]).unwrap();
         assert_ne!(a, b);
         assert!(t.stats().probes > 0);
+    }
+
+    /// The saved keys (read from the slots in index order) are the keys of the sorted
+    /// entries, for a coder's tiled table and a table of raw keys.
+    #[test]
+    fn saved_keys_are_the_entries_in_index_order() {
+        let coder = crate::TileCoder::builder(&[0.5, 0.25, 1.0], 16)
+            .ints(1)
+            .build()
+            .unwrap();
+        let mut tiled = IndexTable::growable();
+        let mut out = vec![0; coder.num_active()];
+        for i in 0..300 {
+            let x = f64::from(i);
+            coder
+                .encode_into(
+                    &[x.sin() * 3.0, x.cos(), x * 0.01],
+                    &[i % 3],
+                    &mut tiled,
+                    &mut out,
+                )
+                .unwrap();
+        }
+        let mut raw = IndexTable::growable();
+        for i in 0..500 {
+            raw.get_or_insert(&[i % 11, i * 7, -i]).unwrap();
+        }
+        for t in [&tiled, &raw] {
+            let want: Vec<i32> = t.entries().into_iter().flat_map(|e| e.1).collect();
+            let Inner::Dense(d) = &t.inner else {
+                panic!("a dense table")
+            };
+            assert_eq!(d.keys_in_index_order(), Some(want.clone()));
+            assert_eq!(SavedTable::from(t.clone()).keys, want);
+        }
+        assert_eq!(IndexTable::growable().entries(), Vec::new());
+        let Inner::Dense(d) = &IndexTable::growable().inner else {
+            panic!("a dense table")
+        };
+        assert_eq!(d.keys_in_index_order(), Some(Vec::new()));
     }
 
     #[test]
