@@ -661,14 +661,22 @@ impl Ctx<'_> {
     /// the full simulation's. The bound is read at the start and after every turn (a turn
     /// costs a cycle of acceleration); reading it after dashes too costs more than it
     /// saves. `u0` is the unit vector of the player's body direction.
+    #[inline(always)]
     fn approach_within_k(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
+        // Most cycles fail here, in the caller's loop.
+        if i > 0 && !reach.may_end_within(&self.me, target, i) {
+            return None;
+        }
+        self.simulate_approach(reach, u0, target, i)
+    }
+
+    /// [`Self::approach_within_k`] once the bound has passed the start.
+    #[inline(never)]
+    fn simulate_approach(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
         let ph = self.phys;
         let k = self.k();
         let mut s = self.me;
         let mut u = u0;
-        if i > 0 && !reach.may_end_within(&s, target, i) {
-            return None;
-        }
         for step in 0..i {
             let left = i - step;
             match self.move_to_point_plan(&s, u, target, left) {

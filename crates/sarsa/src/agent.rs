@@ -55,6 +55,54 @@ pub struct SarsaAgent {
     q: Vec<f64>,
     /// Scratch: new weights of the one-step update.
     updated: Vec<f64>,
+    /// While frozen: the partial sums of the last Q(s, ·) (see [`QMemo`]).
+    memo: QMemo,
+}
+
+/// Features per block of [`QMemo`].
+const MEMO_BLOCK: usize = 16;
+
+/// For a frozen agent, whose weights do not change: the state whose Q-values were summed last and the
+/// running sums after every [`MEMO_BLOCK`] of its features. Q(s, a) is summed in feature order, so a state
+/// whose features begin with the same whole blocks has the same partial sums, bit for bit, and its sums start
+/// from there (consecutive states of an episode often share their first tiles, e.g. the tiles of a variable that
+/// did not change when each variable has its own group).
+#[derive(Clone, Debug, Default)]
+struct QMemo {
+    features: Vec<u32>,
+    /// `A` sums after 0, `MEMO_BLOCK`, `2 MEMO_BLOCK`, … features (as many blocks as `features` holds whole).
+    sums: Vec<f64>,
+}
+
+impl QMemo {
+    fn clear(&mut self) {
+        self.features.clear();
+        self.sums.clear();
+    }
+
+    /// Q(s, ·) into `out` (as [`accumulate`]), from the longest common run of whole blocks.
+    fn q_values(&mut self, weights: &[f64], features: &[u32], out: &mut [f64]) {
+        let n = out.len();
+        let same = features
+            .iter()
+            .zip(&self.features)
+            .take_while(|(a, b)| a == b)
+            .count();
+        let blocks = (same / MEMO_BLOCK).min((self.sums.len() / n.max(1)).saturating_sub(1));
+        if self.sums.is_empty() {
+            self.sums.resize(n, 0.0);
+        }
+        out.copy_from_slice(&self.sums[blocks * n..(blocks + 1) * n]);
+        self.sums.truncate((blocks + 1) * n);
+        self.features.truncate(blocks * MEMO_BLOCK);
+        for block in features[blocks * MEMO_BLOCK..].chunks(MEMO_BLOCK) {
+            accumulate_onto(weights, block, out);
+            self.features.extend_from_slice(block);
+            if block.len() == MEMO_BLOCK {
+                self.sums.extend_from_slice(out);
+            }
+        }
+    }
 }
 
 impl SarsaAgent {
@@ -82,6 +130,7 @@ impl SarsaAgent {
             traces: Traces::default(),
             q: vec![0.0; config.num_actions as usize],
             updated: Vec::new(),
+            memo: QMemo::default(),
         }
     }
 
@@ -154,6 +203,7 @@ impl SarsaAgent {
     /// Meant for use between episodes. Mid-episode, traces restart from the current (s, a).
     pub fn set_frozen(&mut self, frozen: bool) {
         self.frozen = frozen;
+        self.memo.clear();
         if self.use_traces {
             self.traces.clear();
             if self.in_episode && !frozen {
@@ -287,10 +337,12 @@ impl SarsaAgent {
 
     /// Grows the table for `features` (when learning), fills `self.q` and selects an action.
     fn select<R: Rng + ?Sized>(&mut self, features: &[u32], rng: &mut R) -> usize {
-        if !self.frozen {
+        if self.frozen {
+            self.memo.q_values(&self.weights, features, &mut self.q);
+        } else {
             self.ensure_features(features);
+            accumulate(&self.weights, features, &mut self.q);
         }
-        accumulate(&self.weights, features, &mut self.q);
         let epsilon = if self.frozen {
             0.0
         } else {
@@ -397,10 +449,15 @@ impl SarsaAgent {
 }
 
 /// `out[a] = Σ_f weights[f · A + a]` over `features`, skipping indices beyond the table.
-///
-/// Each sum is taken in feature order (the same additions in the same order whatever the action
-/// count); up to 8 actions the rows have a length known to the compiler, which unrolls them.
 fn accumulate(weights: &[f64], features: &[u32], out: &mut [f64]) {
+    out.fill(0.0);
+    accumulate_onto(weights, features, out);
+}
+
+/// Adds `Σ_f weights[f · A + a]` to `out[a]`, one feature after another (the same additions in the same
+/// order whatever the action count); up to 8 actions the rows have a length known to the compiler, which
+/// unrolls them.
+fn accumulate_onto(weights: &[f64], features: &[u32], out: &mut [f64]) {
     match out.len() {
         1 => accumulate_n::<1>(weights, features, out),
         2 => accumulate_n::<2>(weights, features, out),
@@ -414,10 +471,10 @@ fn accumulate(weights: &[f64], features: &[u32], out: &mut [f64]) {
     }
 }
 
-/// [`accumulate`] for `N` actions.
+/// [`accumulate_onto`] for `N` actions.
 #[inline]
 fn accumulate_n<const N: usize>(weights: &[f64], features: &[u32], out: &mut [f64]) {
-    let mut q = [0.0; N];
+    let mut q: [f64; N] = out.try_into().expect("N sums");
     for &f in features {
         let start = f as usize * N;
         if let Some(row) = weights.get(start..start + N) {
@@ -430,10 +487,9 @@ fn accumulate_n<const N: usize>(weights: &[f64], features: &[u32], out: &mut [f6
     out.copy_from_slice(&q);
 }
 
-/// [`accumulate`] for any number of actions.
+/// [`accumulate_onto`] for any number of actions.
 fn accumulate_any(weights: &[f64], features: &[u32], out: &mut [f64]) {
     let n = out.len();
-    out.fill(0.0);
     for &f in features {
         let start = f as usize * n;
         if let Some(row) = weights.get(start..start + n) {
@@ -449,6 +505,32 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_pcg::Pcg64Mcg;
+
+    /// The frozen agent's memo gives the bits of a fresh sum, for states that share prefixes of every
+    /// length with the last one (and feature indices beyond the table).
+    #[test]
+    fn memo_sums_are_the_plain_sums_bit_for_bit() {
+        use rand::Rng;
+        let mut rng = Pcg64Mcg::seed_from_u64(16);
+        for n in [1usize, 5, 9] {
+            let weights: Vec<f64> = (0..200 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut memo = QMemo::default();
+            let mut last: Vec<u32> = (0..40).map(|_| rng.random_range(0..210)).collect();
+            for _ in 0..500 {
+                let keep = rng.random_range(0..=last.len());
+                let len = rng.random_range(keep.max(1)..=60);
+                let mut f = last[..keep].to_vec();
+                f.extend((keep..len).map(|_| rng.random_range(0..210u32)));
+                let mut want = vec![0.0; n];
+                accumulate(&weights, &f, &mut want);
+                let mut got = vec![0.0; n];
+                memo.q_values(&weights, &f, &mut got);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want));
+                last = f;
+            }
+        }
+    }
 
     fn agent(config: SarsaConfig) -> SarsaAgent {
         SarsaAgent::new(config).unwrap()
