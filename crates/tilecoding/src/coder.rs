@@ -146,6 +146,9 @@ struct GroupPlan {
     coords: Vec<(usize, f64, i64)>,
     /// Whether the first coordinate's offsets are `0, 1, 2, …` (displacement 1).
     identity: bool,
+    /// Whether every coordinate's offsets are `0, 1, 2, …` (the uniform displacement): then the tilings in
+    /// which a coordinate moves are a suffix, and a group's cells cover consecutive runs of tilings.
+    nested: bool,
 }
 
 /// A tile coder (CMAC): maps a point to one tile per tiling and group, and tiles to indices through an
@@ -370,6 +373,7 @@ impl TryFrom<CoderConfig> for TileCoder {
                 moved: Vec::new(),
                 coords: Vec::new(),
                 identity: false,
+                nested: false,
             });
         }
         for plan in &mut plans {
@@ -388,10 +392,12 @@ impl TryFrom<CoderConfig> for TileCoder {
             plan.coord_offsets =
                 offsets[plan.first_dim * n as usize..][..plan.dims.len() * n as usize].to_vec();
             plan.moved = moved_sets(&plan.coord_offsets, n as usize);
+            let is_identity = |col: &[u32]| col.iter().enumerate().all(|(t, &o)| o as usize == t);
             plan.identity = plan
                 .coord_offsets
                 .get(..n as usize)
-                .is_some_and(|col| col.iter().enumerate().all(|(t, &o)| o as usize == t));
+                .is_some_and(is_identity);
+            plan.nested = plan.coord_offsets.chunks(n as usize).all(is_identity);
             plan.offsets = offsets;
             plan.coords = plan
                 .dims
@@ -705,6 +711,7 @@ impl TileCoder {
                 offsets: &plan.coord_offsets,
                 moved: &plan.moved,
                 identity: plan.identity,
+                nested: plan.nested,
             };
             self.fill_cells(plan, input, ints, &mut cells);
             misses += d.lookup_cells(&cells, out, &mut probes);
@@ -1116,6 +1123,62 @@ mod tests {
                 assert_eq!(mf, of.iter().filter(|&&o| o == UNSEEN).count());
             }
             assert_eq!(tf.stats().lookups, ts.stats().lookups);
+        }
+    }
+
+    /// With the uniform displacement the fast path reads each group's cells as runs of consecutive tilings; it
+    /// gives what the general cell split gives, the probes counted included (they are part of the saved table).
+    #[test]
+    fn nested_runs_match_the_cell_split() {
+        use rand::{Rng, SeedableRng};
+        let configs: Vec<(TileCoderBuilder, usize)> = vec![
+            (
+                TileCoder::builder(&[20.0, 20.0, 20.0, 3.0], 32)
+                    .ints(1)
+                    .wrap(0, 18),
+                1,
+            ),
+            (TileCoder::builder(&[1.0; 2], 64), 0),
+            (TileCoder::builder(&[0.5; 6], 16).ints(2), 2),
+            (
+                TileCoder::builder(&[1.0; 3], 40)
+                    .ints(1)
+                    .layout(Layout::Groups(vec![
+                        Group::new(&[0, 1], &[]),
+                        Group::new(&[2], &[0]),
+                        Group::new(&[], &[0]),
+                    ])),
+                1,
+            ),
+        ];
+        for (k, (builder, ints)) in configs.into_iter().enumerate() {
+            let nested = builder.build().unwrap();
+            assert!(nested.plans.iter().all(|p| p.nested), "config {k}");
+            let mut split = nested.clone();
+            for p in &mut split.plans {
+                p.nested = false;
+            }
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(40 + k as u64);
+            let (mut tn, mut ts) = (IndexTable::growable(), IndexTable::growable());
+            let na = nested.num_active();
+            let (mut on, mut os) = (vec![0; na], vec![0; na]);
+            for round in 0..3000 {
+                let x: Vec<f64> = (0..nested.dims())
+                    .map(|_| rng.random_range(-9.0..9.0))
+                    .collect();
+                let i: Vec<i32> = (0..ints).map(|_| rng.random_range(-2..3)).collect();
+                if round % 3 == 2 {
+                    let mn = nested.lookup_into(&x, &i, &tn, &mut on).unwrap();
+                    let ms = split.lookup_into(&x, &i, &ts, &mut os).unwrap();
+                    assert_eq!((mn, &on), (ms, &os), "config {k}");
+                } else {
+                    nested.encode_into(&x, &i, &mut tn, &mut on).unwrap();
+                    split.encode_into(&x, &i, &mut ts, &mut os).unwrap();
+                    assert_eq!(on, os, "config {k}");
+                }
+            }
+            assert_eq!(tn.stats(), ts.stats(), "config {k}");
+            assert_eq!(tn.entries(), ts.entries(), "config {k}");
         }
     }
 

@@ -408,6 +408,8 @@ pub(crate) struct Cells<'a, const C: usize> {
     pub moved: &'a [u32],
     /// Whether the offsets of the first coordinate are `0, 1, 2, …` (a displacement of 1).
     pub identity: bool,
+    /// Whether the offsets of every coordinate are `0, 1, 2, …` (see [`Dense::chunk_nested`]).
+    pub nested: bool,
 }
 
 impl<const C: usize> Cells<'_, C> {
@@ -1271,6 +1273,7 @@ impl Dense {
             let t0 = c * CHUNK;
             misses += match cells.dims {
                 1 => self.chunk_1d(cells, t0, n, out, probes),
+                _ if cells.nested => self.chunk_nested(cells, t0, out, probes),
                 0..=4 => self.chunk_nd::<C, 16>(cells, t0, n, out, probes),
                 _ => self.chunk_nd::<C, 64>(cells, t0, n, out, probes),
             };
@@ -1311,6 +1314,52 @@ impl Dense {
             blend(out, col, thr, t0, identity, row(p0), row(p1));
         }
         if found0 && found1 && self.complete_at(p0) && (!upper || self.complete_at(p1)) {
+            0
+        } else {
+            out.iter().map(|&o| u32::from(o == EMPTY)).sum()
+        }
+    }
+
+    /// [`lookup_cells`](Self::lookup_cells) when every coordinate's offsets are `0, 1, 2, …`: coordinate `j` moves
+    /// in the tilings `t >= thr[j]`, so, with the coordinates in increasing order of threshold, the chunk splits
+    /// into at most `dims + 1` runs of consecutive tilings, the `k`-th run having moved the first `k`
+    /// coordinates. Each run's cell is placed and confirmed as in [`chunk_nd`](Self::chunk_nd) (the same probes
+    /// are counted) and its indices copied as one slice.
+    #[inline(always)]
+    fn chunk_nested<const C: usize>(
+        &self,
+        cells: &Cells<'_, C>,
+        t0: usize,
+        out: &mut [u32],
+        probes: &mut u64,
+    ) -> u32 {
+        let end = t0 + out.len();
+        let row_at = |p: usize| p * self.stride + 1 + C;
+        let region = self.region();
+        let dims = cells.dims.min(C);
+        let mut order = [0usize; C];
+        for (j, o) in order.iter_mut().enumerate() {
+            *o = j;
+        }
+        let order = &mut order[..dims];
+        order.sort_unstable_by_key(|&j| cells.thr[j]);
+        let (mut bits, mut h, mut lo, mut complete) = (0usize, cells.h, t0, true);
+        for k in 0..=dims {
+            let hi = order
+                .get(k)
+                .map_or(end, |&j| (cells.thr[j] as usize).clamp(t0, end));
+            if hi > lo {
+                let (p, found) = self.confirm(self.predict(h), &cells.cell(bits), probes);
+                complete &= found && self.complete_at(p);
+                out[lo - t0..hi - t0].copy_from_slice(&region[row_at(p) + lo..row_at(p) + hi]);
+                lo = hi;
+            }
+            if let Some(&j) = order.get(k) {
+                bits |= 1 << j;
+                h = h.wrapping_add(cells.dh[j % C]);
+            }
+        }
+        if complete {
             0
         } else {
             out.iter().map(|&o| u32::from(o == EMPTY)).sum()
