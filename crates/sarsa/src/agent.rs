@@ -391,14 +391,15 @@ impl SarsaAgent {
             // writing any makes a repeated index move once, as a single replacing trace would.
             let n = self.num_actions();
             let a = self.last_action;
+            let slot = |f: u32| f as usize * n + a;
             self.updated.clear();
             self.updated.extend(
                 self.last_features
                     .iter()
-                    .map(|&f| self.weights[f as usize * n + a] + step * 1.0),
+                    .map(|&f| self.weights[slot(f)] + step * 1.0),
             );
             for (&f, &w) in self.last_features.iter().zip(&self.updated) {
-                self.weights[f as usize * n + a] = w;
+                self.weights[slot(f)] = w;
             }
         }
         debug_assert!(
@@ -427,9 +428,11 @@ impl SarsaAgent {
     }
 
     fn ensure_features(&mut self, features: &[u32]) {
-        let Some(&max) = features.iter().max() else {
+        if features.is_empty() {
             return;
-        };
+        }
+        // A fold (unlike `max`, which returns an option) the compiler turns into vector code.
+        let max = features.iter().fold(0, |m, &f| m.max(f));
         assert!(
             max < self.config.max_features,
             "feature index {max} is not below max_features = {}",
