@@ -803,20 +803,8 @@ impl Ctx<'_> {
         self.move_to_point_from(&self.me, u0, target, i)
     }
 
-    /// The move-to-point controller (§4.3) from state `k`, target `t`, `n` cycles left.
-    #[cfg(test)]
-    pub fn move_to_point(&self, k: &Kin, t: Vec2, n: u32) -> Command {
-        self.move_to_point_from(k, polar_deg(1.0, k.body), t, n)
-    }
-
-    /// [`Self::move_to_point`] from state `k` whose body direction has the unit vector
-    /// `u` (`polar_deg(1, k.body)`).
-    ///
-    /// The angle `alpha` to the target (an `atan2`) is computed only when the command
-    /// depends on it: the turn test reads only its size against 7 and 90 degrees, and
-    /// against 90 the sign of `dot(u, t - f)` answers whenever it is clearly away from 0
-    /// (a margin of 1e-9 of `|t - f|`, some 5e-8 degrees, far above the rounding of
-    /// `alpha`), so the decision is the one `alpha` would give.
+    /// The move-to-point controller (§4.3) from state `k` whose body direction has the
+    /// unit vector `u` (`polar_deg(1, k.body)`), target `t`, `n` cycles left.
     fn move_to_point_from(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Command {
         match self.move_to_point_plan(k, u, t, n) {
             Plan::Dash(p) => dash(p),
@@ -830,12 +818,12 @@ impl Ctx<'_> {
     /// [`Self::move_to_point_from`] as a [`Plan`].
     ///
     /// The turn test reads the angle `alpha` from the body to the target only through
-    /// its size against 7 and 90 degrees, which `dot(u, t - f)` against `|t - f|` times the
-    /// cosine tells whenever it is clearly away from the limit (a margin of 1e-9 of
-    /// `|t - f|`, some 5e-7 degrees, far above the rounding of `alpha`): then the decision
-    /// is the one `alpha` would give, without its `atan2`. The distance `|t - p|` (which
-    /// picks the tolerance ratio) is needed only when `e` exceeds the smallest ratio
-    /// times K.
+    /// its size against 7 and 90 degrees. Its cosine, `dot(u, t - f) / |t - f|`, tells
+    /// that whenever it is clearly away from the limit (relative margins of 1e-9, some
+    /// 1e-7 degrees, far above the rounding of `alpha`): then the decision is the one
+    /// `alpha` would give, without its `atan2` (computed only for a turn's moment or when
+    /// the test is too close to call). The distance `|t - p|` (which picks the tolerance
+    /// ratio) is needed only when `e` exceeds the smallest ratio times K.
     #[inline(always)]
     fn move_to_point_plan(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Plan {
         let kk = self.k();
