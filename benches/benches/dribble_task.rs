@@ -1,4 +1,5 @@
-//! Whole dribbling episodes (coach, skills, adversary, physics) and feature encoding.
+//! Whole dribbling episodes (coach, skills, adversary, physics) under a random and two fixed
+//! policies, and feature encoding.
 #![allow(missing_docs)]
 
 use std::hint::black_box;
@@ -35,6 +36,32 @@ fn episodes(c: &mut Criterion) {
             black_box(cycles)
         })
     });
+    // Fixed policies with the study's adversary (the default): always HoldBall (the
+    // adversary stalls about 3 m away, re-running its interception search every cycle,
+    // most episodes reach the 600-cycle limit) and always Dribble(0, 10) (a chase after
+    // every kick).
+    for (name, action) in [
+        ("hold_ball_100_episodes", DribbleAction::HoldBall),
+        ("dribble_0_10_100_episodes", DribbleAction::Dribble0Deg10m),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut env = DribbleEnv::new(DribbleConfig::default(), 0).expect("config");
+                let mut cycles = 0u32;
+                for cfg in &configs[..EPISODES] {
+                    env.reset_to(cfg);
+                    loop {
+                        let s = env.step(action);
+                        if s.terminated || s.truncated {
+                            cycles += s.info.episode_cycles;
+                            break;
+                        }
+                    }
+                }
+                black_box(cycles)
+            })
+        });
+    }
     g.finish();
 }
 
