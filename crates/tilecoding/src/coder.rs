@@ -276,9 +276,33 @@ impl TryFrom<CoderConfig> for TileCoder {
     type Error = ConfigError;
 
     fn try_from(config: CoderConfig) -> Result<Self, ConfigError> {
-        let dims = config.widths.len();
+        let scale = config.scales()?;
+        let groups = config.groups()?;
+        let (mut plans, key_width) = plan_groups(&config, &groups)?;
+        for plan in &mut plans {
+            plan.place_offsets(&config, &scale, key_width);
+        }
         let n = config.tilings;
-        if dims == 0 && config.ints == 0 {
+        let max_dims = plans.iter().map(|p| p.dims.len()).max().unwrap_or(0);
+        Ok(Self {
+            fast: key_width <= 1 + MAX_FAST_CELL && max_dims <= MAX_FAST_DIMS,
+            limit: f64::from(n) * f64::from(1u32 << 30),
+            shift: n.is_power_of_two().then(|| n.trailing_zeros()),
+            config,
+            scale,
+            plans,
+            key_width,
+        })
+    }
+}
+
+impl CoderConfig {
+    /// Checks the inputs, tilings, widths, wraps and displacement; returns `tilings / width` per continuous
+    /// input.
+    fn scales(&self) -> Result<Vec<f64>, ConfigError> {
+        let dims = self.widths.len();
+        let n = self.tilings;
+        if dims == 0 && self.ints == 0 {
             return Err(ConfigError::NoInputs);
         }
         if n == 0 || n > MAX_TILINGS {
@@ -288,22 +312,22 @@ impl TryFrom<CoderConfig> for TileCoder {
             });
         }
         let mut scale = Vec::with_capacity(dims);
-        for (index, &w) in config.widths.iter().enumerate() {
+        for (index, &w) in self.widths.iter().enumerate() {
             let s = f64::from(n) / w;
             if !(w.is_finite() && w > 0.0 && s.is_finite()) {
                 return Err(ConfigError::BadWidth { index });
             }
             scale.push(s);
         }
-        if config.wrap.len() != dims {
+        if self.wrap.len() != dims {
             return Err(ConfigError::BadWrap { index: dims });
         }
-        for (index, w) in config.wrap.iter().enumerate() {
+        for (index, w) in self.wrap.iter().enumerate() {
             if matches!(w, Some(p) if *p == 0 || *p > i32::MAX as u32) {
                 return Err(ConfigError::BadWrap { index });
             }
         }
-        if let Displacement::Explicit(d) = &config.displacement {
+        if let Displacement::Explicit(d) = &self.displacement {
             if d.len() != dims {
                 return Err(ConfigError::DisplacementLength {
                     expected: dims,
@@ -311,8 +335,14 @@ impl TryFrom<CoderConfig> for TileCoder {
                 });
             }
         }
-        let all_ints: Vec<u32> = (0..config.ints).collect();
-        let groups = match &config.layout {
+        Ok(scale)
+    }
+
+    /// The groups of the layout (at least one).
+    fn groups(&self) -> Result<Vec<Group>, ConfigError> {
+        let dims = self.widths.len();
+        let all_ints: Vec<u32> = (0..self.ints).collect();
+        let groups = match &self.layout {
             Layout::Joint => vec![Group {
                 continuous: (0..dims as u32).collect(),
                 ints: all_ints,
@@ -332,92 +362,95 @@ impl TryFrom<CoderConfig> for TileCoder {
         if groups.is_empty() {
             return Err(ConfigError::BadGroup { group: 0 });
         }
-        let multi = groups.len() > 1;
-        let mut key_width = 0;
-        let mut plans = Vec::with_capacity(groups.len());
-        for (gi, g) in groups.iter().enumerate() {
-            let bad = ConfigError::BadGroup { group: gi };
-            if g.continuous.is_empty() && g.ints.is_empty() {
-                return Err(bad);
-            }
-            if g.continuous.iter().any(|&i| i as usize >= dims)
-                || g.ints.iter().any(|&i| i >= config.ints)
-            {
-                return Err(bad);
-            }
-            let mut c = g.continuous.clone();
-            c.sort_unstable();
-            c.dedup();
-            let mut k = g.ints.clone();
-            k.sort_unstable();
-            k.dedup();
-            if c.len() != g.continuous.len() || k.len() != g.ints.len() {
-                return Err(bad);
-            }
-            let width = 1 + usize::from(multi) + g.continuous.len() + g.ints.len();
-            if width > MAX_KEY_WORDS {
-                return Err(ConfigError::KeyTooWide {
-                    group: gi,
-                    width,
-                    max: MAX_KEY_WORDS,
-                });
-            }
-            key_width = key_width.max(width);
-            plans.push(GroupPlan {
-                dims: g.continuous.clone(),
-                ints: g.ints.clone(),
-                group_word: multi.then_some(gi as u32),
-                first_dim: 1 + usize::from(multi),
-                offsets: Vec::new(),
-                coord_offsets: Vec::new(),
-                moved: Vec::new(),
-                coords: Vec::new(),
-                identity: false,
-                nested: false,
+        Ok(groups)
+    }
+}
+
+/// Checks every group (known, distinct, non-empty inputs; a key that fits) and starts its plan; returns the plans
+/// and the key width (the widest group's).
+fn plan_groups(
+    config: &CoderConfig,
+    groups: &[Group],
+) -> Result<(Vec<GroupPlan>, usize), ConfigError> {
+    let dims = config.widths.len();
+    let multi = groups.len() > 1;
+    let mut key_width = 0;
+    let mut plans = Vec::with_capacity(groups.len());
+    for (gi, g) in groups.iter().enumerate() {
+        let bad = ConfigError::BadGroup { group: gi };
+        if g.continuous.is_empty() && g.ints.is_empty() {
+            return Err(bad);
+        }
+        if g.continuous.iter().any(|&i| i as usize >= dims)
+            || g.ints.iter().any(|&i| i >= config.ints)
+        {
+            return Err(bad);
+        }
+        let mut c = g.continuous.clone();
+        c.sort_unstable();
+        c.dedup();
+        let mut k = g.ints.clone();
+        k.sort_unstable();
+        k.dedup();
+        if c.len() != g.continuous.len() || k.len() != g.ints.len() {
+            return Err(bad);
+        }
+        let width = 1 + usize::from(multi) + g.continuous.len() + g.ints.len();
+        if width > MAX_KEY_WORDS {
+            return Err(ConfigError::KeyTooWide {
+                group: gi,
+                width,
+                max: MAX_KEY_WORDS,
             });
         }
-        for plan in &mut plans {
-            let mut offsets = vec![0u32; n as usize * key_width];
-            for (j, &i) in plan.dims.iter().enumerate() {
-                let d = match &config.displacement {
-                    Displacement::Uniform => 1,
-                    Displacement::OddIntegers => 2 * j as i64 + 1,
-                    Displacement::Explicit(d) => i64::from(d[i as usize]),
-                };
-                let col = &mut offsets[(plan.first_dim + j) * n as usize..][..n as usize];
-                for (t, o) in col.iter_mut().enumerate() {
-                    *o = (t as i64 * d).rem_euclid(i64::from(n)) as u32;
-                }
+        key_width = key_width.max(width);
+        plans.push(GroupPlan {
+            dims: g.continuous.clone(),
+            ints: g.ints.clone(),
+            group_word: multi.then_some(gi as u32),
+            first_dim: 1 + usize::from(multi),
+            offsets: Vec::new(),
+            coord_offsets: Vec::new(),
+            moved: Vec::new(),
+            coords: Vec::new(),
+            identity: false,
+            nested: false,
+        });
+    }
+    Ok((plans, key_width))
+}
+
+impl GroupPlan {
+    /// Fills the plan's offsets (per key word and for the coordinates), the fast path's moved sets and flags, and
+    /// its coordinates (input, scale, wrap period).
+    fn place_offsets(&mut self, config: &CoderConfig, scale: &[f64], key_width: usize) {
+        let n = config.tilings as usize;
+        let mut offsets = vec![0u32; n * key_width];
+        for (j, &i) in self.dims.iter().enumerate() {
+            let d = match &config.displacement {
+                Displacement::Uniform => 1,
+                Displacement::OddIntegers => 2 * j as i64 + 1,
+                Displacement::Explicit(d) => i64::from(d[i as usize]),
+            };
+            let col = &mut offsets[(self.first_dim + j) * n..][..n];
+            for (t, o) in col.iter_mut().enumerate() {
+                *o = (t as i64 * d).rem_euclid(n as i64) as u32;
             }
-            plan.coord_offsets =
-                offsets[plan.first_dim * n as usize..][..plan.dims.len() * n as usize].to_vec();
-            plan.moved = moved_sets(&plan.coord_offsets, n as usize);
-            let is_identity = |col: &[u32]| col.iter().enumerate().all(|(t, &o)| o as usize == t);
-            plan.identity = plan
-                .coord_offsets
-                .get(..n as usize)
-                .is_some_and(is_identity);
-            plan.nested = plan.coord_offsets.chunks(n as usize).all(is_identity);
-            plan.offsets = offsets;
-            plan.coords = plan
-                .dims
-                .iter()
-                .map(|&d| {
-                    let d = d as usize;
-                    (d, scale[d], config.wrap[d].map_or(0, i64::from))
-                })
-                .collect();
         }
-        let max_dims = plans.iter().map(|p| p.dims.len()).max().unwrap_or(0);
-        Ok(Self {
-            fast: key_width <= 1 + MAX_FAST_CELL && max_dims <= MAX_FAST_DIMS,
-            limit: f64::from(n) * f64::from(1u32 << 30),
-            shift: n.is_power_of_two().then(|| n.trailing_zeros()),
-            config,
-            scale,
-            plans,
-            key_width,
-        })
+        self.coord_offsets = offsets[self.first_dim * n..][..self.dims.len() * n].to_vec();
+        self.moved = moved_sets(&self.coord_offsets, n);
+        let is_identity = |col: &[u32]| col.iter().enumerate().all(|(t, &o)| o as usize == t);
+        self.identity = self.coord_offsets.get(..n).is_some_and(is_identity);
+        self.nested = self.coord_offsets.chunks(n).all(is_identity);
+        self.offsets = offsets;
+        self.coords = self
+            .dims
+            .iter()
+            .map(|&d| {
+                let d = d as usize;
+                (d, scale[d], config.wrap[d].map_or(0, i64::from))
+            })
+            .collect();
     }
 }
 
