@@ -5,9 +5,10 @@
 
 use soccer_sim::{Command, ServerParams, SoccerWorld, Vec2};
 
-/// `x.rem_euclid(360.0)`, bit for bit, without the `fmod` call in the common cases:
-/// in `(-360, 720)` the remainder is `x + 360`, `x` or `x - 360`, and `rem_euclid` computes exactly these (`fmod` is exact; the subtraction
-/// is exact by Sterbenz's lemma; the addition is the one `rem_euclid` itself makes).
+/// `x.rem_euclid(360.0)`, bit for bit, without the `fmod` call in the common cases: in
+/// `(-360, 720)` the remainder is `x + 360`, `x` or `x - 360`, and `rem_euclid` computes
+/// exactly these (`fmod` is exact; the subtraction is exact by Sterbenz's lemma; the
+/// addition is the one `rem_euclid` itself makes).
 #[inline]
 fn rem_euclid_360(x: f64) -> f64 {
     if (0.0..360.0).contains(&x) {
@@ -365,6 +366,27 @@ mod tests {
                 "norm({a}) = {}",
                 norm_deg(a)
             );
+        }
+    }
+
+    #[test]
+    fn the_tables_hold_the_bits_of_the_calls() {
+        use rand::SeedableRng;
+        let w = soccer_sim::World::new(
+            ServerParams::default(),
+            rand_pcg::Pcg64Mcg::seed_from_u64(1),
+        )
+        .unwrap();
+        let ph = Phys::from_world(&w);
+        for n in -3..=POW_TABLE_MAX as i32 + 3 {
+            let bits = |x: f64| x.to_bits();
+            assert_eq!(bits(ph.player_decay_powi(n)), bits(ph.player_decay.powi(n)));
+            assert_eq!(bits(ph.ball_decay_powi(n)), bits(ph.ball_decay.powi(n)));
+            if n >= 0 {
+                let r = ph.ball_decay;
+                let want = (1.0 - r.powi(n)) / (1.0 - r);
+                assert_eq!(bits(ph.ball_travel(n as u32)), bits(want));
+            }
         }
     }
 
