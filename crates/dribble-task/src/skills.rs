@@ -53,7 +53,7 @@ pub(crate) struct Ctx<'a> {
     /// `posOldIntercept`), if it still remembers one. Unused by the default choice.
     pub old_intercept: Option<Vec2>,
     /// C18 hysteresis: the interception point chosen in this cycle, written by
-    /// [`Ctx::intercept_point`] so that the caller can remember it.
+    /// [`Ctx::intercept`] so that the caller can remember it.
     pub chosen_intercept: Cell<Option<Vec2>>,
 }
 
@@ -632,16 +632,16 @@ impl Ctx<'_> {
         }
     }
 
-    /// The interception cycle and point of §4.2 (by default the first reachable cycle;
-    /// keepaway's hysteresis with [`InterceptChoice::KeepawayHysteresis`], C18), or
-    /// `(100, resting point)` when none is reachable.
+    /// [`Self::intercept_point_from`] for the player's own body direction.
     #[cfg(test)]
     pub fn intercept_point(&self) -> (u32, Vec2) {
         self.intercept_point_from(polar_deg(1.0, self.me.body))
     }
 
-    /// [`Self::intercept_point`], `u0` being the unit vector of the player's body
-    /// direction.
+    /// The interception cycle and point of §4.2 (by default the first reachable cycle;
+    /// keepaway's hysteresis with [`InterceptChoice::KeepawayHysteresis`], C18), or
+    /// `(100, resting point)` when none is reachable.
+    /// `u0` is the unit vector of the player's body direction.
     fn intercept_point_from(&self, u0: Vec2) -> (u32, Vec2) {
         match self.opts.intercept_choice {
             InterceptChoice::FirstReachable => self.intercept_point_first(u0),
@@ -905,14 +905,14 @@ impl Ctx<'_> {
         clip(alpha * factor, -ph.max_moment, ph.max_moment)
     }
 
-    /// The full `close_intercept` (§3.6): can I have the ball within one or two cycles?
+    /// [`Self::close_intercept_from`] for the player's own body direction.
     #[cfg(test)]
     pub fn close_intercept(&self) -> Option<Command> {
         self.close_intercept_from(polar_deg(1.0, self.me.body))
     }
 
-    /// [`Self::close_intercept`], `d` being the unit vector of the player's body
-    /// direction.
+    /// The full `close_intercept` (§3.6): can I have the ball within one or two cycles?
+    /// `d` is the unit vector of the player's body direction.
     fn close_intercept_from(&self, d: Vec2) -> Option<Command> {
         let ph = self.phys;
         let k = self.k();

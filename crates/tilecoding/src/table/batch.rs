@@ -27,7 +27,7 @@ pub(crate) struct Batch<'a> {
 /// `base` is the cell of a tiling none of whose coordinates moved up. Coordinate `j` (`j < dims`) is cell word
 /// `first + j`; in tiling `t` it moves up by `dw[first + j]` if `offsets[j * tilings + t] >= thr[j]`. A cell is
 /// named by the bit mask of the coordinates that moved; `sel[w]` is the bit of word `w` (0 for a word that is not
-/// a coordinate). The cell hash ([`cell_hash`]) of `base` is `h`; moving coordinate `j` adds `dh[j]` to it.
+/// a coordinate). The cell hash ([`cell_hash`](super::dense::cell_hash)) of `base` is `h`; moving coordinate `j` adds `dh[j]` to it.
 pub(crate) struct Cells<'a, const C: usize> {
     pub base: [u32; C],
     pub h: u64,
@@ -274,7 +274,7 @@ impl IndexTable {
         Ok(())
     }
 
-    /// Inserts the keys of `batch` whose entry in `out` is `u32::MAX` (unseen), after [`reserve_new`]. For a hashed
+    /// Inserts the keys of `batch` whose entry in `out` is `u32::MAX` (unseen), after [`Self::reserve_new`]. For a hashed
     /// table, every slot claimed is pushed onto `claimed` so that the caller can undo the call with
     /// [`rollback`](Self::rollback).
     pub(crate) fn insert_batch(

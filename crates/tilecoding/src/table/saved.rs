@@ -1,4 +1,4 @@
-//! The saved form of an [`IndexTable`](super::IndexTable).
+//! The saved form of an [`IndexTable`].
 
 use std::sync::atomic::AtomicU64;
 
