@@ -202,26 +202,6 @@ pub enum ObservationMode {
     ServerVision,
 }
 
-/// The older form of [`ObservationMode`] (key `observation_noise`), kept for code written
-/// against it; convert with `ObservationMode::from`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-pub enum ObservationNoise {
-    /// [`ObservationMode::Exact`].
-    #[default]
-    Exact,
-    /// [`ObservationMode::Quantised`] (C2).
-    ServerQuantisation,
-}
-
-impl From<ObservationNoise> for ObservationMode {
-    fn from(n: ObservationNoise) -> Self {
-        match n {
-            ObservationNoise::Exact => ObservationMode::Exact,
-            ObservationNoise::ServerQuantisation => ObservationMode::Quantised,
-        }
-    }
-}
-
 /// Which agents observe through [`DribbleConfig::observation`] when it is not exact; the
 /// others see the exact state. Splits the effect of partial observability between the
 /// adversary's perception and the dribbler's.

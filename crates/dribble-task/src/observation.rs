@@ -7,9 +7,10 @@ use crate::config::AngleFrame;
 use crate::physics::{deg_0_360, dir_deg};
 
 /// What the dribbler's learner sees at a decision point (spec §5.1), computed from the
-/// exact start-of-cycle state (by default), or from the dribbler's quantised view of it
-/// with [`crate::config::ObservationNoise::ServerQuantisation`] (C2: its own position and
-/// body exact, the ball and the adversary as its vision sees them).
+/// exact start-of-cycle state (by default), from the dribbler's quantised view of it with
+/// [`crate::config::ObservationMode::Quantised`] (C2: its own position and body exact, the
+/// ball and the adversary as its vision sees them), or from its world model with
+/// [`crate::config::ObservationMode::ServerVision`].
 ///
 /// | index | field | unit | range |
 /// |---|---|---|---|

@@ -53,7 +53,7 @@ pub(crate) struct Ctx<'a> {
     /// `posOldIntercept`), if it still remembers one. Unused by the default choice.
     pub old_intercept: Option<Vec2>,
     /// C18 hysteresis: the interception point chosen in this cycle, written by
-    /// [`Ctx::intercept_point`] so that the caller can remember it.
+    /// [`Ctx::intercept`] so that the caller can remember it.
     pub chosen_intercept: Cell<Option<Vec2>>,
 }
 
@@ -174,6 +174,110 @@ impl Hysteresis {
     }
 }
 
+/// How far a player can still get: §4.2 step 4's exact lower bound, which rules out a
+/// cycle before (or while) its reachability is simulated.
+///
+/// In the simulated motion model a cycle moves the player by its stored velocity `v`
+/// (after the decay `d`) plus the dash's acceleration `a`, `|a| <= A = min(effort *
+/// max_power * dash_power_rate, player_accel_max)` (a turn: `a = 0`), the sum capped at
+/// the speed limit; the stored velocity is then that move times `d`.
+///
+/// * While the cap cannot bind (`max(|v|, A d / (1 - d)) + A` below the limit, which then
+///   holds for every later cycle), the model is linear: after `m` cycles the player is at
+///   `p + v G_m + sum_j a_j G_(m - j + 1)`, with `G_n = (1 - d^n) / (1 - d)`, so within
+///   `A S_m` of the coasting point `p + v G_m`, where `S_m = sum_(n <= m) G_n =
+///   (m - d G_m) / (1 - d)`.
+/// * Otherwise every move is at most `|v_t| + A` and `|v_(t+1)| <= (|v_t| + A) d`, whose
+///   moves sum to `m A / (1 - d) + (|v| - A d / (1 - d)) G_m` around `p`.
+///
+/// A target farther than that plus K from the centre cannot end within K. The tests keep
+/// a relative margin of 1e-9 on the cap and 1e-6 m on the distance, far above the
+/// rounding of the simulation, so the bound never rules out a cycle the simulation
+/// would find reachable.
+#[derive(Debug, Clone, Copy)]
+struct Reach<'a> {
+    phys: &'a Phys,
+    /// Whether the bound applies at all (a decay in [0, 1), finite constants).
+    enabled: bool,
+    /// `A`.
+    a: f64,
+    /// `1 / (1 - d)`.
+    inv: f64,
+    /// `A / (1 - d)`: the capped bound's speed in the long run.
+    top: f64,
+    /// `A d / (1 - d)`: the stored speed in the long run.
+    rest: f64,
+    /// `|v|^2` up to which the linear bound holds (negative: never).
+    linear_v2: f64,
+    /// `K` plus the margin.
+    k_margin: f64,
+}
+
+impl<'a> Reach<'a> {
+    /// The margin, metres.
+    const MARGIN: f64 = 1e-6;
+
+    fn new(phys: &'a Phys, effort: f64, k: f64) -> Self {
+        let a = (effort.abs() * phys.max_power * phys.dash_power_rate).min(phys.player_accel_max);
+        let d = phys.player_decay;
+        let inv = 1.0 / (1.0 - d);
+        let rest = a * d * inv;
+        let room = phys.player_speed_max * (1.0 - 1e-9) - a;
+        let linear_v2 = if rest * (1.0 + 1e-9) <= room {
+            let v = room / (1.0 + 1e-9);
+            v * v
+        } else {
+            -1.0
+        };
+        Reach {
+            phys,
+            enabled: (0.0..1.0).contains(&d)
+                && [a, inv, rest, room, k].iter().all(|x| x.is_finite()),
+            a,
+            inv,
+            top: a * inv,
+            rest,
+            linear_v2,
+            k_margin: k + Self::MARGIN,
+        }
+    }
+
+    /// Whether the player in state `s` may end within K of `target` after `m` more
+    /// cycles; false only if it certainly cannot.
+    #[inline]
+    fn may_end_within(&self, s: &Kin, target: Vec2, m: u32) -> bool {
+        if !self.enabled {
+            return true;
+        }
+        let ph = self.phys;
+        let g = (1.0 - ph.player_decay_powi(m as i32)) * self.inv;
+        let v2 = s.vel.r2();
+        let (centre, lim) = if v2 <= self.linear_v2 {
+            let spread = self.a * (f64::from(m) - ph.player_decay * g) * self.inv;
+            (s.pos + s.vel * g, spread + self.k_margin)
+        } else {
+            let r = f64::from(m) * self.top + (v2.sqrt() - self.rest) * g;
+            (s.pos, r + self.k_margin)
+        };
+        (centre - target).r2() <= lim * lim
+    }
+}
+
+/// `cos(7 deg)`, for the move-to-point controller's 7 degree test (read with a margin of
+/// 1e-9, so the last digits do not matter).
+const COS_7_DEG: f64 = 0.992_546_151_641_322;
+
+/// What the move-to-point controller does, decided without the angle to the target
+/// where the tests allow.
+#[derive(Debug, Clone, Copy)]
+enum Plan {
+    /// A dash of this power (within `±max_power`).
+    Dash(f64),
+    /// A turn; its moment needs the coasting point `f` and the angle `alpha` from the
+    /// body to the target seen from there, if already computed.
+    Turn { f: Vec2, alpha: Option<f64> },
+}
+
 impl Ctx<'_> {
     fn k(&self) -> f64 {
         self.phys.k
@@ -233,34 +337,63 @@ impl Ctx<'_> {
 
     // ----- dashing -------------------------------------------------------------------
 
-    /// `dash_power_to(target, n)` from state `k` (§3.2).
-    fn dash_power_to_from(&self, k: &Kin, target: Vec2, n: u32) -> f64 {
+    /// `dash_power_to(target, n)` from state `k` whose body direction has the unit
+    /// vector `u` (§3.2).
+    ///
+    /// Almost every dash of a chase is at full power: the planned speed reaches the cap
+    /// and the power the limit. Both are recognised before the divisions when the
+    /// quotient is clearly beyond the clip (a relative margin of 1e-9, far above the
+    /// rounding), so the result has the bits of the full computation, without two
+    /// divisions on the path from one simulated cycle to the next.
+    fn dash_power_to_from(&self, k: &Kin, u: Vec2, target: Vec2, n: u32) -> f64 {
         let ph = self.phys;
-        let u = polar_deg(1.0, k.body);
         let d = dot(target - k.pos, u);
         let n = n.max(1);
-        let denom = 1.0 - ph.player_decay.powi(n as i32);
+        let denom = 1.0 - ph.player_decay_powi(n as i32);
+        let capped = |s: f64| clip(s, -ph.player_speed_max, ph.player_speed_max);
         let mut s = if denom > 1e-12 {
-            d * (1.0 - ph.player_decay) / denom
+            let num = d * (1.0 - ph.player_decay);
+            if num >= ph.player_speed_max * denom * (1.0 + 1e-9) {
+                // num / denom > player_speed_max: the clip gives the cap.
+                ph.player_speed_max
+            } else {
+                capped(num / denom)
+            }
         } else {
-            d
+            capped(d)
         };
-        s = clip(s, -ph.player_speed_max, ph.player_speed_max);
         s -= dot(k.vel, u);
-        let power = s / (ph.dash_power_rate * k.effort.max(1e-9));
+        let rate = ph.dash_power_rate * k.effort.max(1e-9);
+        if rate > 0.0 && s >= ph.max_power * rate * (1.0 + 1e-9) {
+            // s / rate > max_power: the clip gives the limit.
+            return ph.max_power;
+        }
+        let power = s / rate;
         clip(power, -ph.max_power, ph.max_power)
     }
 
     pub fn dash_power_to(&self, target: Vec2, n: u32) -> f64 {
-        self.dash_power_to_from(&self.me, target, n)
+        self.dash_power_to_from(&self.me, polar_deg(1.0, self.me.body), target, n)
     }
 
     // ----- kicking -------------------------------------------------------------------
 
     /// `kick_close(phi, ratio)`: place the ball next to the body at relative angle `phi`.
     pub fn kick_close(&self, phi: f64, ratio: f64) -> Command {
+        self.kick_close_by(self.close_offset(phi, ratio))
+    }
+
+    /// Where [`Self::kick_close`] places the ball relative to the player's next position:
+    /// `polar(touch + ratio * kickable_margin, body + phi)`.
+    fn close_offset(&self, phi: f64, ratio: f64) -> Vec2 {
         let ph = self.phys;
-        let q = self.p1() + polar_deg(ph.touch() + ratio * ph.kickable_margin, self.me.body + phi);
+        polar_deg(ph.touch() + ratio * ph.kickable_margin, self.me.body + phi)
+    }
+
+    /// [`Self::kick_close`] with its offset from the player's next position.
+    fn kick_close_by(&self, offset: Vec2) -> Command {
+        let ph = self.phys;
+        let q = self.p1() + offset;
         let a = (q - self.ball.pos) - self.ball.vel;
         let p = a.r() / self.rate();
         let dir = norm_deg(dir_deg(a) - self.me.body);
@@ -391,10 +524,9 @@ impl Ctx<'_> {
         } else {
             0.0
         };
+        let offset = self.close_offset(phi, ratio);
         let spot = match self.opts.hold_placed_test {
-            HoldPlacedTest::KickTarget => {
-                p + polar_deg(ph.touch() + ratio * ph.kickable_margin, th + phi)
-            }
+            HoldPlacedTest::KickTarget => p + offset,
             HoldPlacedTest::ReferenceSpot => p + polar_deg(0.7, phi),
         };
         if (self.ball.pos - spot).r() < 0.3 {
@@ -404,7 +536,7 @@ impl Ctx<'_> {
                 return t;
             }
         }
-        self.kick_close(phi, ratio)
+        self.kick_close_by(offset)
     }
 
     // ----- Dribble (§3.4, §3.5) ------------------------------------------------------
@@ -467,50 +599,136 @@ impl Ctx<'_> {
 
     /// The ball forecast of §4.2 step 1.
     fn forecast(&self, i: u32) -> Vec2 {
-        let r = self.phys.ball_decay;
-        self.ball.pos + self.forecast_vel * ((1.0 - r.powi(i as i32)) / (1.0 - r))
+        self.ball.pos + self.forecast_vel * self.phys.ball_travel(i)
+    }
+
+    /// The player's coasting positions after 0 to 4 cycles, `c(i)` of §4.2 step 3 (the
+    /// bits of [`Phys::coast_pos`]).
+    fn coast_points(&self) -> [Vec2; 5] {
+        let mut c = [self.me.pos; 5];
+        let mut vel = self.me.vel;
+        for j in 1..5 {
+            c[j] = c[j - 1] + vel;
+            vel *= self.phys.player_decay;
+        }
+        c
+    }
+
+    /// §4.2 step 3's quick rejection of cycle `i` with coasting point `c` and forecast
+    /// `b`: `|c - b| / player_speed_max > i + K`, decided on the squared distance when it
+    /// is clearly away from the limit (a relative margin of 1e-9), else exactly.
+    fn quick_rejects(&self, c: Vec2, b: Vec2, i: u32) -> bool {
+        let vmax = self.phys.player_speed_max;
+        let lim = f64::from(i) + self.k();
+        let d2 = (c - b).r2();
+        let t = vmax * lim;
+        let t2 = t * t;
+        if d2 > t2 * (1.0 + 1e-9) {
+            true
+        } else if d2 < t2 * (1.0 - 1e-9) {
+            false
+        } else {
+            d2.sqrt() / vmax > lim
+        }
+    }
+
+    /// [`Self::intercept_point_from`] for the player's own body direction.
+    #[cfg(test)]
+    pub fn intercept_point(&self) -> (u32, Vec2) {
+        self.intercept_point_from(polar_deg(1.0, self.me.body))
     }
 
     /// The interception cycle and point of §4.2 (by default the first reachable cycle;
     /// keepaway's hysteresis with [`InterceptChoice::KeepawayHysteresis`], C18), or
     /// `(100, resting point)` when none is reachable.
-    pub fn intercept_point(&self) -> (u32, Vec2) {
+    /// `u0` is the unit vector of the player's body direction.
+    fn intercept_point_from(&self, u0: Vec2) -> (u32, Vec2) {
         match self.opts.intercept_choice {
-            InterceptChoice::FirstReachable => self.intercept_point_first(),
+            InterceptChoice::FirstReachable => self.intercept_point_first(u0),
             InterceptChoice::KeepawayHysteresis => {
-                let (i, p) = self.intercept_point_hysteresis();
+                let (i, p) = self.intercept_point_hysteresis(u0);
                 self.chosen_intercept.set(Some(p));
                 (i, p)
             }
         }
     }
 
-    /// The player's position after `i` cycles of the move-to-point controller aimed at
-    /// `target` (§4.2 step 4).
-    fn simulate_approach(&self, target: Vec2, i: u32) -> Vec2 {
-        let mut s = self.me;
-        for step in 0..i {
-            let c = self.move_to_point(&s, target, i - step);
-            s = self.phys.after(&s, Some(c));
+    /// §4.2 step 4: the player's final distance to `target` after `i` cycles of the
+    /// move-to-point controller aimed at it, if that is within K; `None` otherwise.
+    ///
+    /// The simulation gives up as soon as `reach` (made for this player) shows that the
+    /// remaining cycles cannot bring the player within K of the target, so the answer is
+    /// the full simulation's. The bound is read at the start and after every turn (a turn
+    /// costs a cycle of acceleration); reading it after dashes too costs more than it
+    /// saves. `u0` is the unit vector of the player's body direction.
+    #[inline(always)]
+    fn approach_within_k(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
+        // Most cycles fail here, in the caller's loop.
+        if i > 0 && !reach.may_end_within(&self.me, target, i) {
+            return None;
         }
-        s.pos
+        self.simulate_approach(reach, u0, target, i)
+    }
+
+    /// [`Self::approach_within_k`] once the bound has passed the start.
+    #[inline(never)]
+    fn simulate_approach(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
+        let ph = self.phys;
+        let k = self.k();
+        let mut s = self.me;
+        let mut u = u0;
+        for step in 0..i {
+            let left = i - step;
+            match self.move_to_point_plan(&s, u, target, left) {
+                Plan::Dash(power) => s = ph.dash_after_clipped(&s, power, u),
+                Plan::Turn { f, alpha } => {
+                    // A turn moves the player as coasting does, whatever its moment: the
+                    // bound (or, in the last cycle, the final test) reads the coasted
+                    // state before the turn's trigonometry is done.
+                    let coast = ph.coast(&s);
+                    if left == 1 {
+                        s = coast;
+                        break;
+                    }
+                    if !reach.may_end_within(&coast, target, left - 1) {
+                        return None;
+                    }
+                    (s, u) = self.turn_step(&s, target, f, alpha, left);
+                }
+            }
+        }
+        let d = (s.pos - target).r();
+        (d <= k).then_some(d)
+    }
+
+    /// The state after the move-to-point controller's turn in state `s` (target `t`,
+    /// coasting point `f`, angle `alpha` if known, `n` cycles left), with the unit vector
+    /// of its new body direction. Kept out of line, so that the dashes' loop stays small.
+    #[inline(never)]
+    fn turn_step(&self, s: &Kin, t: Vec2, f: Vec2, alpha: Option<f64>, n: u32) -> (Kin, Vec2) {
+        let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(t - f) - s.body));
+        let moment = self.move_turn(s, t, f, alpha, n);
+        let next = self.phys.after(s, Some(turn(moment)));
+        (next, polar_deg(1.0, next.body))
     }
 
     /// §4.2 with keepaway's hysteresis (C18): the loop runs while `i <= 40` (the option
     /// `intercept_max_cycles`), `i <= i_first + 20` and the previous forecast is inside
     /// the pitch; a forecast outside the pitch is skipped (as keepaway's `isInField`
     /// test); [`Hysteresis`] chooses.
-    fn intercept_point_hysteresis(&self) -> (u32, Vec2) {
-        self.intercept_point_hysteresis_pruned(true)
+    fn intercept_point_hysteresis(&self, u0: Vec2) -> (u32, Vec2) {
+        self.intercept_point_hysteresis_pruned(true, u0)
     }
 
     /// [`Self::intercept_point_hysteresis`]; `prune` skips the simulation of cycles that
     /// cannot change the choice ([`Hysteresis::could_use`]); the tests check that the
     /// result is the same without it.
-    fn intercept_point_hysteresis_pruned(&self, prune: bool) -> (u32, Vec2) {
+    fn intercept_point_hysteresis_pruned(&self, prune: bool, u0: Vec2) -> (u32, Vec2) {
         let ph = self.phys;
         let k = self.k();
         let mut choice = Hysteresis::new(k, self.old_intercept);
+        let reach = Reach::new(ph, self.me.effort, k);
+        let coast = self.coast_points();
         let outside = |p: Vec2| p.x.abs() > PITCH_HALF_LENGTH || p.y.abs() > PITCH_HALF_WIDTH;
         let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
@@ -527,15 +745,13 @@ impl Ctx<'_> {
                 (bi - prev).r()
             };
             prev = bi;
-            let ci = ph.coast_pos(&self.me, i.min(4));
-            if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k || outside(bi) {
+            if self.quick_rejects(coast[i.min(4) as usize], bi, i) || outside(bi) {
                 continue;
             }
             if prune && !choice.could_use(i, bi, ball_speed) {
                 continue;
             }
-            let final_dist = (self.simulate_approach(bi, i) - bi).r();
-            if final_dist <= k {
+            if let Some(final_dist) = self.approach_within_k(&reach, u0, bi, i) {
                 choice.visit(&Reachable {
                     i,
                     ball: bi,
@@ -549,27 +765,22 @@ impl Ctx<'_> {
     }
 
     /// §4.2 with the first reachable cycle (C18 default).
-    fn intercept_point_first(&self) -> (u32, Vec2) {
+    fn intercept_point_first(&self, u0: Vec2) -> (u32, Vec2) {
         let ph = self.phys;
         let k = self.k();
+        let reach = Reach::new(ph, self.me.effort, k);
+        let coast = self.coast_points();
+        let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
-            if i > 0 {
-                let prev = self.forecast(i - 1);
-                if prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH {
-                    break;
-                }
+            if i > 0 && (prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH) {
+                break;
             }
             let bi = self.forecast(i);
-            let ci = ph.coast_pos(&self.me, i.min(4));
-            if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k {
+            prev = bi;
+            if self.quick_rejects(coast[i.min(4) as usize], bi, i) {
                 continue;
             }
-            let mut s = self.me;
-            for step in 0..i {
-                let c = self.move_to_point(&s, bi, i - step);
-                s = ph.after(&s, Some(c));
-            }
-            if (s.pos - bi).r() <= k {
+            if self.approach_within_k(&reach, u0, bi, i).is_some() {
                 return (i, bi);
             }
         }
@@ -578,9 +789,10 @@ impl Ctx<'_> {
 
     /// `intercept` (§3.6 with §4.2 step 7).
     pub fn intercept(&self) -> Command {
-        let (i, target) = self.intercept_point();
+        let u0 = polar_deg(1.0, self.me.body);
+        let (i, target) = self.intercept_point_from(u0);
         if i < 3 {
-            if let Some(c) = self.close_intercept() {
+            if let Some(c) = self.close_intercept_from(u0) {
                 return c;
             }
         }
@@ -588,48 +800,120 @@ impl Ctx<'_> {
         if (ci - target).r() < 0.5 {
             return self.turn_toward(self.heading());
         }
-        self.move_to_point(&self.me, target, i)
+        self.move_to_point_from(&self.me, u0, target, i)
     }
 
-    /// The move-to-point controller (§4.3) from state `k`, target `t`, `n` cycles left.
-    pub fn move_to_point(&self, k: &Kin, t: Vec2, n: u32) -> Command {
-        let ph = self.phys;
+    /// The move-to-point controller (§4.3) from state `k` whose body direction has the
+    /// unit vector `u` (`polar_deg(1, k.body)`), target `t`, `n` cycles left.
+    fn move_to_point_from(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Command {
+        match self.move_to_point_plan(k, u, t, n) {
+            Plan::Dash(p) => dash(p),
+            Plan::Turn { f, alpha } => {
+                let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(t - f) - k.body));
+                turn(self.move_turn(k, t, f, alpha, n))
+            }
+        }
+    }
+
+    /// [`Self::move_to_point_from`] as a [`Plan`].
+    ///
+    /// The turn test reads the angle `alpha` from the body to the target only through
+    /// its size against 7 and 90 degrees. Its cosine, `dot(u, t - f) / |t - f|`, tells
+    /// that whenever it is clearly away from the limit (relative margins of 1e-9, some
+    /// 1e-7 degrees, far above the rounding of `alpha`): then the decision is the one
+    /// `alpha` would give, without its `atan2` (computed only for a turn's moment or when
+    /// the test is too close to call). The distance `|t - p|` (which picks the tolerance
+    /// ratio) is needed only when `e` exceeds the smallest ratio times K.
+    #[inline(always)]
+    fn move_to_point_plan(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Plan {
         let kk = self.k();
-        let f = ph.coast_pos(k, n.min(4));
-        let th = k.body;
-        let alpha = norm_deg(dir_deg(t - f) - th);
-        let e = cross(polar_deg(1.0, th), t - f).abs();
-        let dist = (t - k.pos).r();
-        let ratio = if dist <= 10.0 {
-            0.9
-        } else if dist <= 20.0 {
-            2.0
-        } else {
-            3.0
+        let f = self.phys.coast_pos(k, n.min(4));
+        let w = t - f;
+        let alpha = || norm_deg(dir_deg(w) - k.body);
+        let e = cross(u, w).abs();
+        let with_angle = match self.opts.move_turn_test {
+            MoveTurnTest::WithAngle => true,
+            MoveTurnTest::Literal => false,
         };
-        let angle_ok = match self.opts.move_turn_test {
-            MoveTurnTest::WithAngle => alpha.abs() > 7.0,
-            MoveTurnTest::Literal => true,
-        };
-        let need_turn = angle_ok && (e > ratio * kk || ((f - t).r() > 2.5 && alpha.abs() > 90.0));
-        if need_turn {
-            let factor = 1.0 + ph.inertia_moment * k.vel.r();
-            let max_turn = ph.max_moment / factor;
-            if alpha.abs() > max_turn && n < 4 && dist < 2.5 {
-                let back = norm_deg(alpha + 180.0);
-                let m = clip(back * factor, -ph.max_moment, ph.max_moment);
-                let nb = th + m / factor;
-                if cross(polar_deg(1.0, nb), t - f).abs() < 0.9 * kk {
-                    return turn(m);
+        // need_turn = (!with_angle || |alpha| > 7) && (e > ratio K || (|f - t| > 2.5 && |alpha| > 90)).
+        let c = dot(u, w);
+        let turn_alpha = if e > 0.9 * kk && e > tolerance_ratio((t - k.pos).r()) * kk {
+            if !with_angle {
+                Some(None)
+            } else {
+                // |alpha| > 7 if cos(alpha) = c / |w| < cos 7, read on the squares (and
+                // certain for c <= 0, |alpha| >= 90).
+                let lim2 = w.r2() * (COS_7_DEG * COS_7_DEG);
+                let clear = if c <= 0.0 || c * c < lim2 * (1.0 - 1e-9) {
+                    Some(true)
+                } else if c * c > lim2 * (1.0 + 1e-9) {
+                    Some(false)
+                } else {
+                    None
+                };
+                match clear {
+                    Some(true) => Some(None),
+                    Some(false) => None,
+                    None => {
+                        let a = alpha();
+                        (a.abs() > 7.0).then_some(Some(a))
+                    }
                 }
             }
-            return turn(clip(alpha * factor, -ph.max_moment, ph.max_moment));
+        } else if beyond_2_5(w) {
+            // |alpha| > 90 (which implies |alpha| > 7) if c < 0; the margin 1e-9 (|w_x| +
+            // |w_y|) is at least 1e-9 |w|.
+            let margin = 1e-9 * (w.x.abs() + w.y.abs());
+            let clear = if c < -margin {
+                Some(true)
+            } else if c > margin {
+                Some(false)
+            } else {
+                None
+            };
+            match clear {
+                Some(true) => Some(None),
+                Some(false) => None,
+                None => {
+                    let a = alpha();
+                    (a.abs() > 90.0).then_some(Some(a))
+                }
+            }
+        } else {
+            None
+        };
+        match turn_alpha {
+            Some(alpha) => Plan::Turn { f, alpha },
+            None => Plan::Dash(self.dash_power_to_from(k, u, t, n)),
         }
-        dash(self.dash_power_to_from(k, t, n))
+    }
+
+    /// The turn of the move-to-point controller (§4.3 steps 3 and 4): `alpha` is the
+    /// angle from the body to the target `t` seen from the coasting point `f`.
+    fn move_turn(&self, k: &Kin, t: Vec2, f: Vec2, alpha: f64, n: u32) -> f64 {
+        let ph = self.phys;
+        let factor = 1.0 + ph.inertia_moment * k.vel.r();
+        let max_turn = ph.max_moment / factor;
+        if alpha.abs() > max_turn && n < 4 && (t - k.pos).r() < 2.5 {
+            let back = norm_deg(alpha + 180.0);
+            let m = clip(back * factor, -ph.max_moment, ph.max_moment);
+            let nb = k.body + m / factor;
+            if cross(polar_deg(1.0, nb), t - f).abs() < 0.9 * self.k() {
+                return m;
+            }
+        }
+        clip(alpha * factor, -ph.max_moment, ph.max_moment)
+    }
+
+    /// [`Self::close_intercept_from`] for the player's own body direction.
+    #[cfg(test)]
+    pub fn close_intercept(&self) -> Option<Command> {
+        self.close_intercept_from(polar_deg(1.0, self.me.body))
     }
 
     /// The full `close_intercept` (§3.6): can I have the ball within one or two cycles?
-    pub fn close_intercept(&self) -> Option<Command> {
+    /// `d` is the unit vector of the player's body direction.
+    fn close_intercept_from(&self, d: Vec2) -> Option<Command> {
         let ph = self.phys;
         let k = self.k();
         let me = self.me;
@@ -645,12 +929,11 @@ impl Ctx<'_> {
 
         // One-dash candidates on the body line through p1.
         let test = |target: Vec2| -> Option<Command> {
-            let c = dash(self.dash_power_to(target, 1));
-            let after = ph.after(&me, Some(c));
-            ((after.pos - b1).r() < 0.95 * k).then_some(c)
+            let power = self.dash_power_to_from(&me, d, target, 1);
+            let after = ph.dash_after(&me, power, d);
+            ((after.pos - b1).r() < 0.95 * k).then_some(dash(power))
         };
         let rad = ph.touch() + ph.kickable_margin / 6.0;
-        let d = polar_deg(1.0, me.body);
         let rel = p1 - b1;
         let bq = dot(d, rel);
         let cq = rel.r2() - rad * rad;
@@ -694,10 +977,10 @@ impl Ctx<'_> {
             if let Some(c) = self.collide_with_ball(moment) {
                 return Some(c);
             }
-            let brake = dash(self.dash_power_to(me.pos, 1));
-            let after = ph.coast(&ph.after(&me, Some(brake)));
+            let brake = self.dash_power_to_from(&me, d, me.pos, 1);
+            let after = ph.coast(&ph.dash_after(&me, brake, d));
             if (after.pos - b2).r() < 0.8 * k {
-                return Some(brake);
+                return Some(dash(brake));
             }
         }
         if keep_t1 {
@@ -705,6 +988,31 @@ impl Ctx<'_> {
         } else {
             d1
         }
+    }
+}
+
+/// `|w| > 2.5`, on the squared length when it is clearly away from the limit.
+#[inline]
+fn beyond_2_5(w: Vec2) -> bool {
+    let r2 = w.r2();
+    if r2 > 6.25 * (1.0 + 1e-9) {
+        true
+    } else if r2 < 6.25 * (1.0 - 1e-9) {
+        false
+    } else {
+        w.r() > 2.5
+    }
+}
+
+/// The move-to-point controller's tolerance ratio for a target at distance `dist`
+/// (§4.3 step 2).
+fn tolerance_ratio(dist: f64) -> f64 {
+    if dist <= 10.0 {
+        0.9
+    } else if dist <= 20.0 {
+        2.0
+    } else {
+        3.0
     }
 }
 
@@ -1170,15 +1478,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn hysteresis_in_the_interception_scheme() {
+    /// The constants of the world of [`rolling`] (noise-free).
+    fn rolling_phys() -> Phys {
         let w = world(
             ServerParams::noiseless(),
             Vec2::new(-9.0, -9.0),
             Vec2::new(4.0, 3.0),
             90.0,
         );
-        let phys = Phys::from_world(&w);
+        Phys::from_world(&w)
+    }
+
+    #[test]
+    fn hysteresis_in_the_interception_scheme() {
+        let phys = rolling_phys();
         let first = SkillConfig::default();
         let hyst = SkillConfig {
             intercept_choice: InterceptChoice::KeepawayHysteresis,
@@ -1202,15 +1515,196 @@ mod tests {
         assert_eq!(rolling(&phys, &first, Some(old)).intercept_point().0, 4);
     }
 
+    // ----- the interception scheme against a plain transcription of §4.2 and §4.3 -------
+
+    /// §4.2 and §4.3 written out plainly (every cycle simulated in full, every angle from
+    /// `atan2`, every power and cap computed with its divisions and square roots): the
+    /// reference the shortcuts of the scheme must match bit for bit.
+    mod plain {
+        use super::*;
+
+        fn rem(x: f64) -> f64 {
+            x.rem_euclid(360.0)
+        }
+
+        fn norm(a: f64) -> f64 {
+            let r = rem(a + 180.0) - 180.0;
+            if r <= -180.0 {
+                r + 360.0
+            } else {
+                r
+            }
+        }
+
+        fn after(ph: &Phys, k: &Kin, cmd: Command) -> Kin {
+            match cmd {
+                Command::Turn { moment } => Kin {
+                    pos: k.pos + k.vel,
+                    vel: k.vel * ph.player_decay,
+                    body: norm(k.body + ph.turn_amount(k, moment)),
+                    ..*k
+                },
+                Command::Dash { power, .. } => {
+                    let cap = |v: Vec2, c: f64| if v.r() > c { v * (c / v.r()) } else { v };
+                    let power = clip(power, -ph.max_power, ph.max_power);
+                    let acc = polar_deg(k.effort * power * ph.dash_power_rate, k.body);
+                    let vel = cap(k.vel + cap(acc, ph.player_accel_max), ph.player_speed_max);
+                    Kin {
+                        pos: k.pos + vel,
+                        vel: vel * ph.player_decay,
+                        ..*k
+                    }
+                }
+                Command::Kick { .. } => unreachable!("the controller never kicks"),
+            }
+        }
+
+        fn coast_pos(ph: &Phys, k: &Kin, n: u32) -> Vec2 {
+            let (mut pos, mut vel) = (k.pos, k.vel);
+            for _ in 0..n {
+                pos += vel;
+                vel *= ph.player_decay;
+            }
+            pos
+        }
+
+        pub(super) fn move_to_point(c: &Ctx<'_>, k: &Kin, t: Vec2, n: u32) -> Command {
+            let ph = c.phys;
+            let kk = ph.k;
+            let f = coast_pos(ph, k, n.min(4));
+            let th = k.body;
+            let alpha = norm(dir_deg(t - f) - th);
+            let e = cross(polar_deg(1.0, th), t - f).abs();
+            let dist = (t - k.pos).r();
+            let ratio = if dist <= 10.0 {
+                0.9
+            } else if dist <= 20.0 {
+                2.0
+            } else {
+                3.0
+            };
+            let angle_ok = match c.opts.move_turn_test {
+                MoveTurnTest::WithAngle => alpha.abs() > 7.0,
+                MoveTurnTest::Literal => true,
+            };
+            let need_turn =
+                angle_ok && (e > ratio * kk || ((f - t).r() > 2.5 && alpha.abs() > 90.0));
+            if need_turn {
+                let factor = 1.0 + ph.inertia_moment * k.vel.r();
+                let max_turn = ph.max_moment / factor;
+                if alpha.abs() > max_turn && n < 4 && dist < 2.5 {
+                    let back = norm(alpha + 180.0);
+                    let m = clip(back * factor, -ph.max_moment, ph.max_moment);
+                    let nb = th + m / factor;
+                    if cross(polar_deg(1.0, nb), t - f).abs() < 0.9 * kk {
+                        return turn(m);
+                    }
+                }
+                return turn(clip(alpha * factor, -ph.max_moment, ph.max_moment));
+            }
+            let u = polar_deg(1.0, k.body);
+            let d = dot(t - k.pos, u);
+            let n = n.max(1);
+            let denom = 1.0 - ph.player_decay.powi(n as i32);
+            let mut s = if denom > 1e-12 {
+                d * (1.0 - ph.player_decay) / denom
+            } else {
+                d
+            };
+            s = clip(s, -ph.player_speed_max, ph.player_speed_max);
+            s -= dot(k.vel, u);
+            let power = s / (ph.dash_power_rate * k.effort.max(1e-9));
+            dash(clip(power, -ph.max_power, ph.max_power))
+        }
+
+        pub(super) fn intercept_point(c: &Ctx<'_>) -> (u32, Vec2) {
+            let ph = c.phys;
+            let k = ph.k;
+            let r = ph.ball_decay;
+            let forecast =
+                |i: u32| c.ball.pos + c.forecast_vel * ((1.0 - r.powi(i as i32)) / (1.0 - r));
+            for i in 0..=c.opts.intercept_max_cycles {
+                if i > 0 {
+                    let prev = forecast(i - 1);
+                    if prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH {
+                        break;
+                    }
+                }
+                let bi = forecast(i);
+                let ci = coast_pos(ph, &c.me, i.min(4));
+                if (ci - bi).r() / ph.player_speed_max > f64::from(i) + k {
+                    continue;
+                }
+                let mut s = c.me;
+                for step in 0..i {
+                    let cmd = move_to_point(c, &s, bi, i - step);
+                    s = after(ph, &s, cmd);
+                }
+                if (s.pos - bi).r() <= k {
+                    return (i, bi);
+                }
+            }
+            (100, forecast(100))
+        }
+    }
+
+    /// The interception scheme (its choice of cycle and point, and the controller's
+    /// command) equals the plain transcription bit for bit on random states: players at
+    /// rest and running (up to and beyond the speed where the linear reach bound holds),
+    /// tired and fresh, near and far from balls rolling at any speed, both turn tests.
+    #[test]
+    fn interception_matches_the_plain_scheme_bit_for_bit() {
+        use rand::Rng;
+        let phys = rolling_phys();
+        let mut rng = Pcg64Mcg::seed_from_u64(42);
+        let bits = |v: Vec2| (v.x.to_bits(), v.y.to_bits());
+        let cmd_bits = |c: Command| match c {
+            Command::Turn { moment } => (0, moment.to_bits()),
+            Command::Dash { power, .. } => (1, power.to_bits()),
+            Command::Kick { power, .. } => (2, power.to_bits()),
+        };
+        let mut found = [0u32; 2];
+        for test in [MoveTurnTest::WithAngle, MoveTurnTest::Literal] {
+            let opts = SkillConfig {
+                move_turn_test: test,
+                ..Default::default()
+            };
+            for case in 0..6000 {
+                let mut c = rolling(&phys, &opts, None);
+                let speed = if case % 4 == 0 { 1.2 } else { 0.45 };
+                c.me.pos = Vec2::new(rng.random_range(-12.0..12.0), rng.random_range(-12.0..12.0));
+                c.me.vel = polar_deg(
+                    rng.random_range(0.0..speed),
+                    rng.random_range(-180.0..180.0),
+                );
+                c.me.body = rng.random_range(-180.0..180.0);
+                c.me.effort = rng.random_range(0.4..1.0);
+                c.ball.pos =
+                    Vec2::new(rng.random_range(-12.0..12.0), rng.random_range(-12.0..12.0));
+                c.ball.vel = polar_deg(rng.random_range(0.0..2.7), rng.random_range(-180.0..180.0));
+                c.forecast_vel = c.ball.vel;
+                let (i, p) = c.intercept_point();
+                let (ri, rp) = plain::intercept_point(&c);
+                assert_eq!((i, bits(p)), (ri, bits(rp)), "case {case}");
+                found[usize::from(i == 100)] += 1;
+                let u = polar_deg(1.0, c.me.body);
+                for n in [1, 2, 3, 4, 7, 20, 100] {
+                    let t = c.forecast(n.min(40));
+                    assert_eq!(
+                        cmd_bits(c.move_to_point_from(&c.me, u, t, n)),
+                        cmd_bits(plain::move_to_point(&c, &c.me, t, n)),
+                        "case {case}, n = {n}"
+                    );
+                }
+            }
+        }
+        // Both outcomes occur: a reachable cycle, and none (aim at the resting point).
+        assert!(found[0] > 1000 && found[1] > 100, "{found:?}");
+    }
+
     #[test]
     fn hysteresis_pruning_does_not_change_the_choice() {
-        let w = world(
-            ServerParams::noiseless(),
-            Vec2::new(-9.0, -9.0),
-            Vec2::new(4.0, 3.0),
-            90.0,
-        );
-        let phys = Phys::from_world(&w);
+        let phys = rolling_phys();
         let opts = SkillConfig {
             intercept_choice: InterceptChoice::KeepawayHysteresis,
             ..Default::default()
@@ -1230,10 +1724,11 @@ mod tests {
             let j = rng.random_range(0..30);
             let jitter = polar_deg(rng.random_range(0.0..0.5), rng.random_range(-180.0..180.0));
             c.old_intercept = Some(c.forecast(j) + jitter);
-            let a = c.intercept_point_hysteresis_pruned(true);
-            let b = c.intercept_point_hysteresis_pruned(false);
+            let u0 = polar_deg(1.0, c.me.body);
+            let a = c.intercept_point_hysteresis_pruned(true, u0);
+            let b = c.intercept_point_hysteresis_pruned(false, u0);
             assert_eq!(a, b);
-            if a.0 != c.intercept_point_first().0 {
+            if a.0 != c.intercept_point_first(u0).0 {
                 kept += 1;
             }
         }

@@ -146,6 +146,9 @@ struct GroupPlan {
     coords: Vec<(usize, f64, i64)>,
     /// Whether the first coordinate's offsets are `0, 1, 2, …` (displacement 1).
     identity: bool,
+    /// Whether every coordinate's offsets are `0, 1, 2, …` (the uniform displacement): then the tilings in
+    /// which a coordinate moves are a suffix, and a group's cells cover consecutive runs of tilings.
+    nested: bool,
 }
 
 /// A tile coder (CMAC): maps a point to one tile per tiling and group, and tiles to indices through an
@@ -273,9 +276,33 @@ impl TryFrom<CoderConfig> for TileCoder {
     type Error = ConfigError;
 
     fn try_from(config: CoderConfig) -> Result<Self, ConfigError> {
-        let dims = config.widths.len();
+        let scale = config.scales()?;
+        let groups = config.groups()?;
+        let (mut plans, key_width) = plan_groups(&config, &groups)?;
+        for plan in &mut plans {
+            plan.place_offsets(&config, &scale, key_width);
+        }
         let n = config.tilings;
-        if dims == 0 && config.ints == 0 {
+        let max_dims = plans.iter().map(|p| p.dims.len()).max().unwrap_or(0);
+        Ok(Self {
+            fast: key_width <= 1 + MAX_FAST_CELL && max_dims <= MAX_FAST_DIMS,
+            limit: f64::from(n) * f64::from(1u32 << 30),
+            shift: n.is_power_of_two().then(|| n.trailing_zeros()),
+            config,
+            scale,
+            plans,
+            key_width,
+        })
+    }
+}
+
+impl CoderConfig {
+    /// Checks the inputs, tilings, widths, wraps and displacement; returns `tilings / width` per continuous
+    /// input.
+    fn scales(&self) -> Result<Vec<f64>, ConfigError> {
+        let dims = self.widths.len();
+        let n = self.tilings;
+        if dims == 0 && self.ints == 0 {
             return Err(ConfigError::NoInputs);
         }
         if n == 0 || n > MAX_TILINGS {
@@ -285,22 +312,22 @@ impl TryFrom<CoderConfig> for TileCoder {
             });
         }
         let mut scale = Vec::with_capacity(dims);
-        for (index, &w) in config.widths.iter().enumerate() {
+        for (index, &w) in self.widths.iter().enumerate() {
             let s = f64::from(n) / w;
             if !(w.is_finite() && w > 0.0 && s.is_finite()) {
                 return Err(ConfigError::BadWidth { index });
             }
             scale.push(s);
         }
-        if config.wrap.len() != dims {
+        if self.wrap.len() != dims {
             return Err(ConfigError::BadWrap { index: dims });
         }
-        for (index, w) in config.wrap.iter().enumerate() {
+        for (index, w) in self.wrap.iter().enumerate() {
             if matches!(w, Some(p) if *p == 0 || *p > i32::MAX as u32) {
                 return Err(ConfigError::BadWrap { index });
             }
         }
-        if let Displacement::Explicit(d) = &config.displacement {
+        if let Displacement::Explicit(d) = &self.displacement {
             if d.len() != dims {
                 return Err(ConfigError::DisplacementLength {
                     expected: dims,
@@ -308,8 +335,14 @@ impl TryFrom<CoderConfig> for TileCoder {
                 });
             }
         }
-        let all_ints: Vec<u32> = (0..config.ints).collect();
-        let groups = match &config.layout {
+        Ok(scale)
+    }
+
+    /// The groups of the layout (at least one).
+    fn groups(&self) -> Result<Vec<Group>, ConfigError> {
+        let dims = self.widths.len();
+        let all_ints: Vec<u32> = (0..self.ints).collect();
+        let groups = match &self.layout {
             Layout::Joint => vec![Group {
                 continuous: (0..dims as u32).collect(),
                 ints: all_ints,
@@ -329,89 +362,95 @@ impl TryFrom<CoderConfig> for TileCoder {
         if groups.is_empty() {
             return Err(ConfigError::BadGroup { group: 0 });
         }
-        let multi = groups.len() > 1;
-        let mut key_width = 0;
-        let mut plans = Vec::with_capacity(groups.len());
-        for (gi, g) in groups.iter().enumerate() {
-            let bad = ConfigError::BadGroup { group: gi };
-            if g.continuous.is_empty() && g.ints.is_empty() {
-                return Err(bad);
-            }
-            if g.continuous.iter().any(|&i| i as usize >= dims)
-                || g.ints.iter().any(|&i| i >= config.ints)
-            {
-                return Err(bad);
-            }
-            let mut c = g.continuous.clone();
-            c.sort_unstable();
-            c.dedup();
-            let mut k = g.ints.clone();
-            k.sort_unstable();
-            k.dedup();
-            if c.len() != g.continuous.len() || k.len() != g.ints.len() {
-                return Err(bad);
-            }
-            let width = 1 + usize::from(multi) + g.continuous.len() + g.ints.len();
-            if width > MAX_KEY_WORDS {
-                return Err(ConfigError::KeyTooWide {
-                    group: gi,
-                    width,
-                    max: MAX_KEY_WORDS,
-                });
-            }
-            key_width = key_width.max(width);
-            plans.push(GroupPlan {
-                dims: g.continuous.clone(),
-                ints: g.ints.clone(),
-                group_word: multi.then_some(gi as u32),
-                first_dim: 1 + usize::from(multi),
-                offsets: Vec::new(),
-                coord_offsets: Vec::new(),
-                moved: Vec::new(),
-                coords: Vec::new(),
-                identity: false,
+        Ok(groups)
+    }
+}
+
+/// Checks every group (known, distinct, non-empty inputs; a key that fits) and starts its plan; returns the plans
+/// and the key width (the widest group's).
+fn plan_groups(
+    config: &CoderConfig,
+    groups: &[Group],
+) -> Result<(Vec<GroupPlan>, usize), ConfigError> {
+    let dims = config.widths.len();
+    let multi = groups.len() > 1;
+    let mut key_width = 0;
+    let mut plans = Vec::with_capacity(groups.len());
+    for (gi, g) in groups.iter().enumerate() {
+        let bad = ConfigError::BadGroup { group: gi };
+        if g.continuous.is_empty() && g.ints.is_empty() {
+            return Err(bad);
+        }
+        if g.continuous.iter().any(|&i| i as usize >= dims)
+            || g.ints.iter().any(|&i| i >= config.ints)
+        {
+            return Err(bad);
+        }
+        let mut c = g.continuous.clone();
+        c.sort_unstable();
+        c.dedup();
+        let mut k = g.ints.clone();
+        k.sort_unstable();
+        k.dedup();
+        if c.len() != g.continuous.len() || k.len() != g.ints.len() {
+            return Err(bad);
+        }
+        let width = 1 + usize::from(multi) + g.continuous.len() + g.ints.len();
+        if width > MAX_KEY_WORDS {
+            return Err(ConfigError::KeyTooWide {
+                group: gi,
+                width,
+                max: MAX_KEY_WORDS,
             });
         }
-        for plan in &mut plans {
-            let mut offsets = vec![0u32; n as usize * key_width];
-            for (j, &i) in plan.dims.iter().enumerate() {
-                let d = match &config.displacement {
-                    Displacement::Uniform => 1,
-                    Displacement::OddIntegers => 2 * j as i64 + 1,
-                    Displacement::Explicit(d) => i64::from(d[i as usize]),
-                };
-                let col = &mut offsets[(plan.first_dim + j) * n as usize..][..n as usize];
-                for (t, o) in col.iter_mut().enumerate() {
-                    *o = (t as i64 * d).rem_euclid(i64::from(n)) as u32;
-                }
+        key_width = key_width.max(width);
+        plans.push(GroupPlan {
+            dims: g.continuous.clone(),
+            ints: g.ints.clone(),
+            group_word: multi.then_some(gi as u32),
+            first_dim: 1 + usize::from(multi),
+            offsets: Vec::new(),
+            coord_offsets: Vec::new(),
+            moved: Vec::new(),
+            coords: Vec::new(),
+            identity: false,
+            nested: false,
+        });
+    }
+    Ok((plans, key_width))
+}
+
+impl GroupPlan {
+    /// Fills the plan's offsets (per key word and for the coordinates), the fast path's moved sets and flags, and
+    /// its coordinates (input, scale, wrap period).
+    fn place_offsets(&mut self, config: &CoderConfig, scale: &[f64], key_width: usize) {
+        let n = config.tilings as usize;
+        let mut offsets = vec![0u32; n * key_width];
+        for (j, &i) in self.dims.iter().enumerate() {
+            let d = match &config.displacement {
+                Displacement::Uniform => 1,
+                Displacement::OddIntegers => 2 * j as i64 + 1,
+                Displacement::Explicit(d) => i64::from(d[i as usize]),
+            };
+            let col = &mut offsets[(self.first_dim + j) * n..][..n];
+            for (t, o) in col.iter_mut().enumerate() {
+                *o = (t as i64 * d).rem_euclid(n as i64) as u32;
             }
-            plan.coord_offsets =
-                offsets[plan.first_dim * n as usize..][..plan.dims.len() * n as usize].to_vec();
-            plan.moved = moved_sets(&plan.coord_offsets, n as usize);
-            plan.identity = plan
-                .coord_offsets
-                .get(..n as usize)
-                .is_some_and(|col| col.iter().enumerate().all(|(t, &o)| o as usize == t));
-            plan.offsets = offsets;
-            plan.coords = plan
-                .dims
-                .iter()
-                .map(|&d| {
-                    let d = d as usize;
-                    (d, scale[d], config.wrap[d].map_or(0, i64::from))
-                })
-                .collect();
         }
-        let max_dims = plans.iter().map(|p| p.dims.len()).max().unwrap_or(0);
-        Ok(Self {
-            fast: key_width <= 1 + MAX_FAST_CELL && max_dims <= MAX_FAST_DIMS,
-            limit: f64::from(n) * f64::from(1u32 << 30),
-            shift: n.is_power_of_two().then(|| n.trailing_zeros()),
-            config,
-            scale,
-            plans,
-            key_width,
-        })
+        self.coord_offsets = offsets[self.first_dim * n..][..self.dims.len() * n].to_vec();
+        self.moved = moved_sets(&self.coord_offsets, n);
+        let is_identity = |col: &[u32]| col.iter().enumerate().all(|(t, &o)| o as usize == t);
+        self.identity = self.coord_offsets.get(..n).is_some_and(is_identity);
+        self.nested = self.coord_offsets.chunks(n).all(is_identity);
+        self.offsets = offsets;
+        self.coords = self
+            .dims
+            .iter()
+            .map(|&d| {
+                let d = d as usize;
+                (d, scale[d], config.wrap[d].map_or(0, i64::from))
+            })
+            .collect();
     }
 }
 
@@ -705,6 +744,7 @@ impl TileCoder {
                 offsets: &plan.coord_offsets,
                 moved: &plan.moved,
                 identity: plan.identity,
+                nested: plan.nested,
             };
             self.fill_cells(plan, input, ints, &mut cells);
             misses += d.lookup_cells(&cells, out, &mut probes);
@@ -1116,6 +1156,62 @@ mod tests {
                 assert_eq!(mf, of.iter().filter(|&&o| o == UNSEEN).count());
             }
             assert_eq!(tf.stats().lookups, ts.stats().lookups);
+        }
+    }
+
+    /// With the uniform displacement the fast path reads each group's cells as runs of consecutive tilings; it
+    /// gives what the general cell split gives, the probes counted included (they are part of the saved table).
+    #[test]
+    fn nested_runs_match_the_cell_split() {
+        use rand::{Rng, SeedableRng};
+        let configs: Vec<(TileCoderBuilder, usize)> = vec![
+            (
+                TileCoder::builder(&[20.0, 20.0, 20.0, 3.0], 32)
+                    .ints(1)
+                    .wrap(0, 18),
+                1,
+            ),
+            (TileCoder::builder(&[1.0; 2], 64), 0),
+            (TileCoder::builder(&[0.5; 6], 16).ints(2), 2),
+            (
+                TileCoder::builder(&[1.0; 3], 40)
+                    .ints(1)
+                    .layout(Layout::Groups(vec![
+                        Group::new(&[0, 1], &[]),
+                        Group::new(&[2], &[0]),
+                        Group::new(&[], &[0]),
+                    ])),
+                1,
+            ),
+        ];
+        for (k, (builder, ints)) in configs.into_iter().enumerate() {
+            let nested = builder.build().unwrap();
+            assert!(nested.plans.iter().all(|p| p.nested), "config {k}");
+            let mut split = nested.clone();
+            for p in &mut split.plans {
+                p.nested = false;
+            }
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(40 + k as u64);
+            let (mut tn, mut ts) = (IndexTable::growable(), IndexTable::growable());
+            let na = nested.num_active();
+            let (mut on, mut os) = (vec![0; na], vec![0; na]);
+            for round in 0..3000 {
+                let x: Vec<f64> = (0..nested.dims())
+                    .map(|_| rng.random_range(-9.0..9.0))
+                    .collect();
+                let i: Vec<i32> = (0..ints).map(|_| rng.random_range(-2..3)).collect();
+                if round % 3 == 2 {
+                    let mn = nested.lookup_into(&x, &i, &tn, &mut on).unwrap();
+                    let ms = split.lookup_into(&x, &i, &ts, &mut os).unwrap();
+                    assert_eq!((mn, &on), (ms, &os), "config {k}");
+                } else {
+                    nested.encode_into(&x, &i, &mut tn, &mut on).unwrap();
+                    split.encode_into(&x, &i, &mut ts, &mut os).unwrap();
+                    assert_eq!(on, os, "config {k}");
+                }
+            }
+            assert_eq!(tn.stats(), ts.stats(), "config {k}");
+            assert_eq!(tn.entries(), ts.entries(), "config {k}");
         }
     }
 
