@@ -229,6 +229,7 @@ mod tests {
             d330_5: 0,
             d0_5: 0,
             d0_10: 0,
+            ..EpisodeRow::default()
         }
     }
 

@@ -3,9 +3,9 @@
 use std::fmt;
 use std::str::FromStr;
 
-use dribble_task::features::{FeatureConfig, FeatureLayout, Features};
-use dribble_task::{DribbleAction, DribbleConfig};
-use sarsa::SarsaConfig;
+use dribble_task::features::{ExtraFeatures, FeatureConfig, FeatureLayout, Features};
+use dribble_task::DribbleConfig;
+use sarsa::{Rule, SarsaConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
@@ -167,9 +167,54 @@ pub struct TrainConfig {
     /// A decay of α over the first episodes (default: α is constant, the study's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub alpha_decay: Option<Decay>,
+    // Beyond the study (issue 16). Every key is optional and its default is the study's; a
+    // default is not written to a run's config.toml, so the study's files stay as they were.
+    /// The learner's bootstrap target: `sarsa` (default), `q_learning` or `expected_sarsa`.
+    #[serde(skip_serializing_if = "is_sarsa")]
+    pub rule: Rule,
+    /// Optimistic initialisation: the value Q(s, a) of a state–action no update has reached
+    /// yet, spread over the active tiles (each new weight is `initial_q / active tiles`).
+    /// Default 0 (the study's). Finite, in [-10, 10].
+    #[serde(skip_serializing_if = "is_zero")]
+    pub initial_q: f64,
+    /// Tiles hashed into a UNH table of this many slots (Miller–Glanz hashing with full keys
+    /// stored: a collision is probed past, never shared) instead of the dense table that
+    /// grows with every new tile; the weights then take `slots × actions × 8` bytes at once.
+    /// Default: the dense table. Between 1,024 and 4,194,304.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hash_slots: Option<u32>,
+    /// Extras of the state tiled beyond the variant's layout (`[features]`, see
+    /// `dribble_task::features::ExtraFeatures`). Default: none.
+    #[serde(skip_serializing_if = "ExtraFeatures::is_empty")]
+    pub features: ExtraFeatures,
+    /// Tile width of the three angles, degrees (must divide 360). Default 20 (the study's).
+    #[serde(skip_serializing_if = "is_20")]
+    pub angle_width_deg: f64,
+    /// Tile width of the ball–adversary distance, m. Default 3 (the study's).
+    #[serde(skip_serializing_if = "is_3")]
+    pub distance_width_m: f64,
     /// The task (every C-table choice); defaults are the spec's.
     pub task: DribbleConfig,
 }
+
+fn is_sarsa(r: &Rule) -> bool {
+    *r == Rule::Sarsa
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+fn is_20(x: &f64) -> bool {
+    *x == 20.0
+}
+
+fn is_3(x: &f64) -> bool {
+    *x == 3.0
+}
+
+/// Bounds of [`TrainConfig::hash_slots`].
+pub const HASH_SLOTS: std::ops::RangeInclusive<u32> = 1024..=(1 << 22);
 
 impl Default for TrainConfig {
     fn default() -> Self {
@@ -187,6 +232,12 @@ impl Default for TrainConfig {
             checkpoint_every: 5_000,
             epsilon_decay: None,
             alpha_decay: None,
+            rule: Rule::Sarsa,
+            initial_q: 0.0,
+            hash_slots: None,
+            features: ExtraFeatures::default(),
+            angle_width_deg: 20.0,
+            distance_width_m: 3.0,
             task: DribbleConfig::default(),
         }
     }
@@ -232,20 +283,54 @@ impl TrainConfig {
                 }
             }
         }
+        if !(self.initial_q.is_finite() && (-10.0..=10.0).contains(&self.initial_q)) {
+            return Err(ConfigError::Protocol(format!(
+                "initial_q = {} must be finite and in [-10, 10]",
+                self.initial_q
+            )));
+        }
+        if let Some(n) = self.hash_slots {
+            if !HASH_SLOTS.contains(&n) {
+                return Err(ConfigError::Protocol(format!(
+                    "hash_slots = {n} must be in [{}, {}]",
+                    HASH_SLOTS.start(),
+                    HASH_SLOTS.end()
+                )));
+            }
+        }
         self.task.validate()?;
-        Features::new(&self.feature_config())?;
+        let features = Features::new(&self.feature_config())?;
+        if let Some(n) = self.hash_slots {
+            if (n as usize) < 4 * features.num_active() {
+                return Err(ConfigError::Protocol(format!(
+                    "hash_slots = {n} is less than 4 × the {} active tiles of a state",
+                    features.num_active()
+                )));
+            }
+        }
         Ok(())
     }
 
     /// The learner's configuration.
     #[must_use]
     pub fn sarsa_config(&self) -> SarsaConfig {
+        let base = SarsaConfig::new(self.task.actions.len() as u32);
+        let active = Features::new(&self.feature_config()).map_or(1, |f| f.num_active().max(1));
         SarsaConfig {
             alpha: self.alpha,
             epsilon: self.epsilon,
             gamma: self.gamma,
             lambda: self.lambda,
-            ..SarsaConfig::new(DribbleAction::COUNT as u32)
+            rule: self.rule,
+            initial_weight: if self.initial_q == 0.0 {
+                0.0
+            } else {
+                self.initial_q / active as f64
+            },
+            max_features: self
+                .hash_slots
+                .map_or(base.max_features, |n| n.max(base.max_features)),
+            ..base
         }
     }
 
@@ -260,6 +345,9 @@ impl TrainConfig {
                 Offsets::Uniform => dribble_task::features::Offsets::Uniform,
                 Offsets::Odd => dribble_task::features::Offsets::OddIntegers,
             },
+            extras: self.features.clone(),
+            angle_width_deg: self.angle_width_deg,
+            distance_width_m: self.distance_width_m,
             ..FeatureConfig::default()
         }
     }

@@ -152,10 +152,12 @@ pub struct EvalOptions {
 }
 
 impl EvalOptions {
-    /// The task an evaluation of `policy` runs.
+    /// The task an evaluation of `policy` runs. The dribbler's macro-actions are always the
+    /// policy's (they belong to the dribbler, not to the test).
     #[must_use]
     pub fn task_for(&self, policy: &Policy) -> DribbleConfig {
         let mut task = self.task.clone().unwrap_or_else(|| policy.task().clone());
+        task.actions = policy.task().actions;
         if self.restore_every_episode {
             task.stamina_restore_period = 1;
         }

@@ -10,13 +10,13 @@ use rand::Rng;
 use sarsa::{EpisodeEnd, SarsaAgent, SavedAgent};
 use serde::{Deserialize, Serialize};
 use soccer_sim::SoccerWorld;
-use tilecoding::IndexTable;
+use tilecoding::{IndexTable, OnCollision, UnhConfig};
 
 use crate::config::TrainConfig;
 use crate::error::LearnError;
 
 /// The container of a weights file (`weights.bin`).
-pub const WEIGHTS: Format = Format::new(*b"\x89DRBWTS\n", 2, "weights file");
+pub const WEIGHTS: Format = Format::new(*b"\x89DRBWTS\n", 3, "weights file");
 
 /// What a weights file (and a checkpoint) holds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -45,12 +45,21 @@ impl Model {
         let feature_config = cfg.feature_config();
         let features = Features::new(&feature_config).map_err(crate::ConfigError::from)?;
         let agent = SarsaAgent::new(cfg.sarsa_config()).map_err(crate::ConfigError::from)?;
+        let table = match cfg.hash_slots {
+            None => IndexTable::growable(),
+            Some(memory_size) => IndexTable::unh(UnhConfig {
+                memory_size,
+                seed: 0,
+                on_collision: OnCollision::Probe,
+            })
+            .map_err(|e| crate::ConfigError::Protocol(format!("hash_slots: {e}")))?,
+        };
         Ok(Model {
             active: vec![0; features.num_active()],
             feature_config,
             task: cfg.task.clone(),
             features,
-            table: IndexTable::growable(),
+            table,
             agent,
         })
     }
@@ -74,7 +83,7 @@ impl Model {
 
     pub(crate) fn to_saved(&self) -> SavedModel {
         SavedModel {
-            feature_config: self.feature_config,
+            feature_config: self.feature_config.clone(),
             task_toml: toml::to_string(&self.task)
                 .expect("task configurations always serialise to TOML"),
             table: self.table.clone(),
@@ -87,13 +96,6 @@ impl Model {
         let bad = |r: String| LearnError::content(path, r);
         let features = Features::new(&s.feature_config).map_err(|e| bad(e.to_string()))?;
         let agent = SarsaAgent::from_saved(s.agent).map_err(|e| bad(format!("learner: {e}")))?;
-        if agent.num_actions() != DribbleAction::COUNT {
-            return Err(bad(format!(
-                "the learner has {} actions, the task has {}",
-                agent.num_actions(),
-                DribbleAction::COUNT
-            )));
-        }
         if s.table.index_bound() as usize > agent.config().max_features as usize {
             return Err(bad("the tile table is larger than the learner".into()));
         }
@@ -101,6 +103,13 @@ impl Model {
             .map_err(|e| bad(format!("bad task configuration: {e}")))?;
         task.validate()
             .map_err(|e| bad(format!("bad task configuration: {e}")))?;
+        if agent.num_actions() != task.actions.len() {
+            return Err(bad(format!(
+                "the learner has {} actions, the task has {}",
+                agent.num_actions(),
+                task.actions.len()
+            )));
+        }
         Ok(Model {
             active: vec![0; features.num_active()],
             feature_config: s.feature_config,
@@ -127,8 +136,11 @@ impl Model {
         self.encode(first)?;
         let mut a = self.agent.start_episode(&self.active, rng);
         loop {
-            let action =
-                DribbleAction::from_index(a).ok_or(LearnError::Internal("action outside 0..5"))?;
+            let action = self
+                .task
+                .actions
+                .get(a)
+                .ok_or(LearnError::Internal("action outside the set"))?;
             let st = env.try_step(action)?;
             if st.terminated {
                 self.agent
@@ -232,25 +244,31 @@ impl Policy {
         self.model.features.num_active()
     }
 
+    /// The number of actions (the task's action set).
+    #[must_use]
+    pub fn num_actions(&self) -> usize {
+        self.model.agent.num_actions()
+    }
+
     fn q_into(
         &self,
         obs: &Observation,
         active: &mut [u32],
-        q: &mut [f64; DribbleAction::COUNT],
+        q: &mut [f64],
     ) -> Result<(), LearnError> {
         self.model.features.lookup(obs, &self.model.table, active)?;
-        // Unseen tiles are `tilecoding::UNSEEN`, beyond the table: weight 0.
+        // Unseen tiles are `tilecoding::UNSEEN`, beyond the table: the initial weight.
         self.model.agent.q_values_into(active, q);
         Ok(())
     }
 
-    /// Q(s, a) for the five actions in index order.
+    /// Q(s, a) for the task's actions in index order (five for the study's set).
     ///
     /// # Errors
     /// A non-finite observation ([`LearnError::Tiles`]).
-    pub fn q_values(&self, obs: &Observation) -> Result<[f64; DribbleAction::COUNT], LearnError> {
+    pub fn q_values(&self, obs: &Observation) -> Result<Vec<f64>, LearnError> {
         let mut active = vec![0; self.active_tiles()];
-        let mut q = [0.0; DribbleAction::COUNT];
+        let mut q = vec![0.0; self.num_actions()];
         self.q_into(obs, &mut active, &mut q)?;
         Ok(q)
     }
@@ -266,15 +284,18 @@ impl Policy {
         rng: &mut R,
     ) -> Result<DribbleAction, LearnError> {
         let q = self.q_values(obs)?;
-        DribbleAction::from_index(sarsa::greedy(&q, rng))
-            .ok_or(LearnError::Internal("action outside 0..5"))
+        self.task()
+            .actions
+            .get(sarsa::greedy(&q, rng))
+            .ok_or(LearnError::Internal("action outside the set"))
     }
 
     /// Plays one greedy episode from `start` in `env` (which must run the policy's task or
-    /// the one the caller chose to test on).
+    /// the one the caller chose to test on, with the policy's action set).
     ///
     /// # Errors
-    /// The world failed, or the tile coder refused an observation.
+    /// The environment offers another action set than the policy's, the world failed, or
+    /// the tile coder refused an observation.
     pub fn play_episode<W: SoccerWorld, R: Rng + ?Sized>(
         &self,
         env: &mut DribbleEnv<W>,
@@ -282,12 +303,24 @@ impl Policy {
         rng: &mut R,
     ) -> Result<EpisodeSummary, LearnError> {
         let mut active = vec![0; self.active_tiles()];
-        let mut q = [0.0; DribbleAction::COUNT];
+        if env.config().actions != self.task().actions {
+            return Err(crate::ConfigError::Protocol(format!(
+                "the environment offers the {:?} actions, the policy was trained with the {:?} ones",
+                env.config().actions,
+                self.task().actions
+            ))
+            .into());
+        }
+        let mut q = [0.0; DribbleAction::MAX_SET];
+        let q = &mut q[..self.num_actions()];
         let (mut obs, _) = env.try_reset_to(start)?;
         loop {
-            self.q_into(&obs, &mut active, &mut q)?;
-            let action = DribbleAction::from_index(sarsa::greedy(&q, rng))
-                .ok_or(LearnError::Internal("action outside 0..5"))?;
+            self.q_into(&obs, &mut active, q)?;
+            let action = self
+                .task()
+                .actions
+                .get(sarsa::greedy(q, rng))
+                .ok_or(LearnError::Internal("action outside the set"))?;
             let st = env.try_step(action)?;
             if st.terminated || st.truncated {
                 return st
@@ -355,8 +388,9 @@ mod tests {
             ang_dribbler_adversary: 17.0,
             ang_ball_adversary: 250.0,
             dist_ball_adversary: 27.0,
+            extras: Default::default(),
         };
-        assert_eq!(policy.q_values(&far).unwrap(), [0.0; 5]);
+        assert_eq!(policy.q_values(&far).unwrap(), vec![0.0; 5]);
         let bad = Observation {
             dist_ball_adversary: f64::NAN,
             ..far

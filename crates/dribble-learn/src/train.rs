@@ -18,10 +18,10 @@ use crate::model::{Model, Policy, SavedModel};
 use crate::seed::stream;
 
 /// The container of a checkpoint file (`checkpoint.bin`).
-pub const CHECKPOINT: Format = Format::new(*b"\x89DRBCKP\n", 2, "checkpoint");
+pub const CHECKPOINT: Format = Format::new(*b"\x89DRBCKP\n", 3, "checkpoint");
 
 /// One row of a run's per-episode log (`log.csv`).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct EpisodeRow {
     /// Episode index, from 0.
     pub episode: u64,
@@ -42,6 +42,19 @@ pub struct EpisodeRow {
     pub d0_5: u32,
     /// Dribble(0, 10).
     pub d0_10: u32,
+    /// The 6th action of a larger action set (`dribble_task::ActionSet`; 0 with the
+    /// study's; a log without the column reads as 0).
+    #[serde(default)]
+    pub extra1: u32,
+    /// The 7th action of a larger set.
+    #[serde(default)]
+    pub extra2: u32,
+    /// The 8th action of a larger set.
+    #[serde(default)]
+    pub extra3: u32,
+    /// The 9th action of a larger set.
+    #[serde(default)]
+    pub extra4: u32,
 }
 
 impl EpisodeRow {
@@ -59,6 +72,10 @@ impl EpisodeRow {
             d330_5: a[2],
             d0_5: a[3],
             d0_10: a[4],
+            extra1: a[5],
+            extra2: a[6],
+            extra3: a[7],
+            extra4: a[8],
         }
     }
 

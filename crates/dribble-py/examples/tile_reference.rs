@@ -108,6 +108,7 @@ fn run(input: &Value) -> Result<Value, String> {
                 ang_dribbler_adversary: p[2],
                 ang_ball_adversary: p[3],
                 dist_ball_adversary: p[4],
+                extras: Default::default(),
             };
             f.encode(&obs, &mut table, &mut active)
                 .map_err(|e| format!("row {row}: {e}"))?;

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use dribble_learn::{ConfigSet, EvalOptions, EvalResult, LearnError, Policy};
-use dribble_task::{DribbleAction, DribbleConfig, DribbleEnv, EpisodeSummary, StartConfig};
+use dribble_task::{DribbleConfig, DribbleEnv, EpisodeSummary, StartConfig};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
@@ -41,12 +41,26 @@ impl PolicyCore {
         self.rng = Pcg64Mcg::seed_from_u64(seed);
     }
 
-    /// Q(s, a) of the five actions for an observation array.
+    /// The observation of an array, for a policy whose tiles read only the five values an
+    /// array holds.
+    fn observation(&self, x: &[f64]) -> Result<dribble_task::Observation, String> {
+        if !self.policy.feature_config().extras.is_empty() {
+            return Err(
+                "this policy's tiles read extras of the state (its [features] table) \
+                        that an observation array does not hold: test it with episodes() \
+                        or evaluate()"
+                    .into(),
+            );
+        }
+        observation_from(x)
+    }
+
+    /// Q(s, a) of the task's actions (five for the study's set) for an observation array.
     ///
     /// # Errors
-    /// A bad `pos_y`, a wrong length or a non-finite value.
-    pub fn q_values(&self, x: &[f64]) -> Result<[f64; DribbleAction::COUNT], String> {
-        let obs = observation_from(x)?;
+    /// A bad `pos_y`, a wrong length, a non-finite value, or a policy that tiles extras.
+    pub fn q_values(&self, x: &[f64]) -> Result<Vec<f64>, String> {
+        let obs = self.observation(x)?;
         self.policy.q_values(&obs).map_err(|e| e.to_string())
     }
 
@@ -55,11 +69,15 @@ impl PolicyCore {
     /// # Errors
     /// As [`q_values`](Self::q_values).
     pub fn act(&mut self, x: &[f64]) -> Result<usize, String> {
-        let obs = observation_from(x)?;
+        let obs = self.observation(x)?;
+        let set = self.policy.task().actions;
         self.policy
             .act(&obs, &mut self.rng)
-            .map(DribbleAction::index)
             .map_err(|e| e.to_string())
+            .and_then(|a| {
+                set.position(a)
+                    .ok_or_else(|| "action outside the set".into())
+            })
     }
 
     /// `dribble eval`'s episodes one by one: `configs` in order in one environment of

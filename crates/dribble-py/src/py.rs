@@ -49,7 +49,7 @@ fn gym_error(py: Python<'_>, name: &str, msg: String) -> PyErr {
 fn env_err(py: Python<'_>, e: &EnvError, msg: String) -> PyErr {
     match e {
         EnvError::NeedsReset | EnvError::Ended => gym_error(py, "ResetNeeded", msg),
-        EnvError::BadAction(_) | EnvError::ConfigIndex { .. } => PyValueError::new_err(msg),
+        EnvError::BadAction { .. } | EnvError::ConfigIndex { .. } => PyValueError::new_err(msg),
         _ => PyRuntimeError::new_err(msg),
     }
 }
@@ -384,7 +384,7 @@ fn action_of(a: &Bound<'_, PyAny>) -> PyResult<i64> {
     a.extract::<i64>().map_err(|_| {
         let shown = a.repr().map(|r| r.to_string()).unwrap_or_default();
         PyValueError::new_err(format!(
-            "action must be an integer in 0..=4 (Discrete(5)), got {shown}"
+            "action must be an integer index of the action space, got {shown}"
         ))
     })
 }
@@ -507,6 +507,18 @@ impl CoreEnv {
         task_to_json(self.env.config())
     }
 
+    /// The names of the task's actions, in index order (the action space is
+    /// `Discrete(len(action_names))`).
+    #[getter]
+    fn action_names(&self) -> Vec<&'static str> {
+        self.env
+            .actions()
+            .actions()
+            .iter()
+            .map(|a| a.name())
+            .collect()
+    }
+
     #[getter]
     fn run_seed(&self) -> u64 {
         self.env.run_seed()
@@ -623,6 +635,14 @@ impl CoreVecEnv {
         self.core
             .env(0)
             .map_or_else(String::new, |e| task_to_json(e.config()))
+    }
+
+    /// The names of the task's actions, in index order (every environment has the same).
+    #[getter]
+    fn action_names(&self) -> Vec<&'static str> {
+        self.core.env(0).map_or_else(Vec::new, |e| {
+            e.actions().actions().iter().map(|a| a.name()).collect()
+        })
     }
 
     /// Resets every environment (`seeds`: one run seed each; `config_indices`: a test

@@ -5,8 +5,8 @@
 
 use dribble_task::seed::derive_seed;
 use dribble_task::{
-    ConfigError, DribbleAction, DribbleConfig, DribbleEnv, EpisodeSummary, Observation, Outcome,
-    StartConfig,
+    ActionSet, ConfigError, DribbleAction, DribbleConfig, DribbleEnv, EpisodeSummary, Observation,
+    Outcome, StartConfig,
 };
 use thiserror::Error;
 
@@ -23,9 +23,14 @@ pub enum EnvError {
     /// `step` after the episode ended.
     #[error("the episode has ended (terminated or truncated): call reset() before step()")]
     Ended,
-    /// An action outside 0..=4.
-    #[error("action {0} is not one of the 5 actions 0..=4 (Discrete(5))")]
-    BadAction(i64),
+    /// An action outside the task's action set (0..=4 for the study's five).
+    #[error("action {action} is not one of the {count} actions 0..={} (Discrete({count}))", count - 1)]
+    BadAction {
+        /// The action given.
+        action: i64,
+        /// Actions of the task's set.
+        count: usize,
+    },
     /// A test-configuration index outside the set.
     #[error("config_index {index} is outside the {len} test configurations (0..{len})")]
     ConfigIndex {
@@ -306,7 +311,13 @@ impl TaskEnv {
             Phase::Ended => return Err(EnvError::Ended),
             Phase::Running => {}
         }
-        check_action(action)
+        check_action(action, self.actions())
+    }
+
+    /// The task's action set (the action space is `Discrete(actions().len())`).
+    #[must_use]
+    pub fn actions(&self) -> ActionSet {
+        self.inner.config().actions
     }
 
     /// Runs one macro-action (0 HoldBall, 1 Dribble(30,5), 2 Dribble(330,5), 3 Dribble(0,5),
@@ -342,15 +353,18 @@ impl TaskEnv {
     }
 }
 
-/// The action of index `action`.
+/// The action of index `action` in `set`.
 ///
 /// # Errors
-/// [`EnvError::BadAction`] outside 0..=4.
-pub fn check_action(action: i64) -> Result<DribbleAction, EnvError> {
+/// [`EnvError::BadAction`] outside `0..set.len()`.
+pub fn check_action(action: i64, set: ActionSet) -> Result<DribbleAction, EnvError> {
     usize::try_from(action)
         .ok()
-        .and_then(DribbleAction::from_index)
-        .ok_or(EnvError::BadAction(action))
+        .and_then(|i| set.get(i))
+        .ok_or(EnvError::BadAction {
+            action,
+            count: set.len(),
+        })
 }
 
 /// An observation array as the task's [`Observation`].
@@ -383,6 +397,7 @@ pub fn observation_from(x: &[f64]) -> Result<Observation, String> {
         ang_dribbler_adversary: x[2],
         ang_ball_adversary: x[3],
         dist_ball_adversary: x[4],
+        extras: Default::default(),
     })
 }
 
@@ -405,8 +420,32 @@ mod tests {
         let mut env = TaskEnv::new(DribbleConfig::default(), false).unwrap();
         assert_eq!(env.step(0), Err(EnvError::NeedsReset));
         env.reset_run().unwrap();
-        assert_eq!(env.step(5), Err(EnvError::BadAction(5)));
-        assert_eq!(env.step(-1), Err(EnvError::BadAction(-1)));
+        let bad = |action| EnvError::BadAction { action, count: 5 };
+        assert_eq!(env.step(5), Err(bad(5)));
+        assert_eq!(env.step(-1), Err(bad(-1)));
+        assert_eq!(
+            bad(5).to_string(),
+            "action 5 is not one of the 5 actions 0..=4 (Discrete(5))"
+        );
+        // A larger action set takes its own indices.
+        let mut long = TaskEnv::new(
+            DribbleConfig {
+                actions: ActionSet::Long,
+                ..DribbleConfig::default()
+            },
+            false,
+        )
+        .unwrap();
+        assert_eq!(long.actions().len(), 9);
+        long.reset_run().unwrap();
+        assert!(long.check_step(8).is_ok());
+        assert_eq!(
+            long.step(9),
+            Err(EnvError::BadAction {
+                action: 9,
+                count: 9
+            })
+        );
         play(&mut env, 4);
         assert_eq!(env.step(0), Err(EnvError::Ended));
         let c = test_configs_v1();
@@ -452,7 +491,7 @@ mod tests {
             assert_eq!(info.restored, i % 5 == 0);
             loop {
                 let a = (i % 5) as i64;
-                let want = reference.step(check_action(a).unwrap());
+                let want = reference.step(check_action(a, ActionSet::Study).unwrap());
                 let got = env.step(a).unwrap();
                 assert_eq!(got.obs, want.observation.to_array());
                 assert_eq!(got.duration, want.duration_cycles);

@@ -207,7 +207,7 @@ impl VecCore {
         }
         for (i, (env, &a)) in self.envs.iter().zip(actions).enumerate() {
             let r = if self.autoreset[i] {
-                check_action(a).map(|_| ())
+                check_action(a, env.actions()).map(|_| ())
             } else {
                 env.check_step(a).map(|_| ())
             };
@@ -307,7 +307,10 @@ mod tests {
             v.step(&[0, 9, 0]),
             Err(VecError::Env {
                 env: 1,
-                source: EnvError::BadAction(9)
+                source: EnvError::BadAction {
+                    action: 9,
+                    count: 5
+                }
             })
         ));
         let c = dribble_task::test_configs_v1();

@@ -332,6 +332,14 @@ pub struct DribbleConfig {
     pub skills: SkillConfig,
     /// Keep a per-cycle record of every episode (for rendering). Default off.
     pub record: bool,
+    // Beyond the study (issue 16).
+    /// The dribbler's macro-actions. Default: the study's five.
+    #[serde(skip_serializing_if = "is_study_set")]
+    pub actions: crate::action::ActionSet,
+}
+
+fn is_study_set(a: &crate::action::ActionSet) -> bool {
+    *a == crate::action::ActionSet::Study
 }
 
 impl Default for DribbleConfig {
@@ -359,6 +367,7 @@ impl Default for DribbleConfig {
             vision_quantize_step: crate::vision::default_quantize_step(),
             skills: SkillConfig::default(),
             record: false,
+            actions: crate::action::ActionSet::Study,
         }
     }
 }

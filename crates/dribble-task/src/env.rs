@@ -13,7 +13,7 @@ use crate::config::{
     CommandOrder, ConfigError, DribbleConfig, DribbleEnd, HoldTurnTarget, ObservationMode,
     TimeoutMode,
 };
-use crate::observation::Observation;
+use crate::observation::{Extras, ExtrasInput, Observation, ADVANCE_STEP_M};
 use crate::physics::{BallKin, Kin, Phys};
 use crate::record::{EpisodeRecord, Frame};
 use crate::skills::Ctx;
@@ -52,8 +52,10 @@ pub struct EpisodeSummary {
     pub cycles: u32,
     /// Decision points (macro-actions chosen).
     pub decision_points: u32,
-    /// How often each action was chosen, in [`DribbleAction`] index order.
-    pub action_counts: [u32; 5],
+    /// How often each action was chosen, by its position in the task's
+    /// [`crate::ActionSet`] (the study's five first, in their index order; the entries
+    /// beyond the set are 0).
+    pub action_counts: [u32; DribbleAction::MAX_SET],
     /// The adversary's start position, m.
     pub adversary_start: Vec2,
     /// The adversary's start body angle, degrees.
@@ -151,10 +153,11 @@ enum Phase {
 /// decision point or the end of the episode.
 ///
 /// # Actions
-/// [`DribbleAction`]: HoldBall and four Dribbles.
+/// [`DribbleAction`]: HoldBall and four Dribbles (the study's set), or four more Dribbles
+/// with [`crate::ActionSet::Wide`] ([`DribbleConfig::actions`]).
 ///
 /// # Observation
-/// [`Observation`], five variables (see its table).
+/// [`Observation`], five variables (see its table), and its extras (issue 16).
 ///
 /// # Rewards
 /// 0 at every decision point; +1 when the dribbler wins; -1 for every adversary outcome;
@@ -195,7 +198,7 @@ pub struct DribbleEnv<W = World<Pcg64Mcg>> {
     running: Option<Running>,
     cycles: u32,
     decisions: u32,
-    action_counts: [u32; 5],
+    action_counts: [u32; DribbleAction::MAX_SET],
     start: Option<(StartConfig, f64, f64)>,
     record: Option<EpisodeRecord>,
     /// C18: the dribbler's (0) and the adversary's (1) last interception points.
@@ -205,6 +208,47 @@ pub struct DribbleEnv<W = World<Pcg64Mcg>> {
     models: [Option<WorldModel>; 2],
     /// Cycles the current episode's start waited for the first sees.
     settle_cycles: u32,
+    /// The counters of the observation's extras.
+    counters: Counters,
+}
+
+/// The coach's counters behind the observation's extras ([`crate::StateVar`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Counters {
+    /// The dribbler's x at its last advance (or at the start).
+    anchor_x: f64,
+    /// Cycles since then.
+    since_advance: u32,
+    /// Cycles of consecutive HoldBall decisions up to the current decision point.
+    hold_streak: u32,
+}
+
+impl Counters {
+    fn start(x: f64) -> Self {
+        Counters {
+            anchor_x: x,
+            ..Counters::default()
+        }
+    }
+
+    /// One simulated cycle after which the dribbler is at `x`.
+    fn cycle(&mut self, x: f64) {
+        if x >= self.anchor_x + ADVANCE_STEP_M {
+            self.anchor_x = x;
+            self.since_advance = 0;
+        } else {
+            self.since_advance = self.since_advance.saturating_add(1);
+        }
+    }
+
+    /// A macro-action that lasted `cycles` ended; `hold` says whether it was HoldBall.
+    fn decided(&mut self, hold: bool, cycles: u32) {
+        self.hold_streak = if hold {
+            self.hold_streak.saturating_add(cycles)
+        } else {
+            0
+        };
+    }
 }
 
 fn view<W: SoccerWorld>(w: &W, id: PlayerId) -> soccer_sim::PlayerView {
@@ -276,8 +320,9 @@ impl DribbleEnv<World<Pcg64Mcg>> {
     /// point or the end of the episode (spec §3.1).
     ///
     /// # Panics
-    /// Before the first [`reset`](Self::reset) and after the episode ended
-    /// (`terminated || truncated`), as Gymnasium's `ResetNeeded`: both are caller bugs.
+    /// Before the first [`reset`](Self::reset), after the episode ended
+    /// (`terminated || truncated`), as Gymnasium's `ResetNeeded`, and for an action outside
+    /// the task's [`DribbleConfig::actions`]: all are caller bugs.
     pub fn step(&mut self, action: DribbleAction) -> Step {
         self.try_step(action).expect(EMBEDDED)
     }
@@ -335,12 +380,13 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             running: None,
             cycles: 0,
             decisions: 0,
-            action_counts: [0; 5],
+            action_counts: [0; DribbleAction::MAX_SET],
             start: None,
             record: None,
             intercept_memory: [InterceptMemory::default(); 2],
             models,
             settle_cycles: 0,
+            counters: Counters::default(),
         })
     }
 
@@ -569,7 +615,8 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         self.running = None;
         self.cycles = 0;
         self.decisions = 0;
-        self.action_counts = [0; 5];
+        self.action_counts = [0; DribbleAction::MAX_SET];
+        self.counters = Counters::start(view(&self.world, self.drib).pos.x);
         self.record = self.config.record.then(|| EpisodeRecord {
             episode: self.episode,
             start_ball: self.world.ball().pos,
@@ -599,24 +646,59 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     }
 
     /// The dribbler's observation (§5.1) of the current state: exact, as its quantised
-    /// vision sees it (C2), or from its world model (server vision).
+    /// vision sees it (C2), or from its world model (server vision); the extras from the
+    /// same view and the coach's counters.
     fn observe(&self) -> Observation {
         let frame = self.config.angle_frame;
-        match self.mode(0) {
+        let d = view(&self.world, self.drib);
+        // Position, velocity and body of the dribbler, the ball's position and velocity and
+        // the adversary's, as the dribbler sees them.
+        let (me, ball, opp) = match self.mode(0) {
             ObservationMode::Exact => {
-                let d = view(&self.world, self.drib);
                 let a = view(&self.world, self.adv);
-                Observation::from_state(d.pos, d.body_deg, self.world.ball().pos, a.pos, frame)
+                let b = self.world.ball();
+                (
+                    (d.pos, d.vel, d.body_deg),
+                    (b.pos, b.vel),
+                    (a.pos, a.vel, a.body_deg),
+                )
             }
             ObservationMode::Quantised => {
                 let p = self.percept(self.drib, self.adv);
-                Observation::from_state(p.me.pos, p.me.body, p.ball.pos, p.opp.pos, frame)
+                let (m, b, o) = (p.me, p.ball, p.opp);
+                (
+                    (m.pos, m.vel, m.body),
+                    (b.pos, b.vel),
+                    (o.pos, o.vel, o.body),
+                )
             }
             ObservationMode::ServerVision => {
                 let m = self.models[0].as_ref().expect("mode() checked the model");
-                let (me, ball, opp) = (m.me(), m.ball(), m.opponent());
-                Observation::from_state(me.pos, me.body_deg, ball.pos, opp.pos, frame)
+                let (me, b, o) = (m.me(), m.ball(), m.opponent());
+                (
+                    (me.pos, me.vel, me.body_deg),
+                    (b.pos, b.vel),
+                    (o.pos, o.vel, o.body_deg),
+                )
             }
+        };
+        let extras = Extras::new(&ExtrasInput {
+            dribbler_pos: me.0,
+            dribbler_vel: me.1,
+            dribbler_body_deg: me.2,
+            ball_pos: ball.0,
+            stamina: d.stamina,
+            ball_vel: ball.1,
+            adversary_pos: opp.0,
+            adversary_vel: opp.1,
+            adversary_body_deg: opp.2,
+            since_advance: self.counters.since_advance,
+            hold_streak: self.counters.hold_streak,
+            cycles: self.cycles,
+        });
+        Observation {
+            extras,
+            ..Observation::from_state(me.0, me.2, ball.0, opp.0, frame)
         }
     }
 
@@ -849,16 +931,24 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     /// cannot go on and needs a reset.
     ///
     /// # Panics
-    /// Before the first reset and after the episode ended (`terminated || truncated`), as
-    /// Gymnasium's `ResetNeeded`: both are caller bugs.
+    /// Before the first reset, after the episode ended (`terminated || truncated`), as
+    /// Gymnasium's `ResetNeeded`, and for an action outside the task's action set: all are
+    /// caller bugs.
     pub fn try_step(&mut self, action: DribbleAction) -> Result<Step, WorldError> {
         match self.phase {
             Phase::Decision => {}
             Phase::NeedsReset => panic!("DribbleEnv::step called before reset"),
             Phase::Done => panic!("DribbleEnv::step called after the episode ended; call reset"),
         }
+        let Some(position) = self.config.actions.position(action) else {
+            panic!(
+                "DribbleEnv::step: {} is not in the task's action set {:?}",
+                action.name(),
+                self.config.actions
+            );
+        };
         self.decisions += 1;
-        self.action_counts[action.index()] += 1;
+        self.action_counts[position] += 1;
         self.running = Some(match action.dribble_params() {
             None => Running::Hold,
             Some((theta, k_m)) => Running::Dribble {
@@ -903,6 +993,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             let ball = self.world.ball().pos;
             let dpos = view(&self.world, self.drib).pos;
             let apos = view(&self.world, self.adv).pos;
+            self.counters.cycle(dpos.x);
             if let Some(rec) = self.record.as_mut() {
                 rec.frames.push(Frame {
                     cycle: self.cycles,
@@ -923,6 +1014,8 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                 return Ok(self.finish(o, duration));
             }
             if self.advance_macro() {
+                self.counters
+                    .decided(action == DribbleAction::HoldBall, duration);
                 return Ok(Step {
                     observation: self.observe(),
                     reward: 0.0,

@@ -12,6 +12,13 @@
 //! weights side by side per tile (e.g. `tilecoding::ActionWeights`), which is the same
 //! partition as a key that includes the action.
 //!
+//! Beyond the study (issue 16), [`FeatureConfig::extras`] adds variables of
+//! [`StateVar`]'s extras: to the 5-D CMAC's joint group ([`ExtraFeatures::joint`]; in the
+//! 1-D layout each of them gets a group of its own) and as added groups over any of the
+//! variables ([`ExtraFeatures::groups`], e.g. 2-D pairs of an extra and a study variable),
+//! each with `tilings` tilings. With no extras (the default) the layouts are the study's,
+//! tile for tile.
+//!
 //! Offsets: uniform (`j/32` of a width in every dimension of tiling `j`, the paper's
 //! wording, C21) by default; the odd-integer pattern (1, 3, 5, 7) as an option. In a 1-D
 //! group the two coincide. The `tilecoding` crate shifts tilings in the negative direction
@@ -26,7 +33,8 @@
 //! let joint = Features::new(&FeatureConfig::default())?;
 //! let one_d = Features::new(&FeatureConfig { layout: FeatureLayout::OneD, ..Default::default() })?;
 //! let obs = Observation { pos_y: 0, ang_dribbler: 0.0, ang_dribbler_adversary: 45.0,
-//!                         ang_ball_adversary: 50.0, dist_ball_adversary: 6.0 };
+//!                         ang_ball_adversary: 50.0, dist_ball_adversary: 6.0,
+//!                         extras: Default::default() };
 //! let mut table = IndexTable::growable();
 //! let mut active = vec![0u32; joint.num_active()];
 //! joint.encode(&obs, &mut table, &mut active)?;
@@ -35,10 +43,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 use tilecoding::{Displacement, Group, IndexTable, Layout, TileCoder, TileError};
 
-use crate::observation::Observation;
+use crate::observation::{Extras, Observation, StateVar};
 
 /// Which of the paper's two layouts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -60,8 +70,103 @@ pub enum Offsets {
     OddIntegers,
 }
 
+/// Extras of the state tiled beyond the study's layouts (issue 16). In TOML (the
+/// `[features]` table of a training configuration):
+///
+/// ```toml
+/// joint = ["since_advance"]                              # into the 5-D joint group
+/// groups = [["right_line"], ["adv_speed", "dist_ball_adversary"]]  # added groups
+/// widths = { since_advance = 30.0 }                      # tile widths (else the defaults)
+/// ```
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExtraFeatures {
+    /// Extras tiled jointly with the study's five in the 5-D CMAC's group. In the 1-D layout
+    /// each gets a group of its own, as the study's variables do.
+    pub joint: Vec<StateVar>,
+    /// Added groups, each tiled jointly over its variables (extras or the study's five)
+    /// with the layout's tilings.
+    pub groups: Vec<Vec<StateVar>>,
+    /// Tile widths of extras (the others keep [`StateVar::default_width`]).
+    pub widths: BTreeMap<StateVar, f64>,
+}
+
+impl ExtraFeatures {
+    /// True when nothing is added: the study's layouts.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.joint.is_empty() && self.groups.is_empty() && self.widths.is_empty()
+    }
+
+    /// The extras used, in the order they first appear (joint, then the groups).
+    #[must_use]
+    pub fn used(&self) -> Vec<StateVar> {
+        let mut out: Vec<StateVar> = Vec::new();
+        for &v in self.joint.iter().chain(self.groups.iter().flatten()) {
+            if v.is_extra() && !out.contains(&v) {
+                out.push(v);
+            }
+        }
+        out
+    }
+
+    /// The tile width of extra `v`.
+    #[must_use]
+    pub fn width(&self, v: StateVar) -> Option<f64> {
+        self.widths.get(&v).copied().or(v.default_width())
+    }
+
+    fn check(&self) -> Result<(), FeatureError> {
+        let bad = |what: String| Err(FeatureError::Extras(what));
+        if let Some(v) = self.joint.iter().find(|v| !v.is_extra()) {
+            return bad(format!(
+                "`joint` lists `{}`, one of the study's five (they are in the joint group already)",
+                v.name()
+            ));
+        }
+        for (i, v) in self.joint.iter().enumerate() {
+            if self.joint[..i].contains(v) {
+                return bad(format!("`joint` lists `{}` twice", v.name()));
+            }
+        }
+        for (gi, g) in self.groups.iter().enumerate() {
+            if g.is_empty() {
+                return bad(format!("group {} of `groups` is empty", gi + 1));
+            }
+            for (i, v) in g.iter().enumerate() {
+                if g[..i].contains(v) {
+                    return bad(format!(
+                        "group {} of `groups` lists `{}` twice",
+                        gi + 1,
+                        v.name()
+                    ));
+                }
+            }
+        }
+        let used = self.used();
+        for (&v, &w) in &self.widths {
+            if !v.is_extra() {
+                return bad(format!(
+                    "`widths` sets `{}`, one of the study's five (the layout sets their widths)",
+                    v.name()
+                ));
+            }
+            if !used.contains(&v) {
+                return bad(format!("`widths` sets `{}`, which no group uses", v.name()));
+            }
+            if !(w.is_finite() && w > 0.0) {
+                return bad(format!(
+                    "`widths.{}` = {w} must be positive and finite",
+                    v.name()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Configuration of a [`Features`] encoder. Defaults: the spec's values.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct FeatureConfig {
     /// The layout. Default: [`FeatureLayout::Joint5D`].
@@ -76,6 +181,8 @@ pub struct FeatureConfig {
     pub offsets: Offsets,
     /// C22: wrap the angles with period 360 deg. Default on.
     pub wrap_angles: bool,
+    /// Extras tiled beyond the layout (issue 16). Default: none, the study's layouts.
+    pub extras: ExtraFeatures,
 }
 
 impl Default for FeatureConfig {
@@ -87,6 +194,7 @@ impl Default for FeatureConfig {
             distance_width_m: 3.0,
             offsets: Offsets::Uniform,
             wrap_angles: true,
+            extras: ExtraFeatures::default(),
         }
     }
 }
@@ -101,6 +209,9 @@ pub enum FeatureError {
     /// The tile coder refused the configuration.
     #[error("tile coder: {0}")]
     Coder(#[from] tilecoding::ConfigError),
+    /// The extras ([`FeatureConfig::extras`]) are not a valid set of groups.
+    #[error("features: {0}")]
+    Extras(String),
 }
 
 /// Maps an [`Observation`] to its active tiles.
@@ -108,6 +219,24 @@ pub enum FeatureError {
 pub struct Features {
     config: FeatureConfig,
     coder: TileCoder,
+    /// The extras among the coder's continuous inputs (after the study's four), in order.
+    extra_inputs: Vec<StateVar>,
+}
+
+/// Most continuous inputs of a coder: the study's four and every extra.
+const MAX_INPUTS: usize = 4 + Extras::LEN;
+
+/// The coder input of a study variable: `Ok(continuous index)` or `Err(())` for `pos_y`,
+/// the integer input.
+fn study_input(v: StateVar) -> Result<u32, ()> {
+    match v {
+        StateVar::PosY => Err(()),
+        StateVar::AngDribbler => Ok(0),
+        StateVar::AngDribblerAdversary => Ok(1),
+        StateVar::AngBallAdversary => Ok(2),
+        StateVar::DistBallAdversary => Ok(3),
+        _ => unreachable!("only called for the study's five"),
+    }
 }
 
 impl Features {
@@ -118,7 +247,15 @@ impl Features {
     /// or an angle width that does not divide 360 while wrapping.
     pub fn new(config: &FeatureConfig) -> Result<Self, FeatureError> {
         let aw = config.angle_width_deg;
-        let widths = [aw, aw, aw, config.distance_width_m];
+        config.extras.check()?;
+        let extra_inputs = config.extras.used();
+        let mut widths = vec![aw, aw, aw, config.distance_width_m];
+        widths.extend(extra_inputs.iter().map(|&v| {
+            config
+                .extras
+                .width(v)
+                .expect("every extra has a default width")
+        }));
         let mut b = TileCoder::builder(&widths, config.tilings)
             .ints(1)
             .displacement(match config.offsets {
@@ -133,19 +270,58 @@ impl Features {
             let period = per.round() as u32;
             b = b.wrap(0, period).wrap(1, period).wrap(2, period);
         }
-        b = match config.layout {
-            FeatureLayout::Joint5D => b.layout(Layout::Joint),
-            FeatureLayout::OneD => b.layout(Layout::Groups(vec![
-                Group::new(&[], &[0]),
-                Group::new(&[0], &[]),
-                Group::new(&[1], &[]),
-                Group::new(&[2], &[]),
-                Group::new(&[3], &[]),
-            ])),
+        let input = |v: &StateVar| {
+            extra_inputs
+                .iter()
+                .position(|e| e == v)
+                .map(|i| (4 + i) as u32)
+        };
+        let joint: Vec<u32> = config.extras.joint.iter().filter_map(input).collect();
+        let mut groups = match config.layout {
+            FeatureLayout::Joint5D => {
+                let mut dims = vec![0, 1, 2, 3];
+                dims.extend(&joint);
+                vec![Group::new(&dims, &[0])]
+            }
+            FeatureLayout::OneD => {
+                let mut g = vec![
+                    Group::new(&[], &[0]),
+                    Group::new(&[0], &[]),
+                    Group::new(&[1], &[]),
+                    Group::new(&[2], &[]),
+                    Group::new(&[3], &[]),
+                ];
+                g.extend(joint.iter().map(|&i| Group::new(&[i], &[])));
+                g
+            }
+        };
+        for vars in &config.extras.groups {
+            let mut dims = Vec::new();
+            let mut ints = Vec::new();
+            for v in vars {
+                match input(v) {
+                    Some(i) => dims.push(i),
+                    None => match study_input(*v) {
+                        Ok(i) => dims.push(i),
+                        Err(()) => ints.push(0),
+                    },
+                }
+            }
+            groups.push(Group::new(&dims, &ints));
+        }
+        b = if config.extras.is_empty() {
+            // The study's layouts, exactly as the paper's code builds them.
+            match config.layout {
+                FeatureLayout::Joint5D => b.layout(Layout::Joint),
+                FeatureLayout::OneD => b.layout(Layout::Groups(groups)),
+            }
+        } else {
+            b.layout(Layout::Groups(groups))
         };
         Ok(Features {
-            config: *config,
+            config: config.clone(),
             coder: b.build()?,
+            extra_inputs,
         })
     }
 
@@ -167,16 +343,22 @@ impl Features {
         self.coder.num_active()
     }
 
-    fn inputs(obs: &Observation) -> ([f64; 4], [i32; 1]) {
-        (
-            [
-                obs.ang_dribbler,
-                obs.ang_dribbler_adversary,
-                obs.ang_ball_adversary,
-                obs.dist_ball_adversary,
-            ],
-            [i32::from(obs.pos_y)],
-        )
+    /// The coder's continuous inputs (in `buf`, the used prefix returned) and its integer.
+    fn inputs<'b>(
+        &self,
+        obs: &Observation,
+        buf: &'b mut [f64; MAX_INPUTS],
+    ) -> (&'b [f64], [i32; 1]) {
+        buf[..4].copy_from_slice(&[
+            obs.ang_dribbler,
+            obs.ang_dribbler_adversary,
+            obs.ang_ball_adversary,
+            obs.dist_ball_adversary,
+        ]);
+        for (slot, &v) in buf[4..].iter_mut().zip(&self.extra_inputs) {
+            *slot = obs.extras.get(v);
+        }
+        (&buf[..4 + self.extra_inputs.len()], [i32::from(obs.pos_y)])
     }
 
     /// Writes the indices of the active tiles of `obs` into `out` (length
@@ -191,8 +373,9 @@ impl Features {
         table: &mut IndexTable,
         out: &mut [u32],
     ) -> Result<(), TileError> {
-        let (x, n) = Self::inputs(obs);
-        self.coder.encode_into(&x, &n, table, out)
+        let mut buf = [0.0; MAX_INPUTS];
+        let (x, n) = self.inputs(obs, &mut buf);
+        self.coder.encode_into(x, &n, table, out)
     }
 
     /// Read-only lookup: like [`encode`](Self::encode) but writes `tilecoding::UNSEEN` for
@@ -206,8 +389,9 @@ impl Features {
         table: &IndexTable,
         out: &mut [u32],
     ) -> Result<usize, TileError> {
-        let (x, n) = Self::inputs(obs);
-        self.coder.lookup_into(&x, &n, table, out)
+        let mut buf = [0.0; MAX_INPUTS];
+        let (x, n) = self.inputs(obs, &mut buf);
+        self.coder.lookup_into(x, &n, table, out)
     }
 
     /// The raw integer keys of the active tiles (no table), `num_active` keys of
@@ -216,8 +400,9 @@ impl Features {
     /// # Errors
     /// A non-finite value.
     pub fn keys(&self, obs: &Observation, out: &mut Vec<i32>) -> Result<(), TileError> {
-        let (x, n) = Self::inputs(obs);
-        self.coder.keys(&x, &n, out)
+        let mut buf = [0.0; MAX_INPUTS];
+        let (x, n) = self.inputs(obs, &mut buf);
+        self.coder.keys(x, &n, out)
     }
 }
 
@@ -234,6 +419,7 @@ mod tests {
             ang_dribbler_adversary: b,
             ang_ball_adversary: c,
             dist_ball_adversary: d,
+            extras: Default::default(),
         }
     }
 

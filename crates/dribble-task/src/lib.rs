@@ -53,14 +53,14 @@ pub mod start;
 pub mod vision;
 pub mod worldmodel;
 
-pub use action::DribbleAction;
+pub use action::{ActionSet, DribbleAction};
 pub use coach::{Outcome, Referee};
 pub use config::{
     ConfigError, DribbleConfig, InterceptChoice, ObservationMode, Observers, SkillConfig,
     TimeoutMode,
 };
 pub use env::{DribbleEnv, EpisodeSummary, Step, StepInfo};
-pub use observation::Observation;
+pub use observation::{Extras, Observation, StateVar};
 pub use record::{EpisodeRecord, Frame};
 pub use skills::speed_for_distance;
 pub use start::{

@@ -1,10 +1,12 @@
-//! The five state variables of spec §5.1.
+//! The five state variables of spec §5.1, and the further variables of [`Extras`] that a
+//! richer state representation may tile (issue 16: the study's "more informative state
+//! representation ... the current speed of the ball and the dribbler's stamina").
 
 use serde::{Deserialize, Serialize};
 use soccer_sim::Vec2;
 
 use crate::config::AngleFrame;
-use crate::physics::{deg_0_360, dir_deg};
+use crate::physics::{deg_0_360, dir_deg, norm_deg};
 
 /// What the dribbler's learner sees at a decision point (spec §5.1), computed from the
 /// exact start-of-cycle state (by default), from the dribbler's quantised view of it with
@@ -24,6 +26,10 @@ use crate::physics::{deg_0_360, dir_deg};
 /// the right line. With [`AngleFrame::BodyRelative`] (C20), indices 2 and 3 are relative to
 /// the dribbler's body instead. A distance below 1e-9 gives direction 0; the values are
 /// always finite.
+///
+/// [`extras`](Self::extras) carries further variables ([`StateVar`]'s extras); the
+/// environment fills them at every decision point, [`Observation::from_state`] leaves them
+/// 0. The study's layouts ignore them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Observation {
     /// Near-line indicator, -1, 0 or +1.
@@ -36,6 +42,9 @@ pub struct Observation {
     pub ang_ball_adversary: f64,
     /// Distance from the ball to the adversary, m.
     pub dist_ball_adversary: f64,
+    /// The further variables (0 unless the environment filled them).
+    #[serde(default)]
+    pub extras: Extras,
 }
 
 impl Observation {
@@ -63,6 +72,20 @@ impl Observation {
             ang_dribbler_adversary: deg_0_360(dir_deg(o - p) - rel),
             ang_ball_adversary: deg_0_360(dir_deg(o - b) - rel),
             dist_ball_adversary: (o - b).r(),
+            extras: Extras::default(),
+        }
+    }
+
+    /// The value of variable `v` (`pos_y` as -1.0 / 0.0 / 1.0).
+    #[must_use]
+    pub fn get(&self, v: StateVar) -> f64 {
+        match v {
+            StateVar::PosY => f64::from(self.pos_y),
+            StateVar::AngDribbler => self.ang_dribbler,
+            StateVar::AngDribblerAdversary => self.ang_dribbler_adversary,
+            StateVar::AngBallAdversary => self.ang_ball_adversary,
+            StateVar::DistBallAdversary => self.dist_ball_adversary,
+            _ => self.extras.get(v),
         }
     }
 
@@ -76,6 +99,237 @@ impl Observation {
             self.ang_ball_adversary,
             self.dist_ball_adversary,
         ]
+    }
+}
+
+/// A state variable by name: the study's five (spec §5.1) and the extras an
+/// [`Observation`] carries in [`Observation::extras`]. In configuration files the names are
+/// snake case (`pos_y`, `right_line`, `since_advance`, …).
+///
+/// | extra | what | unit | default tile width |
+/// |---|---|---|---|
+/// | `right_line` | distance from the dribbler to the right line, `10 - x` | m | 2 |
+/// | `dribbler_y` | the dribbler's y | m | 2 |
+/// | `ball_vel_x`, `ball_vel_y` | the ball's velocity relative to the dribbler's | m/cycle | 0.2 |
+/// | `ball_speed` | its length | m/cycle | 0.2 |
+/// | `adv_vel_x`, `adv_vel_y` | the adversary's velocity | m/cycle | 0.2 |
+/// | `adv_speed` | its length | m/cycle | 0.1 |
+/// | `adv_facing` | how far the adversary's body is turned from its direction to the ball, `|norm(body - dir(ball - adversary))|` | deg in [0, 180] | 30 |
+/// | `ball_angle` | the direction dribbler → ball relative to the dribbler's body | deg in (-180, 180] | 30 |
+/// | `ball_dist` | the distance dribbler – ball | m | 0.25 |
+/// | `stamina` | the dribbler's stamina | - | 1000 |
+/// | `since_advance` | cycles since the dribbler last advanced by [`ADVANCE_STEP_M`] toward the right line (or since the episode began) | cycles | 20 |
+/// | `hold_streak` | cycles of consecutive HoldBall decisions just before this one | cycles | 10 |
+/// | `cycles` | cycles since the episode began | cycles | 60 |
+///
+/// Positions, velocities and stamina are what the dribbler observes (exact, quantised or
+/// from its world model, as the five are); the three counters are the coach's bookkeeping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StateVar {
+    /// Study variable 0: the near-line indicator (an integer in the tile keys).
+    PosY,
+    /// Study variable 1: the dribbler's global body angle.
+    AngDribbler,
+    /// Study variable 2: the direction dribbler → adversary.
+    AngDribblerAdversary,
+    /// Study variable 3: the direction ball → adversary.
+    AngBallAdversary,
+    /// Study variable 4: the distance ball – adversary.
+    DistBallAdversary,
+    /// Extra: distance from the dribbler to the right line, m.
+    RightLine,
+    /// Extra: the dribbler's y, m.
+    DribblerY,
+    /// Extra: x of the ball's velocity relative to the dribbler's, m/cycle.
+    BallVelX,
+    /// Extra: y of the ball's velocity relative to the dribbler's, m/cycle.
+    BallVelY,
+    /// Extra: the length of the ball's velocity relative to the dribbler's, m/cycle.
+    BallSpeed,
+    /// Extra: x of the adversary's velocity, m/cycle.
+    AdvVelX,
+    /// Extra: y of the adversary's velocity, m/cycle.
+    AdvVelY,
+    /// Extra: the adversary's speed, m/cycle.
+    AdvSpeed,
+    /// Extra: how far the adversary's body is turned from its direction to the ball, deg.
+    AdvFacing,
+    /// Extra: the direction dribbler → ball relative to the dribbler's body, deg.
+    BallAngle,
+    /// Extra: the distance dribbler – ball, m.
+    BallDist,
+    /// Extra: the dribbler's stamina.
+    Stamina,
+    /// Extra: cycles since the dribbler last advanced [`ADVANCE_STEP_M`] toward the right line.
+    SinceAdvance,
+    /// Extra: cycles of consecutive HoldBall decisions before this decision point.
+    HoldStreak,
+    /// Extra: cycles since the episode began.
+    Cycles,
+}
+
+/// How far toward the right line the dribbler must get beyond its position at the last
+/// advance for [`StateVar::SinceAdvance`] to go back to 0, m.
+pub const ADVANCE_STEP_M: f64 = 0.5;
+
+impl StateVar {
+    /// The study's five, in index order.
+    pub const STUDY: [StateVar; 5] = [
+        StateVar::PosY,
+        StateVar::AngDribbler,
+        StateVar::AngDribblerAdversary,
+        StateVar::AngBallAdversary,
+        StateVar::DistBallAdversary,
+    ];
+
+    /// The extras, in [`Extras`] order.
+    pub const EXTRAS: [StateVar; Extras::LEN] = [
+        StateVar::RightLine,
+        StateVar::DribblerY,
+        StateVar::BallVelX,
+        StateVar::BallVelY,
+        StateVar::BallSpeed,
+        StateVar::AdvVelX,
+        StateVar::AdvVelY,
+        StateVar::AdvSpeed,
+        StateVar::AdvFacing,
+        StateVar::BallAngle,
+        StateVar::BallDist,
+        StateVar::Stamina,
+        StateVar::SinceAdvance,
+        StateVar::HoldStreak,
+        StateVar::Cycles,
+    ];
+
+    /// Whether this is one of the extras (not one of the study's five).
+    #[must_use]
+    pub fn is_extra(self) -> bool {
+        self.extra_index().is_some()
+    }
+
+    /// The position of an extra in [`Extras`]; `None` for the study's five.
+    #[must_use]
+    pub fn extra_index(self) -> Option<usize> {
+        (self as usize).checked_sub(StateVar::STUDY.len())
+    }
+
+    /// The name used in configuration files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            StateVar::PosY => "pos_y",
+            StateVar::AngDribbler => "ang_dribbler",
+            StateVar::AngDribblerAdversary => "ang_dribbler_adversary",
+            StateVar::AngBallAdversary => "ang_ball_adversary",
+            StateVar::DistBallAdversary => "dist_ball_adversary",
+            StateVar::RightLine => "right_line",
+            StateVar::DribblerY => "dribbler_y",
+            StateVar::BallVelX => "ball_vel_x",
+            StateVar::BallVelY => "ball_vel_y",
+            StateVar::BallSpeed => "ball_speed",
+            StateVar::AdvVelX => "adv_vel_x",
+            StateVar::AdvVelY => "adv_vel_y",
+            StateVar::AdvSpeed => "adv_speed",
+            StateVar::AdvFacing => "adv_facing",
+            StateVar::BallAngle => "ball_angle",
+            StateVar::BallDist => "ball_dist",
+            StateVar::Stamina => "stamina",
+            StateVar::SinceAdvance => "since_advance",
+            StateVar::HoldStreak => "hold_streak",
+            StateVar::Cycles => "cycles",
+        }
+    }
+
+    /// The default tile width of an extra (see the type's table); `None` for the study's
+    /// five, whose widths are the layout's.
+    #[must_use]
+    pub fn default_width(self) -> Option<f64> {
+        Some(match self {
+            StateVar::RightLine | StateVar::DribblerY => 2.0,
+            StateVar::BallVelX
+            | StateVar::BallVelY
+            | StateVar::BallSpeed
+            | StateVar::AdvVelX
+            | StateVar::AdvVelY => 0.2,
+            StateVar::AdvSpeed => 0.1,
+            StateVar::AdvFacing | StateVar::BallAngle => 30.0,
+            StateVar::BallDist => 0.25,
+            StateVar::Stamina => 1000.0,
+            StateVar::SinceAdvance => 20.0,
+            StateVar::HoldStreak => 10.0,
+            StateVar::Cycles => 60.0,
+            _ => return None,
+        })
+    }
+}
+
+/// The values of the extras of [`StateVar`], in [`StateVar::EXTRAS`] order (all 0 by
+/// default).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Extras(pub [f64; Extras::LEN]);
+
+/// What the dribbler observes of itself, the ball and the adversary, and the coach's
+/// counters, from which [`Extras::new`] computes the extras.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExtrasInput {
+    /// The dribbler's position, m.
+    pub dribbler_pos: Vec2,
+    /// The dribbler's velocity, m/cycle.
+    pub dribbler_vel: Vec2,
+    /// The dribbler's body direction, degrees.
+    pub dribbler_body_deg: f64,
+    /// The ball's position, m.
+    pub ball_pos: Vec2,
+    /// The dribbler's stamina.
+    pub stamina: f64,
+    /// The ball's velocity, m/cycle.
+    pub ball_vel: Vec2,
+    /// The adversary's position, m.
+    pub adversary_pos: Vec2,
+    /// The adversary's velocity, m/cycle.
+    pub adversary_vel: Vec2,
+    /// The adversary's body direction, degrees.
+    pub adversary_body_deg: f64,
+    /// Cycles since the dribbler last advanced.
+    pub since_advance: u32,
+    /// Cycles of consecutive HoldBall decisions.
+    pub hold_streak: u32,
+    /// Cycles since the episode began.
+    pub cycles: u32,
+}
+
+impl Extras {
+    /// Number of extras.
+    pub const LEN: usize = 15;
+
+    /// The extras of `x` (the right line at x = 10).
+    #[must_use]
+    pub fn new(x: &ExtrasInput) -> Self {
+        let rel = x.ball_vel - x.dribbler_vel;
+        Extras([
+            10.0 - x.dribbler_pos.x,
+            x.dribbler_pos.y,
+            rel.x,
+            rel.y,
+            rel.r(),
+            x.adversary_vel.x,
+            x.adversary_vel.y,
+            x.adversary_vel.r(),
+            norm_deg(x.adversary_body_deg - dir_deg(x.ball_pos - x.adversary_pos)).abs(),
+            norm_deg(dir_deg(x.ball_pos - x.dribbler_pos) - x.dribbler_body_deg),
+            (x.ball_pos - x.dribbler_pos).r(),
+            x.stamina,
+            f64::from(x.since_advance),
+            f64::from(x.hold_streak),
+            f64::from(x.cycles),
+        ])
+    }
+
+    /// The value of `v`; 0 for the study's five (they are not extras).
+    #[must_use]
+    pub fn get(&self, v: StateVar) -> f64 {
+        v.extra_index().map_or(0.0, |i| self.0[i])
     }
 }
 
@@ -137,5 +391,73 @@ mod tests {
             }
             prop_assert!(obs.dist_ball_adversary >= 0.0);
         }
+
+        #[test]
+        fn extras_follow_their_definitions(
+            px in -12.0..12.0f64, py in -12.0..12.0f64,
+            vx in -1.0..1.0f64, vy in -1.0..1.0f64, bx in -3.0..3.0f64, by in -3.0..3.0f64,
+            ax in -1.0..1.0f64, ay in -1.0..1.0f64, st in 0.0..8000.0f64,
+            a in 0u32..600, h in 0u32..600, c in 0u32..600,
+            body in -180.0..180.0f64, abody in -180.0..180.0f64,
+            qx in -12.0..12.0f64, qy in -12.0..12.0f64, ox in -12.0..12.0f64, oy in -12.0..12.0f64,
+        ) {
+            let e = Extras::new(&ExtrasInput {
+                dribbler_pos: Vec2::new(px, py),
+                dribbler_vel: Vec2::new(vx, vy),
+                dribbler_body_deg: body,
+                ball_pos: Vec2::new(qx, qy),
+                stamina: st,
+                ball_vel: Vec2::new(bx, by),
+                adversary_pos: Vec2::new(ox, oy),
+                adversary_vel: Vec2::new(ax, ay),
+                adversary_body_deg: abody,
+                since_advance: a,
+                hold_streak: h,
+                cycles: c,
+            });
+            let obs = Observation { extras: e, ..Observation::from_state(
+                Vec2::new(px, py), 0.0, Vec2::ZERO, Vec2::new(1.0, 1.0), AngleFrame::Global) };
+            prop_assert_eq!(obs.get(StateVar::RightLine), 10.0 - px);
+            prop_assert_eq!(obs.get(StateVar::DribblerY), py);
+            prop_assert_eq!(obs.get(StateVar::BallVelX), bx - vx);
+            prop_assert_eq!(obs.get(StateVar::BallVelY), by - vy);
+            prop_assert!((obs.get(StateVar::BallSpeed) - (bx - vx).hypot(by - vy)).abs() < 1e-12);
+            prop_assert!((obs.get(StateVar::AdvSpeed) - ax.hypot(ay)).abs() < 1e-12);
+            prop_assert_eq!(obs.get(StateVar::AdvVelY), ay);
+            prop_assert_eq!(obs.get(StateVar::Stamina), st);
+            let facing = obs.get(StateVar::AdvFacing);
+            prop_assert!((0.0..=180.0).contains(&facing));
+            // Turning the adversary by `facing` one way or the other points it at the ball.
+            let to_ball = dir_deg(Vec2::new(qx - ox, qy - oy));
+            let miss = |t: f64| norm_deg(abody + t - to_ball).abs();
+            prop_assert!(miss(facing).min(miss(-facing)) < 1e-6);
+            let ba = obs.get(StateVar::BallAngle);
+            prop_assert!(-180.0 < ba && ba <= 180.0);
+            prop_assert!(norm_deg(body + ba - dir_deg(Vec2::new(qx - px, qy - py))).abs() < 1e-6);
+            prop_assert!((obs.get(StateVar::BallDist) - (qx - px).hypot(qy - py)).abs() < 1e-12);
+            prop_assert_eq!(obs.get(StateVar::SinceAdvance), f64::from(a));
+            prop_assert_eq!(obs.get(StateVar::HoldStreak), f64::from(h));
+            prop_assert_eq!(obs.get(StateVar::Cycles), f64::from(c));
+            for (i, v) in StateVar::STUDY.iter().enumerate() {
+                prop_assert_eq!(obs.get(*v), obs.to_array()[i]);
+                prop_assert_eq!(obs.extras.get(*v), 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn names_widths_and_indices_are_consistent() {
+        for (i, v) in StateVar::EXTRAS.iter().enumerate() {
+            assert_eq!(v.extra_index(), Some(i));
+            assert!(v.default_width().is_some_and(|w| w > 0.0), "{v:?}");
+            let json = serde_json::to_string(v).unwrap();
+            assert_eq!(json, format!("\"{}\"", v.name()));
+        }
+        for v in StateVar::STUDY {
+            assert!(!v.is_extra() && v.default_width().is_none());
+            let back: StateVar = serde_json::from_str(&format!("\"{}\"", v.name())).unwrap();
+            assert_eq!(back, v);
+        }
+        assert!(serde_json::from_str::<StateVar>("\"speed\"").is_err());
     }
 }

@@ -334,7 +334,7 @@ fn action_indices_follow_the_spec() {
         assert_eq!(a.index(), i);
         assert_eq!(DribbleAction::from_index(i), Some(*a));
     }
-    assert_eq!(DribbleAction::from_index(5), None);
+    assert_eq!(DribbleAction::from_index(DribbleAction::MAX_COUNT), None);
     assert_eq!(
         DribbleAction::Dribble30Deg5m.dribble_params(),
         Some((30.0, 5.0))
@@ -630,18 +630,42 @@ fn start_alternatives_place_as_they_say() {
     );
 }
 
-/// Both players' true state as the observation would see it without noise.
-fn exact_observation(env: &DribbleEnv) -> dribble_task::Observation {
+/// Both players' true state as the observation would see it without noise; the extras'
+/// counters are taken from `seen` (they are the coach's, not a view of the state).
+fn exact_observation(
+    env: &DribbleEnv,
+    seen: &dribble_task::Observation,
+) -> dribble_task::Observation {
+    use dribble_task::observation::{Extras, ExtrasInput};
+    use dribble_task::StateVar;
     let (d, a) = env.player_ids();
     let w = env.world();
     let (d, a) = (&w.players()[d.0], &w.players()[a.0]);
-    dribble_task::Observation::from_state(
-        d.pos(),
-        d.body_deg(),
-        w.ball().pos(),
-        a.pos(),
-        env.config().angle_frame,
-    )
+    let count = |v: StateVar| seen.get(v) as u32;
+    let extras = Extras::new(&ExtrasInput {
+        dribbler_pos: d.pos(),
+        dribbler_vel: d.vel(),
+        dribbler_body_deg: d.body_deg(),
+        ball_pos: w.ball().pos(),
+        stamina: d.stamina(),
+        ball_vel: w.ball().vel(),
+        adversary_pos: a.pos(),
+        adversary_vel: a.vel(),
+        adversary_body_deg: a.body_deg(),
+        since_advance: count(StateVar::SinceAdvance),
+        hold_streak: count(StateVar::HoldStreak),
+        cycles: count(StateVar::Cycles),
+    });
+    dribble_task::Observation {
+        extras,
+        ..dribble_task::Observation::from_state(
+            d.pos(),
+            d.body_deg(),
+            w.ball().pos(),
+            a.pos(),
+            env.config().angle_frame,
+        )
+    }
 }
 
 fn c2() -> DribbleConfig {
@@ -669,10 +693,10 @@ fn observed_and_exact(
     let mut out = Vec::new();
     for _ in 0..episodes {
         let (o, _) = env.reset(None);
-        out.push((o, exact_observation(&env)));
+        out.push((o, exact_observation(&env, &o)));
         loop {
             let s = env.step(random_action(&mut rng));
-            out.push((s.observation, exact_observation(&env)));
+            out.push((s.observation, exact_observation(&env, &s.observation)));
             if s.terminated || s.truncated {
                 break;
             }
@@ -684,7 +708,8 @@ fn observed_and_exact(
 #[test]
 fn exact_observations_by_default() {
     for (seen, exact) in observed_and_exact(DribbleConfig::default(), 8, 20) {
-        assert_eq!(seen, exact);
+        assert_eq!(seen.to_array(), exact.to_array());
+        assert_eq!(seen.extras, exact.extras);
     }
 }
 
@@ -782,7 +807,7 @@ mod properties {
                 loop {
                     let s = env.step(random_action(&mut rng));
                     let o = s.observation;
-                    let e = exact_observation(&env);
+                    let e = exact_observation(&env, &o);
                     prop_assert!(o.to_array().iter().all(|v| v.is_finite()));
                     for v in &o.to_array()[1..4] {
                         prop_assert!((0.0..360.0).contains(v));

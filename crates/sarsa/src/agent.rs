@@ -2,7 +2,7 @@
 
 use rand::Rng;
 
-use crate::config::{check_unit, ConfigError, SarsaConfig};
+use crate::config::{check_unit, max_of, ConfigError, Rule, SarsaConfig};
 use crate::select::epsilon_greedy;
 use crate::traces::Traces;
 
@@ -106,7 +106,7 @@ impl QMemo {
 }
 
 impl SarsaAgent {
-    /// An agent with all weights at 0 and no feature seen yet.
+    /// An agent with no feature seen yet (a feature's weights start at the configured initial weight).
     ///
     /// # Errors
     /// The first field of `config` that [`SarsaConfig::validate`] refuses.
@@ -196,6 +196,11 @@ impl SarsaAgent {
         Ok(())
     }
 
+    /// Sets the bootstrap target for later updates (to continue a run under another rule, say).
+    pub fn set_rule(&mut self, rule: Rule) {
+        self.config.rule = rule;
+    }
+
     /// Freezes (`true`) or thaws the agent. A frozen agent acts greedily (ε = 0, ties still broken at
     /// random from the generator passed in), makes no update (α = 0), keeps no traces and does not grow
     /// its table: the mode for evaluation. The configured α and ε are kept for when it thaws.
@@ -219,7 +224,8 @@ impl SarsaAgent {
         self.frozen
     }
 
-    /// Q(s, ·) for the state with active `features` (indices beyond the table count as weight 0).
+    /// Q(s, ·) for the state with active `features` (indices beyond the table count as the initial
+    /// weight, 0 by default).
     #[must_use]
     pub fn q_values(&self, features: &[u32]) -> Vec<f64> {
         let mut q = vec![0.0; self.num_actions()];
@@ -234,6 +240,23 @@ impl SarsaAgent {
     pub fn q_values_into(&self, features: &[u32], out: &mut [f64]) {
         assert_eq!(out.len(), self.num_actions(), "one output per action");
         accumulate(&self.weights, features, out);
+        self.add_unseen(features, out);
+    }
+
+    /// Adds the initial weight of every feature beyond the table to `out` (nothing when the
+    /// initial weight is 0, the default).
+    fn add_unseen(&self, features: &[u32], out: &mut [f64]) {
+        let w = self.config.initial_weight;
+        if w == 0.0 {
+            return;
+        }
+        let bound = self.num_features();
+        let unseen = features.iter().filter(|&&f| f as usize >= bound).count();
+        if unseen > 0 {
+            for q in out.iter_mut() {
+                *q += unseen as f64 * w;
+            }
+        }
     }
 
     /// Starts an episode in the state with active `features` and returns the first action.
@@ -256,7 +279,8 @@ impl SarsaAgent {
     /// A new decision point: the last action lasted `duration_cycles` cycles (τ) and earned the summed
     /// `reward`; the state now has active `features`. Returns the next action.
     ///
-    /// With `δ = reward + γ^τ · Q(s', a') − Q(s, a)`, every traced weight moves by `(α / m) · δ · e`,
+    /// With `δ = reward + γ^τ · Q(s', a') − Q(s, a)` (for [`Rule::Sarsa`]; the other rules put their
+    /// value of `s'` in place of `Q(s', a')`), every traced weight moves by `(α / m) · δ · e`,
     /// `m` being the number of active features of `s`. Traces then decay by γ·λ, the other actions'
     /// traces at `s'` are cleared and those of (s', a') set to 1 (replacing traces).
     ///
@@ -282,9 +306,13 @@ impl SarsaAgent {
         }
         let mut delta = reward - self.q_last();
         let action = self.select(features, rng);
-        delta += self.discount(duration_cycles) * self.q[action];
+        delta += self.discount(duration_cycles) * self.next_value(action);
         self.update(delta);
         if self.use_traces {
+            if self.config.rule == Rule::QLearning && self.q[action] < max_of(&self.q) {
+                // Watkins: an exploratory action cuts the traces.
+                self.traces.clear();
+            }
             self.traces
                 .decay(self.config.gamma * self.config.lambda, self.trace_cutoff);
             let n = self.num_actions();
@@ -305,8 +333,9 @@ impl SarsaAgent {
     /// `reward`, and the episode ended as `end` says.
     ///
     /// The target is `reward` for [`EpisodeEnd::Terminated`], and
-    /// `reward + γ^τ · Q(s_T, a_T)` for [`EpisodeEnd::Truncated`], with `a_T` drawn from `rng` by the
-    /// ε-greedy rule (a Sarsa target, not a max). A frozen agent makes no update and no draw.
+    /// `reward + γ^τ · V(s_T)` for [`EpisodeEnd::Truncated`], with `a_T` drawn from `rng` by the
+    /// ε-greedy rule and `V(s_T)` the [`Rule`]'s value (Sarsa: `Q(s_T, a_T)`). A frozen agent makes
+    /// no update and no draw.
     ///
     /// # Panics
     /// Outside an episode, if `reward` is not finite, or if a feature index is not below
@@ -327,7 +356,7 @@ impl SarsaAgent {
             let mut delta = reward - self.q_last();
             if let EpisodeEnd::Truncated(features) = end {
                 let action = self.select(features, rng);
-                delta += self.discount(duration_cycles) * self.q[action];
+                delta += self.discount(duration_cycles) * self.next_value(action);
             }
             self.update(delta);
         }
@@ -339,6 +368,11 @@ impl SarsaAgent {
     fn select<R: Rng + ?Sized>(&mut self, features: &[u32], rng: &mut R) -> usize {
         if self.frozen {
             self.memo.q_values(&self.weights, features, &mut self.q);
+            if self.config.initial_weight != 0.0 {
+                let mut q = std::mem::take(&mut self.q);
+                self.add_unseen(features, &mut q);
+                self.q = q;
+            }
         } else {
             self.ensure_features(features);
             accumulate(&self.weights, features, &mut self.q);
@@ -367,6 +401,14 @@ impl SarsaAgent {
             }
         }
         q
+    }
+
+    /// The rule's value of the state whose action values are in `self.q`, `action` being the
+    /// next action.
+    fn next_value(&self, action: usize) -> f64 {
+        self.config
+            .rule
+            .target_value(&self.q, action, self.config.epsilon)
     }
 
     fn discount(&self, duration_cycles: u32) -> f64 {
@@ -440,7 +482,7 @@ impl SarsaAgent {
         );
         let needed = (max as usize + 1) * self.num_actions();
         if needed > self.weights.len() {
-            self.weights.resize(needed, 0.0);
+            self.weights.resize(needed, self.config.initial_weight);
         }
     }
 

@@ -2,6 +2,63 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The bootstrap target of an update: what the value of the next state is taken to be.
+///
+/// With `q = Q(s', ·)` and the next action `a'` (drawn ε-greedily in every case, so the
+/// behaviour is the same):
+///
+/// | rule | target value of `s'` |
+/// |---|---|
+/// | [`Rule::Sarsa`] (default) | `q[a']` (on-policy) |
+/// | [`Rule::QLearning`] | `max q` (off-policy, the greedy policy's value) |
+/// | [`Rule::ExpectedSarsa`] | `(1 − ε) · max q + ε · mean q`, the expectation of `q[a']` under ε-greedy |
+///
+/// With λ > 0, Q-learning is Watkins's Q(λ): the traces are cleared after an exploratory
+/// (non-greedy) action. Expected Sarsa keeps Sarsa's traces.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rule {
+    /// Sarsa: the value of the action actually taken next.
+    #[default]
+    Sarsa,
+    /// Q-learning: the value of the greedy action.
+    QLearning,
+    /// Expected Sarsa: the ε-greedy expectation.
+    ExpectedSarsa,
+}
+
+impl Rule {
+    /// The value of the next state under this rule, from its action values `q`, the next
+    /// action `next` and the exploration rate `epsilon`.
+    ///
+    /// ```
+    /// use sarsa::Rule;
+    /// let q = [1.0, 3.0, 2.0];
+    /// assert_eq!(Rule::Sarsa.target_value(&q, 2, 0.1), 2.0);
+    /// assert_eq!(Rule::QLearning.target_value(&q, 2, 0.1), 3.0);
+    /// assert!((Rule::ExpectedSarsa.target_value(&q, 2, 0.1) - (0.9 * 3.0 + 0.1 * 2.0)).abs() < 1e-12);
+    /// ```
+    ///
+    /// # Panics
+    /// If `q` is empty or `next` is not an index of it.
+    #[must_use]
+    pub fn target_value(self, q: &[f64], next: usize, epsilon: f64) -> f64 {
+        match self {
+            Rule::Sarsa => q[next],
+            Rule::QLearning => max_of(q),
+            Rule::ExpectedSarsa => {
+                let mean = q.iter().sum::<f64>() / q.len() as f64;
+                (1.0 - epsilon) * max_of(q) + epsilon * mean
+            }
+        }
+    }
+}
+
+/// The largest of `q` (which is not empty).
+pub(crate) fn max_of(q: &[f64]) -> f64 {
+    q.iter().copied().fold(q[0], f64::max)
+}
+
 /// Parameters of a [`SarsaAgent`](crate::SarsaAgent).
 ///
 /// [`SarsaConfig::new`] gives keepaway's `LinearSarsaAgent` defaults (α = 0.125, ε = 0.01, γ = 1,
@@ -39,6 +96,15 @@ pub struct SarsaConfig {
     /// Feature indices must be below this, at least 1. The weight table grows to the largest index
     /// seen, so this bounds memory at `max_features · A · 8` bytes. Default 2^22 (4,194,304).
     pub max_features: u32,
+    /// The bootstrap target ([`Rule`]). Default [`Rule::Sarsa`].
+    #[serde(default)]
+    pub rule: Rule,
+    /// The weight a feature starts with when the table grows to it, and the weight of an index
+    /// beyond the table in a read-only lookup (finite). Default 0. With `m` active features per
+    /// state, `q0 / m` starts every unseen Q(s, a) at `q0`: optimistic initialisation when `q0`
+    /// is above the values the task can pay.
+    #[serde(default)]
+    pub initial_weight: f64,
 }
 
 impl SarsaConfig {
@@ -54,6 +120,8 @@ impl SarsaConfig {
             trace_cutoff: 0.01,
             max_traces: 100_000,
             max_features: 1 << 22,
+            rule: Rule::Sarsa,
+            initial_weight: 0.0,
         }
     }
 
@@ -84,6 +152,13 @@ impl SarsaConfig {
         if self.max_features == 0 {
             return Err(ConfigError::Zero {
                 name: "max_features",
+            });
+        }
+        if !self.initial_weight.is_finite() {
+            return Err(ConfigError::OutOfRange {
+                name: "initial_weight",
+                value: self.initial_weight,
+                range: "the finite numbers",
             });
         }
         // `max_features · A` weights must be addressable.
@@ -212,6 +287,13 @@ mod tests {
                     ..base
                 },
                 "max_features must be at least 1",
+            ),
+            (
+                SarsaConfig {
+                    initial_weight: f64::NAN,
+                    ..base
+                },
+                "initial_weight = NaN is outside the finite numbers",
             ),
         ];
         for (config, message) in cases {

@@ -12,6 +12,9 @@
 //! * **Update**: `δ = r + γ^τ · Q(s', a') − Q(s, a)` for a step that lasted τ cycles and earned the
 //!   summed reward `r`; every traced weight moves by `(α / m) · δ · e`, with `m` the number of active
 //!   features of `s`, so α is the fraction of the error removed from Q(s, a) when they are distinct.
+//! * **Targets**: Sarsa's `Q(s', a')` by default; Q-learning's `max Q(s', ·)` or expected Sarsa's
+//!   ε-greedy expectation as options ([`Rule`]). New weights start at
+//!   [`SarsaConfig::initial_weight`] (0 by default; above 0 for optimistic initialisation).
 //! * **Traces**: one-step Sarsa by default (λ = 0, no trace list at all); optional replacing traces
 //!   with a cut-off, as in keepaway.
 //! * **Episodes**: [`SarsaAgent::start_episode`], [`SarsaAgent::step`], then
@@ -73,6 +76,6 @@ mod select;
 mod traces;
 
 pub use agent::{EpisodeEnd, SarsaAgent};
-pub use config::{ConfigError, SarsaConfig};
+pub use config::{ConfigError, Rule, SarsaConfig};
 pub use persist::{PersistError, SavedAgent};
 pub use select::{epsilon_greedy, greedy};

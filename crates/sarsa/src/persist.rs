@@ -1,6 +1,6 @@
 //! Saving and loading agents: a checked binary file, written atomically.
 //!
-//! # File format (version 1)
+//! # File format (version 2)
 //!
 //! The [`checked_file`] container with magic `\x89SARSA\r\n` (the `\r\n` exposes text-mode
 //! mangling) and format version [`FORMAT_VERSION`]:
@@ -33,7 +33,7 @@ use crate::SarsaAgent;
 /// The file's first eight bytes.
 pub const MAGIC: [u8; 8] = *b"\x89SARSA\r\n";
 /// The format version this build writes and the only one it reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The container of a saved agent.
 pub const FORMAT: Format = Format::new(MAGIC, FORMAT_VERSION, "saved agent");
 

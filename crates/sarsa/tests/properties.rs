@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use sarsa::{EpisodeEnd, SarsaAgent, SarsaConfig};
+use sarsa::{EpisodeEnd, Rule, SarsaAgent, SarsaConfig};
 
 /// Feature indices are drawn from `0..FEATURES`.
 const FEATURES: u32 = 48;
@@ -174,6 +174,79 @@ proptest! {
     }
 }
 
+proptest! {
+    /// From the same weights, sample and generator, every rule picks the same next action, and
+    /// the Q-learning target is at least Sarsa's and expected Sarsa's (so its update of Q(s, a) is
+    /// too); expected Sarsa's lies between the smallest and largest Q(s', ·).
+    #[test]
+    fn q_learning_target_dominates_and_expected_sarsa_is_bracketed(
+        config in config_strategy(), seed in any::<u64>(),
+        s in prop::collection::vec(0..FEATURES, 1..6),
+        s2 in prop::collection::vec(0..FEATURES, 1..6),
+        reward in -3.0f64..3.0, tau in 1u32..5,
+    ) {
+        // One-step learning, so that the update of (s, a) is the whole change.
+        let config = SarsaConfig { lambda: 0.0, ..config };
+        let base = trained(config, seed);
+        let mut s = s;
+        s.sort_unstable();
+        s.dedup();
+        let mut out = Vec::new();
+        for rule in [Rule::Sarsa, Rule::QLearning, Rule::ExpectedSarsa] {
+            let mut agent = SarsaAgent::from_saved(base.to_saved()).unwrap();
+            agent.set_rule(rule);
+            let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 7);
+            let a = agent.start_episode(&s, &mut rng);
+            let before = agent.q_values(&s)[a];
+            let next = agent.q_values(&s2);
+            let a2 = agent.step(reward, tau, &s2, &mut rng);
+            let after = agent.q_values(&s)[a];
+            out.push((a, a2, before, after, next));
+        }
+        let (a, a2, before, _, next) = out[0].clone();
+        for o in &out[1..] {
+            prop_assert_eq!((o.0, o.1), (a, a2));
+            prop_assert_eq!(o.2, before);
+        }
+        let (sarsa, q, expected) = (out[0].3, out[1].3, out[2].3);
+        prop_assert!(q >= sarsa - 1e-12 && q >= expected - 1e-12, "{q} {sarsa} {expected}");
+        let lo = next.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = next.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let v = Rule::ExpectedSarsa.target_value(&next, a2, config.epsilon);
+        prop_assert!(lo - 1e-12 <= v && v <= hi + 1e-12);
+        prop_assert_eq!(Rule::QLearning.target_value(&next, a2, config.epsilon), hi);
+        prop_assert_eq!(Rule::Sarsa.target_value(&next, a2, config.epsilon), next[a2]);
+    }
+
+    /// An initial weight `w` gives every unseen state-action Q = m · w, in learning and in a
+    /// read-only lookup; seen weights start there and move as with 0.
+    #[test]
+    fn initial_weight_is_the_value_of_unseen_features(
+        w in -1.0f64..1.0, s in prop::collection::vec(0..FEATURES, 1..6), seed in any::<u64>(),
+    ) {
+        let mut s = s;
+        s.sort_unstable();
+        s.dedup();
+        let m = s.len() as f64;
+        let config = SarsaConfig { initial_weight: w, alpha: 0.5, epsilon: 0.0, ..SarsaConfig::new(2) };
+        let mut agent = SarsaAgent::new(config).unwrap();
+        for q in agent.q_values(&s) {
+            prop_assert!((q - m * w).abs() < 1e-12);
+        }
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let a = agent.start_episode(&s, &mut rng);
+        agent.end_episode(1.0, 1, EpisodeEnd::Terminated, &mut rng);
+        let q = agent.q_values(&s);
+        prop_assert!((q[a] - (m * w + 0.5 * (1.0 - m * w))).abs() < 1e-9);
+        prop_assert!((q[1 - a] - m * w).abs() < 1e-12);
+        agent.set_frozen(true);
+        let unseen: Vec<u32> = s.iter().map(|f| f + 1000).collect();
+        for q in agent.q_values(&unseen) {
+            prop_assert!((q - m * w).abs() < 1e-12);
+        }
+    }
+}
+
 /// Value stability: pins the actions and the saved bytes of a fixed run, so that a change to the
 /// selection order, the arithmetic or the file format shows up here (log it as value-breaking).
 #[test]
@@ -190,14 +263,23 @@ fn fixed_seed_run_is_pinned() {
     let digest = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     });
+    let weights = agent
+        .weights()
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, w| {
+            (h ^ w.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
+        });
     let head: Vec<usize> = actions.iter().copied().take(24).collect();
+    // Format version 2 (the configuration carries `rule` and `initial_weight`, 9 bytes more
+    // than version 1); the actions and the weights are those of version 1.
     assert_eq!(
-        (head, actions.len(), bytes.len(), digest),
+        (head, actions.len(), bytes.len(), digest, weights),
         (
             vec![0, 0, 1, 1, 1, 0, 1, 1, 1, 1, 0, 0, 0, 2, 1, 0, 1, 1, 1, 1, 0, 0, 2, 2],
             202,
-            1241,
-            343_851_185_981_814_924
+            1250,
+            14_434_028_894_182_065_430,
+            12_423_566_807_992_213_360
         ),
         "update these pins only for a deliberate, logged change"
     );

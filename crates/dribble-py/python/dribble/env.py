@@ -26,10 +26,12 @@ def make_observation_space() -> spaces.Box:
     return spaces.Box(OBS_LOW, OBS_HIGH, shape=(5,), dtype=np.float64)
 
 
-def make_action_space() -> spaces.Discrete:
-    """``Discrete(5)``: 0 HoldBall, 1 Dribble(30,5), 2 Dribble(330,5), 3 Dribble(0,5),
-    4 Dribble(0,10) (the study's order, C12)."""
-    return spaces.Discrete(5)
+def make_action_space(n: int = 5) -> spaces.Discrete:
+    """``Discrete(n)``: with the study's action set (the default, ``n = 5``) 0 HoldBall,
+    1 Dribble(30,5), 2 Dribble(330,5), 3 Dribble(0,5), 4 Dribble(0,10) (the study's order,
+    C12); a larger set (the task's ``actions = "wide"`` or ``"long"``, 9 actions) adds its
+    dribbles after these five (see ``DribbleEnv.action_names``)."""
+    return spaces.Discrete(n)
 
 
 class DribbleEnv(gym.Env):
@@ -95,8 +97,14 @@ class DribbleEnv(gym.Env):
             configs=as_configs(test_configs),
         )
         self.observation_space = make_observation_space()
-        self.action_space = make_action_space()
+        self.action_space = make_action_space(len(self._core.action_names))
         self._seeded = False
+
+    @property
+    def action_names(self) -> list[str]:
+        """The names of the task's actions in index order (``"HoldBall"``,
+        ``"Dribble(30,5)"``, ...)."""
+        return list(self._core.action_names)
 
     @property
     def task(self) -> dict[str, Any]:

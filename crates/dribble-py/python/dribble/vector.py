@@ -76,10 +76,15 @@ class DribbleVectorEnv(gym.vector.VectorEnv):
         )
         self.num_envs = n
         self.single_observation_space = make_observation_space()
-        self.single_action_space = make_action_space()
+        self.single_action_space = make_action_space(len(self._core.action_names))
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
         self._seeded = False
+
+    @property
+    def action_names(self) -> list[str]:
+        """The names of the task's actions in index order."""
+        return list(self._core.action_names)
 
     @property
     def threads(self) -> int:
