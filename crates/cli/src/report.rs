@@ -233,6 +233,12 @@ fn stall_paragraph(s: &Summary) -> String {
             s.config.task.max_cycles
         );
     }
+    if rows.iter().all(|(_, x)| x.test_timeout_mean <= 0.01) {
+        return format!(
+            "**The stall.** The adversary is the study's (keepaway's taker: it holds the ball when it has it and otherwise intercepts with a forecast of a free-rolling ball); it stands and turns in front of a dribbler that holds the ball, and the study's learner (`dribble reproduce` with the defaults) holds there until the {}-cycle limit in about a tenth of the test episodes. Here {test} of the test episodes reached the limit, against {train} of the training episodes.\n\n",
+            s.config.task.max_cycles
+        );
+    }
     format!(
         "**The stall.** The adversary is the study's (keepaway's taker: it holds the ball when it has it and otherwise intercepts with a forecast of a free-rolling ball). Against a dribbler that holds the ball it runs up close and then stands, turning between two forecast points every cycle, because each HoldBall kick leaves the ball moving and the free-rolling forecast flips from one side of the dribbler to the other. The learner is on-policy Sarsa with ε = {}: in training, a random action now and then breaks such a stand-off, so holding in front of the standing adversary is valued by the dribbles that eventually follow it, and the greedy policy learns to hold there. In the greedy test nothing breaks the stand-off, and the episode runs to the {}-cycle limit, which counts as a loss. Here {test} of the test episodes reached the limit, against {train} of the training episodes.\n\n",
         s.config.epsilon, s.config.task.max_cycles

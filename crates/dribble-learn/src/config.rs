@@ -478,6 +478,84 @@ mod tests {
     }
 
     #[test]
+    fn options_beyond_the_study_are_checked_with_clear_errors() {
+        let bad = |text: &str| {
+            TrainConfig::from_toml(text)
+                .and_then(|c| c.validate())
+                .unwrap_err()
+                .to_string()
+        };
+        let cases = [
+            ("initial_q = 11.0", "initial_q = 11 must be finite and in [-10, 10]"),
+            ("hash_slots = 100", "hash_slots = 100 must be in [1024, 4194304]"),
+            (
+                "hash_slots = 1024\ntilings = 64\nvariant = \"1d\"",
+                "hash_slots = 1024 is less than 4 × the 320 active tiles of a state",
+            ),
+            (
+                "[features]\njoint = [\"ang_dribbler\"]",
+                "features: `joint` lists `ang_dribbler`, one of the study's five",
+            ),
+            (
+                "[features]\njoint = [\"stamina\", \"stamina\"]",
+                "features: `joint` lists `stamina` twice",
+            ),
+            (
+                "[features]\ngroups = [[]]",
+                "features: group 1 of `groups` is empty",
+            ),
+            (
+                "[features]\ngroups = [[\"pos_y\", \"cycles\", \"pos_y\"]]",
+                "features: group 1 of `groups` lists `pos_y` twice",
+            ),
+            (
+                "[features]\nwidths = { stamina = 500.0 }",
+                "features: `widths` sets `stamina`, which no group uses",
+            ),
+            (
+                "[features]\njoint = [\"stamina\"]\nwidths = { stamina = -1.0 }",
+                "features: `widths.stamina` = -1 must be positive and finite",
+            ),
+            (
+                "[features]\ngroups = [[\"cycles\"]]\nwidths = { pos_y = 1.0 }",
+                "features: `widths` sets `pos_y`, one of the study's five",
+            ),
+            ("angle_width_deg = 7.0", "does not divide 360"),
+        ];
+        for (text, want) in cases {
+            let got = bad(text);
+            assert!(got.contains(want), "{text}: {got}");
+        }
+        // Unknown names and keys are refused when read, naming them.
+        for (text, want) in [
+            ("rule = \"q\"", "unknown variant `q`"),
+            ("[features]\njoint = [\"speed\"]", "unknown variant `speed`"),
+            ("[features]\nlayout = 1", "unknown field `layout`"),
+            ("[task]\nactions = \"all\"", "unknown variant `all`"),
+        ] {
+            let got = TrainConfig::from_toml(text).unwrap_err().to_string();
+            assert!(got.contains(want), "{text}: {got}");
+        }
+    }
+
+    #[test]
+    fn the_learner_gets_the_rule_the_actions_and_the_initial_weight() {
+        let c = TrainConfig::from_toml(
+            "rule = \"q_learning\"\ninitial_q = 0.64\nhash_slots = 8388608\n[task]\nactions = \"wide\"",
+        )
+        .unwrap();
+        let s = c.sarsa_config();
+        assert_eq!(s.rule, Rule::QLearning);
+        assert_eq!(s.num_actions, 9);
+        assert_eq!(s.initial_weight, 0.64 / 32.0);
+        assert_eq!(s.max_features, 8_388_608);
+        assert!(c.validate().unwrap_err().to_string().contains("hash_slots"));
+        let d = TrainConfig::default().sarsa_config();
+        assert_eq!((d.rule, d.initial_weight, d.num_actions), (Rule::Sarsa, 0.0, 5));
+        assert_eq!(d, SarsaConfig::new(5));
+    }
+
+    #[test]
     fn checkpoint_period_is_a_multiple_of_the_restore_period() {
         let c = TrainConfig {
             checkpoint_every: 7,

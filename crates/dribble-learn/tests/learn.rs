@@ -250,3 +250,112 @@ fn sharded_runs_collect_to_the_same_summary_and_finished_runs_are_reused() {
         "{e}"
     );
 }
+
+/// Every experiment file the project documents (`docs/experiments/*.toml`) parses and
+/// validates with this build, and says in a first comment line what it is.
+#[test]
+fn every_documented_experiment_file_loads() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/experiments");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("# "), "{}: no comment line", path.display());
+        let cfg = TrainConfig::from_toml(&text)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        for variant in Variant::ALL {
+            TrainConfig {
+                variant,
+                ..cfg.clone()
+            }
+            .validate()
+            .unwrap_or_else(|e| panic!("{} ({variant}): {e}", path.display()));
+        }
+        n += 1;
+    }
+    assert!(n >= 30, "only {n} experiment files in {}", dir.display());
+}
+
+/// The options beyond the study (issue 16) train, save, load and test, for both variants:
+/// extras in the joint group and in added groups, the long action set, another rule,
+/// optimistic initialisation and a hashed table.
+#[test]
+fn options_beyond_the_study_train_save_load_and_test() {
+    let text = r#"
+        episodes = 40
+        seed = 3
+        lambda = 0.5
+        rule = "expected_sarsa"
+        initial_q = 0.25
+        hash_slots = 65536
+        [features]
+        joint = ["hold_streak"]
+        groups = [["right_line", "pos_y"], ["adv_speed", "dist_ball_adversary"]]
+        widths = { hold_streak = 15.0 }
+        [task]
+        actions = "long"
+    "#;
+    let base = TrainConfig::from_toml(text).unwrap();
+    assert_eq!(TrainConfig::from_toml(&base.to_toml()).unwrap(), base);
+    let configs = ConfigSet::Generated {
+        seed: 4,
+        count: 20,
+        placement: Placement::default(),
+    };
+    for variant in Variant::ALL {
+        let cfg = TrainConfig { variant, ..base.clone() };
+        let mut t = Trainer::new(cfg.clone()).unwrap();
+        let rows: Vec<_> = t.episodes().map(Result::unwrap).collect();
+        // The long set's four last actions are chosen and logged by their position.
+        let extra: u32 = rows.iter().map(|r| r.extra1 + r.extra2 + r.extra3 + r.extra4).sum();
+        assert!(extra > 0, "{variant}: no long kick in 40 episodes");
+        let policy = t.into_policy();
+        assert_eq!(policy.num_actions(), 9);
+        assert_eq!(
+            policy.active_tiles(),
+            match variant {
+                Variant::D5 => 32 * 3,
+                Variant::D1 => 32 * 8,
+            }
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let w = dir.path().join("weights.bin");
+        policy.save(&w).unwrap();
+        let back = Policy::load(&w).unwrap();
+        assert_eq!(back.feature_config(), policy.feature_config());
+        let a = policy.evaluate(&configs, &EvalOptions::default()).unwrap();
+        let b = back.evaluate(&configs, &EvalOptions::default()).unwrap();
+        assert_eq!(a, b);
+        // A test task without `actions` keeps the policy's: the actions are the dribbler's.
+        let other = EvalOptions {
+            task: Some(dribble_task::DribbleConfig::default()),
+            ..EvalOptions::default()
+        };
+        assert_eq!(other.task_for(&policy).actions, dribble_task::ActionSet::Long);
+        assert_eq!(policy.evaluate(&configs, &other).unwrap(), a);
+    }
+}
+
+/// The study's configuration writes no key of the options beyond it, so its run folders
+/// keep their `config.toml`.
+#[test]
+fn the_default_config_file_has_no_new_keys() {
+    let text = TrainConfig::default().to_toml();
+    for key in [
+        "rule =",
+        "initial_q =",
+        "hash_slots =",
+        "[features",
+        "angle_width_deg =",
+        "distance_width_m =",
+        "actions =",
+    ] {
+        assert!(
+            !text.lines().any(|l| l.starts_with(key)),
+            "{key} in\n{text}"
+        );
+    }
+}

@@ -544,7 +544,111 @@ mod tests {
         }
     }
 
+    fn with_extras(layout: FeatureLayout, extras: ExtraFeatures) -> Features {
+        Features::new(&FeatureConfig {
+            layout,
+            extras,
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    fn extra(mut o: Observation, v: StateVar, x: f64) -> Observation {
+        o.extras.0[v.extra_index().unwrap()] = x;
+        o
+    }
+
+    #[test]
+    fn extras_add_groups_and_the_study_layouts_ignore_them() {
+        let joint = ExtraFeatures {
+            joint: vec![StateVar::HoldStreak, StateVar::AdvSpeed],
+            ..Default::default()
+        };
+        let pairs = ExtraFeatures {
+            joint: vec![StateVar::HoldStreak],
+            groups: vec![
+                vec![StateVar::RightLine, StateVar::PosY],
+                vec![StateVar::AdvFacing, StateVar::DistBallAdversary],
+            ],
+            widths: [(StateVar::RightLine, 4.0)].into_iter().collect(),
+        };
+        // Active tiles: 32 per group.
+        for (layout, e, groups) in [
+            (FeatureLayout::Joint5D, joint.clone(), 1),
+            (FeatureLayout::OneD, joint.clone(), 7),
+            (FeatureLayout::Joint5D, pairs.clone(), 3),
+            (FeatureLayout::OneD, pairs.clone(), 8),
+        ] {
+            let f = with_extras(layout, e);
+            assert_eq!(f.num_active(), 32 * groups, "{:?}", f.config());
+        }
+        assert_eq!(pairs.used(), [StateVar::HoldStreak, StateVar::RightLine, StateVar::AdvFacing]);
+        assert_eq!(pairs.width(StateVar::RightLine), Some(4.0));
+        assert_eq!(pairs.width(StateVar::AdvFacing), Some(30.0));
+        // The study's layouts read none of the extras.
+        let base = obs(10.0, 200.0, 300.0, 7.0, 0);
+        for f in layouts() {
+            let mut a = Vec::new();
+            let mut b = Vec::new();
+            f.keys(&base, &mut a).unwrap();
+            f.keys(&extra(base, StateVar::Cycles, 400.0), &mut b).unwrap();
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn a_joint_extra_splits_the_joint_tiles_and_a_pair_group_only_its_own() {
+        let f = with_extras(
+            FeatureLayout::Joint5D,
+            ExtraFeatures {
+                joint: vec![StateVar::HoldStreak],
+                groups: vec![vec![StateVar::RightLine, StateVar::PosY]],
+                ..Default::default()
+            },
+        );
+        let mut t = IndexTable::growable();
+        let base = extra(obs(10.0, 200.0, 300.0, 7.0, 0), StateVar::RightLine, 9.0);
+        let code = |o: &Observation, t: &mut IndexTable| {
+            let mut out = vec![0; 64];
+            f.encode(o, t, &mut out).unwrap();
+            out
+        };
+        let a = code(&base, &mut t);
+        // A long hold (60 cycles, 6 tiles of 10) shares no joint tile, every pair tile.
+        let held = code(&extra(base, StateVar::HoldStreak, 60.0), &mut t);
+        assert!(a[..32].iter().all(|i| !held[..32].contains(i)));
+        assert_eq!(a[32..], held[32..]);
+        // A close hold streak shares most joint tiles.
+        let near = code(&extra(base, StateVar::HoldStreak, 0.5), &mut t);
+        assert!(a[..32].iter().filter(|i| near[..32].contains(i)).count() >= 30);
+        // pos_y is an integer of the pair group: no generalisation across it.
+        let line = code(&Observation { pos_y: 1, ..base }, &mut t);
+        assert!(a[32..].iter().all(|i| !line[32..].contains(i)));
+    }
+
     proptest! {
+        #[test]
+        fn extras_give_num_active_distinct_tiles(
+            a in 0.0..360.0f64, d in 0.0..30.0f64, h in 0.0..600.0f64, r in -5.0..25.0f64,
+            v in -2.0..2.0f64,
+        ) {
+            let e = ExtraFeatures {
+                joint: vec![StateVar::HoldStreak, StateVar::BallVelX],
+                groups: vec![vec![StateVar::RightLine], vec![StateVar::Cycles, StateVar::AngDribbler]],
+                ..Default::default()
+            };
+            for layout in [FeatureLayout::Joint5D, FeatureLayout::OneD] {
+                let f = with_extras(layout, e.clone());
+                let o = extra(extra(extra(obs(a, a, a, d, 0), StateVar::HoldStreak, h),
+                    StateVar::RightLine, r), StateVar::BallVelX, v);
+                let mut t = IndexTable::growable();
+                let mut out = vec![0; f.num_active()];
+                f.encode(&o, &mut t, &mut out).unwrap();
+                let distinct: HashSet<u32> = out.iter().copied().collect();
+                prop_assert_eq!(distinct.len(), f.num_active());
+            }
+        }
+
         #[test]
         fn exactly_num_active_distinct_tiles_and_deterministic(
             a in 0.0..360.0f64, b in 0.0..360.0f64, c in 0.0..360.0f64,

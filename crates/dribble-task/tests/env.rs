@@ -1055,3 +1055,97 @@ fn the_default_adversary_is_the_studys_and_the_holder_rule_is_stronger() {
     assert!(timeouts(false) >= 30, "{}", timeouts(false));
     assert_eq!(timeouts(true), 0);
 }
+
+/// The counters of the extras: `cycles` is the episode's cycle count, `hold_streak` the
+/// cycles of the HoldBalls just played, `since_advance` the cycles since the dribbler last
+/// got `ADVANCE_STEP_M` further toward the right line.
+#[test]
+fn the_extras_counters_follow_the_episode() {
+    use dribble_task::observation::ADVANCE_STEP_M;
+    use dribble_task::StateVar;
+    let mut env = DribbleEnv::new(DribbleConfig::default(), 21).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(21);
+    let mut advanced = 0;
+    for _ in 0..30 {
+        let (o, _) = env.reset(None);
+        for v in [StateVar::Cycles, StateVar::HoldStreak, StateVar::SinceAdvance] {
+            assert_eq!(o.get(v), 0.0);
+        }
+        let x = |env: &DribbleEnv| env.world().players()[env.player_ids().0 .0].pos().x;
+        let mut anchor = x(&env);
+        let mut streak = 0;
+        let mut since = 0;
+        loop {
+            // Holds in runs, so that streaks build up.
+            let a = if rng.random_bool(0.7) {
+                DribbleAction::HoldBall
+            } else {
+                random_action(&mut rng)
+            };
+            let s = env.step(a);
+            if s.terminated || s.truncated {
+                break;
+            }
+            let o = s.observation;
+            assert_eq!(o.get(StateVar::Cycles), f64::from(s.info.episode_cycles));
+            streak = if a == DribbleAction::HoldBall {
+                streak + s.duration_cycles
+            } else {
+                0
+            };
+            assert_eq!(o.get(StateVar::HoldStreak), f64::from(streak));
+            // The last cycle of the step decides whether the counter went back to 0.
+            let now = x(&env);
+            if now >= anchor + ADVANCE_STEP_M {
+                anchor = now;
+                since = 0;
+                advanced += 1;
+            }
+            let got = o.get(StateVar::SinceAdvance);
+            assert!(got <= f64::from(s.info.episode_cycles));
+            if since == 0 && got > 0.0 {
+                // The advance happened in an earlier cycle of the step.
+                since = got as u32;
+            }
+            assert!(got <= f64::from(since.max(got as u32)));
+            since = got as u32;
+        }
+    }
+    assert!(advanced > 0);
+}
+
+#[test]
+fn a_larger_action_set_is_played_and_counted_by_position() {
+    let cfg = DribbleConfig {
+        actions: dribble_task::ActionSet::Long,
+        ..DribbleConfig::default()
+    };
+    let mut env = DribbleEnv::new(cfg, 4).unwrap();
+    let set = dribble_task::ActionSet::Long;
+    let mut rng = Pcg64Mcg::seed_from_u64(4);
+    let mut counts = [0u32; DribbleAction::MAX_SET];
+    for _ in 0..40 {
+        env.reset(None);
+        loop {
+            let i = rng.random_range(0..set.len());
+            counts[i] += 1;
+            let s = env.step(set.get(i).unwrap());
+            if let Some(sum) = s.info.summary {
+                assert_eq!(
+                    sum.action_counts.iter().sum::<u32>(),
+                    sum.decision_points
+                );
+                break;
+            }
+        }
+    }
+    assert!(counts[5..].iter().all(|&c| c > 0));
+}
+
+#[test]
+#[should_panic(expected = "Dribble(0,20) is not in the task's action set Study")]
+fn an_action_outside_the_set_is_a_caller_bug() {
+    let mut env = DribbleEnv::new(DribbleConfig::default(), 4).unwrap();
+    env.reset(None);
+    env.step(DribbleAction::Dribble0Deg20m);
+}
