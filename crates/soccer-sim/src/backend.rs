@@ -89,8 +89,25 @@ pub enum WorldError {
 pub trait SoccerWorld {
     /// The physics parameters in force.
     fn params(&self) -> &ServerParams;
-    /// The players' type.
+    /// The players' type (the default type 0).
     fn player_type(&self) -> &PlayerType;
+    /// The type of player `id` (the default: [`player_type`](Self::player_type) for all).
+    fn player_type_of(&self, id: PlayerId) -> &PlayerType {
+        let _ = id;
+        self.player_type()
+    }
+    /// Gives player `id` the type `pt` from now on. The default refuses: a world whose
+    /// players all have the default type. The embedded [`World`] keeps one type per team,
+    /// so the other players of `id`'s team change too.
+    ///
+    /// # Errors
+    /// This world cannot change player types, `id` is unknown, or `pt` is refused.
+    fn set_player_type(&mut self, id: PlayerId, pt: PlayerType) -> Result<(), WorldError> {
+        let _ = (id, pt);
+        Err(WorldError::Backend(
+            "this world cannot change a player's type (heterogeneous players)".into(),
+        ))
+    }
     /// The ball now.
     fn ball(&self) -> BallView;
     /// A player now (`None` for an unknown id).
@@ -286,6 +303,19 @@ impl<R: Rng + SeedableRng> SoccerWorld for World<R> {
     }
     fn player_type(&self) -> &PlayerType {
         World::player_type(self)
+    }
+    fn player_type_of(&self, id: PlayerId) -> &PlayerType {
+        match World::player(self, id) {
+            Some(p) => self.team_player_type(p.side()),
+            None => World::player_type(self),
+        }
+    }
+    fn set_player_type(&mut self, id: PlayerId, pt: PlayerType) -> Result<(), WorldError> {
+        let side = World::player(self, id)
+            .ok_or(CommandError::NoSuchPlayer(id.0))?
+            .side();
+        self.set_team_player_type(side, pt)
+            .map_err(|e| WorldError::Backend(e.to_string()))
     }
     fn ball(&self) -> BallView {
         let b = World::ball(self);

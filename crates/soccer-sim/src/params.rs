@@ -494,6 +494,73 @@ impl PlayerType {
     pub fn kickable_area(&self, ball_size: f64) -> f64 {
         self.player_size + self.kickable_margin + ball_size
     }
+
+    /// Checks that the physics can work with the type: every value finite, `player_decay`
+    /// in [0, 1), `effort_min` <= `effort_max` in (0, 1], sizes, rates and the speed cap
+    /// positive, `stamina_inc_max`, `extra_stamina` and `kick_rand` not negative.
+    ///
+    /// # Errors
+    /// The first bad value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let fields = [
+            ("player_speed_max", self.player_speed_max),
+            ("stamina_inc_max", self.stamina_inc_max),
+            ("player_decay", self.player_decay),
+            ("inertia_moment", self.inertia_moment),
+            ("dash_power_rate", self.dash_power_rate),
+            ("player_size", self.player_size),
+            ("kickable_margin", self.kickable_margin),
+            ("kick_rand", self.kick_rand),
+            ("extra_stamina", self.extra_stamina),
+            ("effort_max", self.effort_max),
+            ("effort_min", self.effort_min),
+            ("kick_power_rate", self.kick_power_rate),
+        ];
+        for (name, value) in fields {
+            if !value.is_finite() {
+                return Err(ParamError::NonFinite { name, value });
+            }
+        }
+        let range = |name, value: f64, ok: bool, expected| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ParamError::OutOfRange {
+                    name,
+                    value,
+                    expected,
+                })
+            }
+        };
+        let d = self.player_decay;
+        range("player_decay", d, (0.0..1.0).contains(&d), "in [0, 1)")?;
+        for (name, v) in [
+            ("player_speed_max", self.player_speed_max),
+            ("dash_power_rate", self.dash_power_rate),
+            ("player_size", self.player_size),
+            ("kick_power_rate", self.kick_power_rate),
+        ] {
+            range(name, v, v > 0.0, "> 0")?;
+        }
+        for (name, v) in [
+            ("stamina_inc_max", self.stamina_inc_max),
+            ("inertia_moment", self.inertia_moment),
+            ("kickable_margin", self.kickable_margin),
+            ("kick_rand", self.kick_rand),
+            ("extra_stamina", self.extra_stamina),
+        ] {
+            range(name, v, v >= 0.0, ">= 0")?;
+        }
+        let e = self.effort_max;
+        range("effort_max", e, e > 0.0 && e <= 1.0, "in (0, 1]")?;
+        if self.effort_min > self.effort_max || self.effort_min <= 0.0 {
+            return Err(ParamError::Unordered {
+                lo: "effort_min (> 0)",
+                hi: "effort_max",
+            });
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -538,5 +605,45 @@ mod tests {
             ..ServerParams::default()
         };
         assert!(matches!(p.validate(), Err(ParamError::Unordered { .. })));
+    }
+
+    #[test]
+    fn player_types_validate() {
+        let d = ServerParams::default().default_player_type();
+        d.validate().unwrap();
+        for (change, name) in [
+            (
+                PlayerType {
+                    player_decay: 1.0,
+                    ..d.clone()
+                },
+                "player_decay",
+            ),
+            (
+                PlayerType {
+                    dash_power_rate: f64::NAN,
+                    ..d.clone()
+                },
+                "dash_power_rate",
+            ),
+            (
+                PlayerType {
+                    effort_min: 0.9,
+                    effort_max: 0.8,
+                    ..d.clone()
+                },
+                "effort_min",
+            ),
+            (
+                PlayerType {
+                    player_speed_max: 0.0,
+                    ..d.clone()
+                },
+                "player_speed_max",
+            ),
+        ] {
+            let e = change.validate().unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
+        }
     }
 }

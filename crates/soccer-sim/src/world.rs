@@ -455,7 +455,8 @@ struct StepConstants {
 }
 
 impl StepConstants {
-    fn new(sp: &ServerParams, pt: &PlayerType) -> Self {
+    /// `pts`: the player type of each side.
+    fn new(sp: &ServerParams, pts: [&PlayerType; 2]) -> Self {
         let ball = Motion::new(
             sp.ball_size,
             sp.ball_decay,
@@ -469,6 +470,7 @@ impl StepConstants {
             sp.slowness_on_top_for_right_team,
         ];
         let player = |side: Side, top: bool| {
+            let pt = pts[side as usize];
             let slowness = if top {
                 top_slowness[side as usize]
             } else {
@@ -507,7 +509,9 @@ impl StepConstants {
 #[derive(Debug, Clone)]
 pub struct World<R> {
     params: ServerParams,
-    ptype: PlayerType,
+    /// The player type of each team, by [`Side`] (both the default type 0 unless
+    /// [`World::set_team_player_type`] changed one).
+    ptypes: [PlayerType; 2],
     kickable_area: f64,
     consts: StepConstants,
     ball: Ball,
@@ -550,8 +554,8 @@ impl<R: Rng> World<R> {
         };
         Ok(World {
             kickable_area: ptype.kickable_area(params.ball_size),
-            consts: StepConstants::new(&params, &ptype),
-            ptype,
+            consts: StepConstants::new(&params, [&ptype, &ptype]),
+            ptypes: [ptype.clone(), ptype],
             params,
             ball: Ball {
                 pos: Vec2::ZERO,
@@ -608,7 +612,7 @@ impl<R: Rng> World<R> {
             neck_next: 0.0,
             neck_done: false,
             stamina: p.stamina_max,
-            effort: self.ptype.effort_max,
+            effort: self.ptypes[side as usize].effort_max,
             recovery: p.recover_init,
             capacity: p.stamina_capacity,
             command_done: false,
@@ -636,9 +640,47 @@ impl<R: Rng> World<R> {
     pub fn params(&self) -> &ServerParams {
         &self.params
     }
-    /// The player type of every player (the default type 0).
+    /// The default player type (type 0), the left team's and, unless
+    /// [`set_team_player_type`](Self::set_team_player_type) changed it, the right team's.
     pub fn player_type(&self) -> &PlayerType {
-        &self.ptype
+        &self.ptypes[Side::Left as usize]
+    }
+
+    /// The player type of the players of `side`.
+    pub fn team_player_type(&self, side: Side) -> &PlayerType {
+        &self.ptypes[side as usize]
+    }
+
+    /// Gives every player of `side`, present and future, the type `pt` (a heterogeneous
+    /// player type, as the server's `change_player_type`, but one type per team); the
+    /// players of that side get `pt.effort_max` as their effort at once. With the default
+    /// type (`params().default_player_type()`) nothing changes.
+    ///
+    /// # Errors
+    /// A value that is not finite or out of range, or a `player_size` or `kickable_margin`
+    /// other than the default type's: this simulator keeps one collision size and one
+    /// kickable area for every player.
+    pub fn set_team_player_type(&mut self, side: Side, pt: PlayerType) -> Result<(), ParamError> {
+        pt.validate()?;
+        let d = self.params.default_player_type();
+        for (name, v, want) in [
+            ("player_size", pt.player_size, d.player_size),
+            ("kickable_margin", pt.kickable_margin, d.kickable_margin),
+        ] {
+            if v != want {
+                return Err(ParamError::OutOfRange {
+                    name,
+                    value: v,
+                    expected: "the default type's (one size and one kickable area for all players)",
+                });
+            }
+        }
+        for p in self.players.iter_mut().filter(|p| p.side == side) {
+            p.effort = pt.effort_max;
+        }
+        self.ptypes[side as usize] = pt;
+        self.consts = StepConstants::new(&self.params, [&self.ptypes[0], &self.ptypes[1]]);
+        Ok(())
     }
     /// Kickable distance between ball and player centres, m.
     pub fn kickable_area(&self) -> f64 {
@@ -719,8 +761,8 @@ impl<R: Rng> World<R> {
     pub fn dash(&mut self, id: PlayerId, power: f64, dir: f64) -> Result<(), CommandError> {
         self.player_for_command(id, "dash", &[("power", power), ("dir", dir)])?;
         let sp = &self.params;
-        let pt = &self.ptype;
         let p = &mut self.players[id.0];
+        let pt = &self.ptypes[p.side as usize];
         p.last_command = Some(CommandKind::Dash);
         p.counts.dash = p.counts.dash.wrapping_add(1);
         let mut power = clip(sp.min_dash_power, power, sp.max_dash_power);
@@ -775,7 +817,8 @@ impl<R: Rng> World<R> {
         p.last_command = Some(CommandKind::Turn);
         p.counts.turn = p.counts.turn.wrapping_add(1);
         p.body_next = normalize_angle(
-            p.body + noise * moment / (1.0 + self.ptype.inertia_moment * p.vel.r()),
+            p.body
+                + noise * moment / (1.0 + self.ptypes[p.side as usize].inertia_moment * p.vel.r()),
         );
         Ok(())
     }
@@ -875,8 +918,8 @@ impl<R: Rng> World<R> {
     pub fn kick(&mut self, id: PlayerId, power: f64, dir: f64) -> Result<bool, CommandError> {
         self.player_for_command(id, "kick", &[("power", power), ("dir", dir)])?;
         let sp = &self.params;
-        let pt = &self.ptype;
         let p = &mut self.players[id.0];
+        let pt = &self.ptypes[p.side as usize];
         p.last_command = Some(CommandKind::Kick);
         p.last_kick = Some(self.time);
         let power = clip(sp.minpower, power, sp.maxpower);
@@ -1002,7 +1045,7 @@ impl<R: Rng> World<R> {
         for p in &mut self.players {
             p.stamina = self.params.stamina_max;
             p.recovery = self.params.recover_init;
-            p.effort = self.ptype.effort_max;
+            p.effort = self.ptypes[p.side as usize].effort_max;
             p.capacity = self.params.stamina_capacity;
         }
     }
@@ -1054,7 +1097,7 @@ impl<R: Rng> World<R> {
         }
         self.resolve_collisions();
         for p in &mut self.players {
-            update_stamina(p, &self.params, &self.ptype, &self.consts);
+            update_stamina(p, &self.params, &self.ptypes[p.side as usize], &self.consts);
         }
         self.time += 1;
     }
@@ -1076,7 +1119,7 @@ impl<R: Rng> World<R> {
     fn separate(&mut self) {
         let time = self.time;
         let ball_r = self.params.ball_size;
-        let player_r = self.ptype.player_size;
+        let player_r = self.ptypes[0].player_size;
         let mut ball_collided = false;
         let mut any_player_collided = false;
         for _pass in 0..10 {
@@ -1153,8 +1196,9 @@ impl<R: Rng> World<R> {
     /// test, without its bookkeeping).
     #[inline]
     fn any_overlap(&self) -> bool {
-        let ball_reach = self.params.ball_size + self.ptype.player_size;
-        let player_reach = self.ptype.player_size + self.ptype.player_size;
+        let player_size = self.ptypes[0].player_size;
+        let ball_reach = self.params.ball_size + player_size;
+        let player_reach = player_size + player_size;
         let ps = &self.players;
         for (i, a) in ps.iter().enumerate() {
             if overlap(self.ball.pos, a.pos, ball_reach) {
@@ -1538,6 +1582,61 @@ mod tests {
         assert_eq!(
             w.add_player(Side::Right, 12, Vec2::ZERO, 0.0),
             Err(CommandError::BadUniformNumber(12))
+        );
+    }
+
+    #[test]
+    fn a_team_player_type_moves_that_team_only() {
+        let mut w = quiet();
+        let l = w
+            .add_player(Side::Left, 1, Vec2::new(0.0, 5.0), 0.0)
+            .unwrap();
+        let r = w
+            .add_player(Side::Right, 1, Vec2::new(0.0, 10.0), 0.0)
+            .unwrap();
+        let d = w.params().default_player_type();
+        let fast = PlayerType {
+            player_speed_max: 1.2,
+            dash_power_rate: 0.0072,
+            effort_max: 0.9,
+            ..d.clone()
+        };
+        w.set_team_player_type(Side::Right, fast.clone()).unwrap();
+        assert_eq!(w.team_player_type(Side::Left), &d);
+        assert_eq!(w.team_player_type(Side::Right), &fast);
+        assert_eq!(w.player(r).unwrap().effort(), 0.9);
+        for _ in 0..30 {
+            w.dash(l, 100.0, 0.0).unwrap();
+            w.dash(r, 100.0, 0.0).unwrap();
+            w.step();
+        }
+        // Steady state: effort * 100 * dash_power_rate / (1 - decay) before the decay.
+        let (vl, vr) = (w.player(l).unwrap().vel().x, w.player(r).unwrap().vel().x);
+        assert!((vl - 0.4 * 0.6 / 0.6).abs() < 1e-6, "{vl}");
+        assert!((vr - 0.4 * 0.9 * 0.72 / 0.6).abs() < 1e-6, "{vr}");
+        w.recover();
+        assert_eq!(w.player(l).unwrap().effort(), 1.0);
+        assert_eq!(w.player(r).unwrap().effort(), 0.9);
+        for bad in [
+            PlayerType {
+                player_size: 0.4,
+                ..d.clone()
+            },
+            PlayerType {
+                kickable_margin: 0.8,
+                ..d.clone()
+            },
+            PlayerType {
+                player_decay: f64::NAN,
+                ..d.clone()
+            },
+        ] {
+            assert!(w.set_team_player_type(Side::Left, bad).is_err());
+        }
+        assert_eq!(
+            w.team_player_type(Side::Left),
+            &d,
+            "a refused type changes nothing"
         );
     }
 
