@@ -79,7 +79,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 /// `placement` (the task's).
 pub fn config_set(a: &ConfigSetArgs, placement: dribble_task::Placement) -> Result<ConfigSet> {
     if let Some(f) = &a.configs_file {
-        return Ok(ConfigSet::from_csv(f)?);
+        return Ok(ConfigSet::from_csv_on(f, placement.field_side_m)?);
     }
     if let Some(seed) = a.config_seed {
         let count = a.configs.unwrap_or(10_000);

@@ -260,6 +260,8 @@ impl TrainConfig {
                 Offsets::Uniform => dribble_task::features::Offsets::Uniform,
                 Offsets::Odd => dribble_task::features::Offsets::OddIntegers,
             },
+            // Field sizes: the distance tiles scale with the field (3 m on the study's).
+            distance_width_m: FeatureConfig::default().distance_width_m * self.task.field_scale(),
             ..FeatureConfig::default()
         }
     }

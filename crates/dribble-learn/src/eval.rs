@@ -43,13 +43,23 @@ pub enum ConfigSet {
 }
 
 impl ConfigSet {
-    /// Reads a CSV file of configurations (`index,adv_x,adv_y,adv_body_deg,drib_x,drib_y,noise_seed`).
+    /// Reads a CSV file of configurations (`index,adv_x,adv_y,adv_body_deg,drib_x,drib_y,noise_seed`)
+    /// for the study's 20 m field.
     ///
     /// # Errors
     /// The file cannot be read, a row is bad, or it holds no configuration.
     pub fn from_csv(path: &Path) -> Result<ConfigSet, LearnError> {
+        Self::from_csv_on(path, dribble_task::config::STUDY_FIELD_SIDE_M)
+    }
+
+    /// [`from_csv`](Self::from_csv) for a field of side `field_side_m` (every player must
+    /// be on it).
+    ///
+    /// # Errors
+    /// As [`from_csv`](Self::from_csv).
+    pub fn from_csv_on(path: &Path, field_side_m: f64) -> Result<ConfigSet, LearnError> {
         let f = std::fs::File::open(path).map_err(|e| LearnError::text("cannot open", path, e))?;
-        let c = dribble_task::read_start_configs(f)
+        let c = dribble_task::start::read_start_configs_on(f, field_side_m)
             .map_err(|e| LearnError::text("cannot read", path, e))?;
         if c.is_empty() {
             return Err(LearnError::text("cannot use", path, "no configurations"));
@@ -73,13 +83,52 @@ impl ConfigSet {
         self.len() == 0
     }
 
+    /// The set a task on a field of side `field_side_m` is tested on: the fixed test set
+    /// of the study's field ([`ConfigSet::TestV1`]) becomes, on another field, the 10,000
+    /// configurations drawn from the test set's seed with that field's default placement
+    /// (as the committed file was drawn on the study's); other sets stay as they are.
+    #[must_use]
+    pub fn on_field(&self, field_side_m: f64) -> ConfigSet {
+        match self {
+            ConfigSet::TestV1 if field_side_m != dribble_task::config::STUDY_FIELD_SIDE_M => {
+                ConfigSet::Generated {
+                    seed: dribble_task::TEST_CONFIGS_V1_SEED,
+                    count: dribble_task::start::TEST_CONFIGS_V1_LEN,
+                    placement: Placement {
+                        field_side_m,
+                        ..Placement::default()
+                    },
+                }
+            }
+            other => other.clone(),
+        }
+    }
+
     /// A short description for messages.
     #[must_use]
     pub fn describe(&self) -> String {
         match self {
             ConfigSet::TestV1 => "the 10,000 fixed test configurations (v1)".into(),
-            ConfigSet::Generated { seed, count, .. } => {
-                format!("{count} configurations from seed {seed}")
+            ConfigSet::Generated {
+                seed,
+                count,
+                placement,
+            } => {
+                let fixed = Placement {
+                    field_side_m: placement.field_side_m,
+                    ..Placement::default()
+                };
+                if *seed == dribble_task::TEST_CONFIGS_V1_SEED
+                    && *count == dribble_task::start::TEST_CONFIGS_V1_LEN
+                    && *placement == fixed
+                {
+                    format!(
+                        "the 10,000 fixed test configurations of the {} m field (v1's seed)",
+                        placement.field_side_m
+                    )
+                } else {
+                    format!("{count} configurations from seed {seed}")
+                }
             }
             ConfigSet::List(v) => format!("{} configurations", v.len()),
         }
@@ -257,7 +306,10 @@ impl Policy {
         progress: &(dyn Fn(u64) + Sync),
         acc: &mut EvalResult,
     ) -> Result<(), LearnError> {
+        let side = env.config().field_side_m;
         for c in configs {
+            c.check_on_field(side)
+                .map_err(|e| LearnError::Config(crate::ConfigError::Protocol(e.to_string())))?;
             let mut rng = Pcg64Mcg::seed_from_u64(derive_seed(c.noise_seed, stream::TIE_BREAK, 0));
             let s = self.play_episode(env, c, &mut rng)?;
             acc.add(&s);
@@ -293,6 +345,7 @@ impl Policy {
         use rayon::prelude::*;
         let task = options.task_for(self);
         task.validate().map_err(crate::ConfigError::from)?;
+        let configs = &configs.on_field(task.field_side_m);
         let period = task.stamina_restore_period.max(1) as usize;
         let chunk = period * (CHUNK / period).max(1);
         // Chunks are made in order and tested a wave at a time: memory stays bounded
@@ -341,6 +394,7 @@ impl Policy {
             .map_err(crate::ConfigError::from)?;
         let mut acc = EvalResult::default();
         let period = env.config().stamina_restore_period.max(1) as usize;
+        let configs = configs.on_field(env.config().field_side_m);
         for part in configs.chunks(period) {
             if options.stopped() {
                 return Ok(acc.finish(false));

@@ -335,6 +335,7 @@ pub fn run_job(
         }
         JobStatus::Done
     };
+    let test_set = &test_set.on_field(cfg.task.field_side_m);
     let what = test_set.describe();
     if dir.read_test(&what).is_none() {
         let policy = dir.load_policy()?;
@@ -479,9 +480,12 @@ pub fn bin_percent(rows: &[EpisodeRow], bin: usize, f: fn(&EpisodeRow) -> bool) 
 /// what to do.
 pub fn collect(out: &Path, protocol: &Protocol) -> Result<Summary, LearnError> {
     let jobs = protocol.jobs();
-    let what = protocol.test_set.describe();
     let mut per_job = Vec::with_capacity(jobs.len());
     for j in &jobs {
+        let what = protocol
+            .test_set
+            .on_field(j.config.task.field_side_m)
+            .describe();
         let dir = j.dir(out);
         let unfinished = || {
             LearnError::content(

@@ -242,6 +242,7 @@ impl PyStartConfigs {
             dribbler_jitter,
             min_distance_m: adversary_min_distance_m,
             faces_ball: adversary_faces_ball,
+            ..Default::default()
         };
         Ok(PyStartConfigs {
             configs: Arc::new(dribble_task::generate_start_configs(

@@ -5,7 +5,8 @@ use soccer_sim::Vec2;
 
 use crate::config::{DribbleConfig, HoldCounterReset, OutTest, PossessionTest, RaceTie};
 
-/// Half the side of the 20 m x 20 m training field, m.
+/// Half the side of the study's 20 m x 20 m training field, m (the lines of a field of
+/// another side are at half its side: [`crate::DribbleConfig::field_half_side`]).
 pub const FIELD_HALF_SIDE_M: f64 = 10.0;
 
 /// How an episode ended (spec §2.3).
@@ -18,9 +19,9 @@ pub enum Outcome {
     AdvPossession,
     /// The ball went over the left line. Reward -1.
     OutLeft,
-    /// The ball went over the top line (y = -10). Reward -1.
+    /// The ball went over the top line (y = -10 on the study's field). Reward -1.
     OutTop,
-    /// The ball went over the bottom line (y = +10). Reward -1.
+    /// The ball went over the bottom line (y = +10 on the study's field). Reward -1.
     OutBottom,
     /// The adversary reached the ball first after it crossed the right line. Reward -1.
     RaceLost,
@@ -72,6 +73,8 @@ impl std::fmt::Display for Outcome {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Referee {
     k: f64,
+    /// Half the field's side: the lines are at x = ±half, y = ±half.
+    half: f64,
     ball_size: f64,
     possession: PossessionTest,
     hold_cycles: u32,
@@ -89,6 +92,7 @@ impl Referee {
     pub fn new(config: &DribbleConfig, k: f64, ball_size: f64) -> Self {
         Referee {
             k,
+            half: config.field_half_side(),
             ball_size,
             possession: config.possession_test,
             hold_cycles: config.adversary_hold_cycles,
@@ -132,7 +136,8 @@ impl Referee {
     pub fn judge(&mut self, ball: Vec2, dribbler: Vec2, adversary: Vec2) -> Option<Outcome> {
         let drib = self.has_ball(dribbler, ball);
         let adv = self.has_ball(adversary, ball);
-        if !self.race && ball.x > FIELD_HALF_SIDE_M {
+        let h = self.half;
+        if !self.race && ball.x > h {
             self.race = true;
         }
         if self.race {
@@ -165,11 +170,11 @@ impl Referee {
             OutTest::Centre => 0.0,
             OutTest::WholeBall => self.ball_size,
         };
-        if ball.x < -FIELD_HALF_SIDE_M - m {
+        if ball.x < -h - m {
             Some(Outcome::OutLeft)
-        } else if ball.y < -FIELD_HALF_SIDE_M - m {
+        } else if ball.y < -h - m {
             Some(Outcome::OutTop)
-        } else if ball.y > FIELD_HALF_SIDE_M + m {
+        } else if ball.y > h + m {
             Some(Outcome::OutBottom)
         } else {
             None
@@ -365,6 +370,65 @@ mod tests {
                     (ball, far, far, None),
                     (ball, far, v(0.5, 0.0), Some(Outcome::AdvPossession)),
                 ],
+            )],
+        );
+    }
+
+    #[test]
+    fn the_lines_move_with_the_field_side() {
+        let far = v(-2.0, 2.0);
+        for side in [10.0, 30.0, 40.0] {
+            let h = side / 2.0;
+            let cfg = DribbleConfig {
+                field_side_m: side,
+                ..Default::default()
+            };
+            run(
+                &cfg,
+                vec![
+                    ("on the left line", vec![(v(-h, 0.0), far, far, None)]),
+                    (
+                        "out left",
+                        vec![(v(-h - 0.01, 0.0), far, far, Some(Outcome::OutLeft))],
+                    ),
+                    (
+                        "out top",
+                        vec![(v(0.0, -h - 0.01), far, far, Some(Outcome::OutTop))],
+                    ),
+                    (
+                        "out bottom",
+                        vec![(v(0.0, h + 0.01), far, far, Some(Outcome::OutBottom))],
+                    ),
+                    ("on the bottom line", vec![(v(0.0, h), far, far, None)]),
+                    (
+                        "over the right line, carried",
+                        vec![(v(h + 0.1, 0.0), v(h - 0.3, 0.0), far, Some(Outcome::Win))],
+                    ),
+                    ("on the right line", vec![(v(h, 0.0), far, far, None)]),
+                ],
+            );
+        }
+        // The study's lines are not the lines of a larger field, and vice versa.
+        let big = DribbleConfig {
+            field_side_m: 30.0,
+            ..Default::default()
+        };
+        run(
+            &big,
+            vec![(
+                "inside a 30 m field",
+                vec![(v(-12.0, 12.0), far, far, None)],
+            )],
+        );
+        let small = DribbleConfig {
+            field_side_m: 10.0,
+            ..Default::default()
+        };
+        run(
+            &small,
+            vec![(
+                "outside a 10 m field",
+                vec![(v(-6.0, 0.0), far, far, Some(Outcome::OutLeft))],
             )],
         );
     }

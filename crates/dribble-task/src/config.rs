@@ -2,7 +2,7 @@
 //! default, and the alternatives that were cheap to offer.
 
 use serde::{Deserialize, Serialize};
-use soccer_sim::{ParamError, ServerParams};
+use soccer_sim::{ParamError, PlayerType, ServerParams};
 use thiserror::Error;
 
 /// How the cycle limit ends an episode (C10).
@@ -332,6 +332,124 @@ pub struct DribbleConfig {
     pub skills: SkillConfig,
     /// Keep a per-cycle record of every episode (for rendering). Default off.
     pub record: bool,
+    // ---- The field's size and the adversary's player type (issue 16); see
+    // [`FIELD_SIDES`] and [`PlayerTypeConfig`]. Both are left out of a written
+    // configuration when they are the study's, so that its text does not change.
+    /// The training field's side, m: a square centred on the pitch. Default 20 (the
+    /// study's); any side in [[`MIN_FIELD_SIDE_M`], [`MAX_FIELD_SIDE_M`]] that leaves the
+    /// start placement room. The coach's lines, the start placement and two state
+    /// features scale with it (see [`DribbleConfig::field_scale`]).
+    #[serde(skip_serializing_if = "is_study_side")]
+    pub field_side_m: f64,
+    /// The adversary's player type (rcssserver's heterogeneous players): the fields given
+    /// replace the default type's. Default: none, the default type (the study's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adversary_type: Option<PlayerTypeConfig>,
+}
+
+/// The study's field side, m.
+pub const STUDY_FIELD_SIDE_M: f64 = 20.0;
+/// The smallest field side accepted, m: the dribbler's start area (2 to 3 m inside the
+/// left line, the ball 0.5 m ahead) stays in the field's left half.
+pub const MIN_FIELD_SIDE_M: f64 = 7.0;
+/// The largest field side accepted, m: the pitch's width (105 m x 68 m), so that the
+/// field fits on the pitch it is centred on.
+pub const MAX_FIELD_SIDE_M: f64 = 68.0;
+/// The field sides measured by the project (the study's is 20).
+pub const FIELD_SIDES: [f64; 4] = [10.0, 20.0, 30.0, 40.0];
+/// How much deeper than the adversary's minimum start distance the field must leave the
+/// adversary room (at the corner farthest from the ball), m.
+const PLACEMENT_ROOM_M: f64 = 1.0;
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if takes a reference
+fn is_study_side(side: &f64) -> bool {
+    *side == STUDY_FIELD_SIDE_M
+}
+
+/// A player type for the adversary: every field given replaces the default type's
+/// (rcssserver 14.0.3's `player_type` fields; `player_size` and `kickable_margin` are not
+/// offered: the coach's possession radius K stays the study's 1.085 m for both players).
+/// In TOML, `[task.adversary_type]` with any of the keys; unknown keys are refused.
+///
+/// rcssserver 14's random types keep `player_speed_max` at 1.05 and vary the decay, the
+/// dash rate, the stamina and the kick; [`PlayerTypeConfig::faster`] is a deliberate step
+/// beyond them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlayerTypeConfig {
+    /// Speed cap, m/cycle (default 1.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub player_speed_max: Option<f64>,
+    /// Stamina regained per cycle at recovery 1 (default 45).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stamina_inc_max: Option<f64>,
+    /// Velocity factor per cycle (default 0.4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub player_decay: Option<f64>,
+    /// Turn slow-down with speed (default 5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia_moment: Option<f64>,
+    /// Dash power to acceleration (default 0.006).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dash_power_rate: Option<f64>,
+    /// Kick-noise factor (default 0.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kick_rand: Option<f64>,
+    /// Stamina a dash may overdraw (default 50).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub extra_stamina: Option<f64>,
+    /// Effort ceiling (default 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub effort_max: Option<f64>,
+    /// Effort floor (default 0.6).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub effort_min: Option<f64>,
+    /// Kick power to acceleration (default 0.027).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kick_power_rate: Option<f64>,
+}
+
+impl PlayerTypeConfig {
+    /// The project's "faster" adversary: `player_speed_max` 1.2 and `dash_power_rate`
+    /// 0.0072 (both 20 % above the default type's 1.05 and 0.006), everything else the
+    /// default type's. A full-power dash accelerates 0.72 m/cycle instead of 0.6, and the
+    /// top speed before the decay is 1.2 m/cycle instead of 1.0 (`0.72 / (1 - 0.4)`, at the
+    /// cap); turns, stamina and kicks are unchanged.
+    #[must_use]
+    pub fn faster() -> Self {
+        PlayerTypeConfig {
+            player_speed_max: Some(1.2),
+            dash_power_rate: Some(0.0072),
+            ..PlayerTypeConfig::default()
+        }
+    }
+
+    /// `base` with the fields given replaced (the type id becomes 18, one past the
+    /// server's 0 to 17, unless nothing is replaced).
+    #[must_use]
+    pub fn apply(&self, base: &PlayerType) -> PlayerType {
+        let mut t = base.clone();
+        for (field, v) in [
+            (&mut t.player_speed_max, self.player_speed_max),
+            (&mut t.stamina_inc_max, self.stamina_inc_max),
+            (&mut t.player_decay, self.player_decay),
+            (&mut t.inertia_moment, self.inertia_moment),
+            (&mut t.dash_power_rate, self.dash_power_rate),
+            (&mut t.kick_rand, self.kick_rand),
+            (&mut t.extra_stamina, self.extra_stamina),
+            (&mut t.effort_max, self.effort_max),
+            (&mut t.effort_min, self.effort_min),
+            (&mut t.kick_power_rate, self.kick_power_rate),
+        ] {
+            if let Some(v) = v {
+                *field = v;
+            }
+        }
+        if *self != PlayerTypeConfig::default() {
+            t.id = 18;
+        }
+        t
+    }
 }
 
 impl Default for DribbleConfig {
@@ -359,6 +477,8 @@ impl Default for DribbleConfig {
             vision_quantize_step: crate::vision::default_quantize_step(),
             skills: SkillConfig::default(),
             record: false,
+            field_side_m: STUDY_FIELD_SIDE_M,
+            adversary_type: None,
         }
     }
 }
@@ -386,6 +506,29 @@ pub enum ConfigError {
     /// The vision quantisation step is not finite or outside (0, 1].
     #[error("`vision_quantize_step` = {0} must be finite and in (0, 1]")]
     QuantizeStep(f64),
+    /// The field side is not finite or does not fit the pitch.
+    #[error(
+        "`field_side_m` = {0} must be finite and in [{MIN_FIELD_SIDE_M}, {MAX_FIELD_SIDE_M}] \
+         (the dribbler's start area must fit the field's left half, the field the 68 m wide pitch)"
+    )]
+    FieldSide(f64),
+    /// The field leaves the adversary no room to start `adversary_min_distance_m` away.
+    #[error(
+        "`field_side_m` = {side} is too small for `adversary_min_distance_m` = {min_distance}: \
+         the adversary's start square must reach {room} m beyond that distance from the ball \
+         (a larger field or a smaller distance)"
+    )]
+    FieldTooSmall {
+        /// The side.
+        side: f64,
+        /// The adversary's minimum start distance.
+        min_distance: f64,
+        /// The room required beyond it, m.
+        room: f64,
+    },
+    /// The adversary's player type is refused (by the checks or by the world).
+    #[error("`adversary_type`: {0}")]
+    AdversaryType(String),
 }
 
 impl DribbleConfig {
@@ -417,7 +560,53 @@ impl DribbleConfig {
         if !q.is_finite() || q <= 0.0 || q > 1.0 {
             return Err(ConfigError::QuantizeStep(q));
         }
+        self.validate_field_and_type()
+    }
+
+    /// The field-size and player-type checks of [`validate`](Self::validate).
+    fn validate_field_and_type(&self) -> Result<(), ConfigError> {
+        let side = self.field_side_m;
+        if !side.is_finite() || !(MIN_FIELD_SIDE_M..=MAX_FIELD_SIDE_M).contains(&side) {
+            return Err(ConfigError::FieldSide(side));
+        }
+        let d = self.adversary_min_distance_m;
+        if self.placement().farthest_start_room() < d + PLACEMENT_ROOM_M {
+            return Err(ConfigError::FieldTooSmall {
+                side,
+                min_distance: d,
+                room: PLACEMENT_ROOM_M,
+            });
+        }
+        if let Some(t) = &self.adversary_type {
+            let base = self.effective_server().default_player_type();
+            let pt = t.apply(&base);
+            pt.validate()
+                .map_err(|e| ConfigError::AdversaryType(e.to_string().replace("server ", "")))?;
+        }
         Ok(())
+    }
+
+    /// Half the field's side, m (10 for the study's field).
+    #[must_use]
+    pub fn field_half_side(&self) -> f64 {
+        self.field_side_m / 2.0
+    }
+
+    /// The field's side over the study's 20 m (1 for the study's field). The
+    /// ball–adversary distance is tiled with tiles of `3 m * field_scale()` (the same number
+    /// of tiles across the field as the study's); the `pos_y` band keeps its 1 m width and
+    /// moves with the lines.
+    #[must_use]
+    pub fn field_scale(&self) -> f64 {
+        self.field_side_m / STUDY_FIELD_SIDE_M
+    }
+
+    /// The adversary's player type in a world with these server parameters (the default
+    /// type when [`adversary_type`](Self::adversary_type) is unset).
+    #[must_use]
+    pub fn adversary_player_type(&self) -> PlayerType {
+        let base = self.effective_server().default_player_type();
+        self.adversary_type.map_or(base.clone(), |t| t.apply(&base))
     }
 
     /// How the coach draws start positions (C3, C4).
@@ -427,6 +616,7 @@ impl DribbleConfig {
             dribbler_jitter: self.dribbler_jitter,
             min_distance_m: self.adversary_min_distance_m,
             faces_ball: self.adversary_faces_ball,
+            field_side_m: self.field_side_m,
         }
     }
 
@@ -495,6 +685,112 @@ mod tests {
         let mut bad = DribbleConfig::default();
         bad.server.ball_decay = 2.0;
         assert!(matches!(bad.validate(), Err(ConfigError::Server(_))));
+    }
+
+    #[test]
+    fn field_sides_are_checked() {
+        let side = |s: f64| DribbleConfig {
+            field_side_m: s,
+            ..Default::default()
+        };
+        for s in [7.0, 10.0, 20.0, 30.0, 40.0, 68.0] {
+            assert!(side(s).validate().is_ok(), "{s}");
+        }
+        for s in [f64::NAN, f64::INFINITY, 6.9, 0.0, -20.0, 68.5] {
+            let e = side(s).validate().unwrap_err();
+            assert!(matches!(e, ConfigError::FieldSide(_)), "{s}: {e}");
+            assert!(e.to_string().contains("field_side_m"), "{e}");
+        }
+        // A 10 m field leaves the adversary no room 8 m from the ball.
+        let tight = DribbleConfig {
+            adversary_min_distance_m: 8.0,
+            ..side(10.0)
+        };
+        let e = tight.validate().unwrap_err();
+        assert!(matches!(e, ConfigError::FieldTooSmall { .. }), "{e}");
+        assert!(e.to_string().contains("too small"), "{e}");
+        assert!(DribbleConfig {
+            adversary_min_distance_m: 8.0,
+            ..side(14.0)
+        }
+        .validate()
+        .is_ok());
+        // The study's field, its scale and its lines.
+        let d = DribbleConfig::default();
+        assert_eq!(d.field_side_m, STUDY_FIELD_SIDE_M);
+        assert_eq!(d.field_scale(), 1.0);
+        assert_eq!(d.field_half_side(), crate::coach::FIELD_HALF_SIDE_M);
+        assert_eq!(side(30.0).field_scale(), 1.5);
+    }
+
+    #[test]
+    fn adversary_types_parse_apply_and_are_checked() {
+        let d = DribbleConfig::default();
+        assert_eq!(
+            d.adversary_player_type(),
+            d.server.default_player_type(),
+            "no adversary type: the default type"
+        );
+        let fast = DribbleConfig {
+            adversary_type: Some(PlayerTypeConfig::faster()),
+            ..Default::default()
+        };
+        fast.validate().unwrap();
+        let t = fast.adversary_player_type();
+        assert_eq!(
+            (t.player_speed_max, t.dash_power_rate, t.id),
+            (1.2, 0.0072, 18)
+        );
+        assert_eq!(t.player_decay, 0.4);
+        assert_eq!(t.kickable_margin, 0.7);
+        let parsed: DribbleConfig = serde_json::from_str(
+            r#"{"adversary_type": {"player_speed_max": 1.2, "dash_power_rate": 0.0072}}"#,
+        )
+        .unwrap();
+        assert_eq!(parsed, fast);
+        for (bad, want) in [
+            (
+                r#"{"adversary_type": {"kickable_margin": 0.8}}"#,
+                "unknown field",
+            ),
+            (
+                r#"{"adversary_type": {"player_decay": "x"}}"#,
+                "invalid type",
+            ),
+        ] {
+            let e = serde_json::from_str::<DribbleConfig>(bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "{e}");
+        }
+        let e = DribbleConfig {
+            adversary_type: Some(PlayerTypeConfig {
+                player_decay: Some(1.0),
+                ..Default::default()
+            }),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("`adversary_type`: parameter `player_decay`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_new_options_are_left_out_of_the_study_configuration() {
+        let text = serde_json::to_string(&DribbleConfig::default()).unwrap();
+        assert!(!text.contains("field_side_m") && !text.contains("adversary_type"));
+        let other = DribbleConfig {
+            field_side_m: 30.0,
+            adversary_type: Some(PlayerTypeConfig::faster()),
+            ..Default::default()
+        };
+        let text = serde_json::to_string(&other).unwrap();
+        assert!(text.contains("\"field_side_m\":30.0"), "{text}");
+        assert_eq!(serde_json::from_str::<DribbleConfig>(&text).unwrap(), other);
     }
 
     #[test]

@@ -183,7 +183,9 @@ pub struct DribbleEnv<W = World<Pcg64Mcg>> {
     config: DribbleConfig,
     placement: Placement,
     world: W,
-    phys: Phys,
+    /// The skills' physics of the dribbler (0) and the adversary (1): each its own
+    /// player type's.
+    phys: [Phys; 2],
     drib: PlayerId,
     adv: PlayerId,
     coach_rng: Pcg64Mcg,
@@ -303,6 +305,11 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         if world.player(dribbler).is_none() || world.player(adversary).is_none() {
             return Err(ConfigError::Zero { name: "players" });
         }
+        if config.adversary_type.is_some() {
+            world
+                .set_player_type(adversary, config.adversary_player_type())
+                .map_err(|e| ConfigError::AdversaryType(e.to_string()))?;
+        }
         let mut models = [None, None];
         if config.observation == ObservationMode::ServerVision {
             for (slot, id) in [(0usize, dribbler), (1, adversary)] {
@@ -316,8 +323,11 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                 }
             }
         }
-        let phys = Phys::from_world(&world);
-        let referee = Referee::new(&config, phys.k, phys.ball_size);
+        let phys = [
+            Phys::for_player(&world, dribbler),
+            Phys::for_player(&world, adversary),
+        ];
+        let referee = Referee::new(&config, phys[0].k, phys[0].ball_size);
         let placement = config.placement();
         Ok(DribbleEnv {
             config,
@@ -524,14 +534,15 @@ impl<W: SoccerWorld> DribbleEnv<W> {
         &mut self,
         config: &StartConfig,
     ) -> Result<(Observation, StepInfo), WorldError> {
+        let h = self.config.field_half_side();
         let fix = |v: f64, default: f64| {
             if v.is_finite() {
-                v.clamp(-10.0, 10.0)
+                v.clamp(-h, h)
             } else {
                 default
             }
         };
-        let d = crate::start::DRIBBLER_START;
+        let d = self.placement.dribbler_start();
         let c = StartConfig {
             adv_x: fix(config.adv_x, 5.0),
             adv_y: fix(config.adv_y, 5.0),
@@ -602,22 +613,30 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     /// vision sees it (C2), or from its world model (server vision).
     fn observe(&self) -> Observation {
         let frame = self.config.angle_frame;
-        match self.mode(0) {
+        let (mut obs, y) = match self.mode(0) {
             ObservationMode::Exact => {
                 let d = view(&self.world, self.drib);
                 let a = view(&self.world, self.adv);
-                Observation::from_state(d.pos, d.body_deg, self.world.ball().pos, a.pos, frame)
+                let b = self.world.ball().pos;
+                let obs = Observation::from_state(d.pos, d.body_deg, b, a.pos, frame);
+                (obs, d.pos.y)
             }
             ObservationMode::Quantised => {
                 let p = self.percept(self.drib, self.adv);
-                Observation::from_state(p.me.pos, p.me.body, p.ball.pos, p.opp.pos, frame)
+                let obs =
+                    Observation::from_state(p.me.pos, p.me.body, p.ball.pos, p.opp.pos, frame);
+                (obs, p.me.pos.y)
             }
             ObservationMode::ServerVision => {
                 let m = self.models[0].as_ref().expect("mode() checked the model");
                 let (me, ball, opp) = (m.me(), m.ball(), m.opponent());
-                Observation::from_state(me.pos, me.body_deg, ball.pos, opp.pos, frame)
+                let obs = Observation::from_state(me.pos, me.body_deg, ball.pos, opp.pos, frame);
+                (obs, me.pos.y)
             }
-        }
+        };
+        // The near-line band follows the field's lines (the study's: |y| > 9).
+        obs.pos_y = crate::observation::near_line(y, self.config.field_half_side());
+        obs
     }
 
     /// What player `me` sees of itself, `opp` and the ball under the quantised vision (C2).
@@ -647,7 +666,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
 
     fn ctx(&self, me: PlayerId, opp: PlayerId, dribbler: bool) -> Ctx<'_> {
         let slot = usize::from(!dribbler);
-        let k2 = self.phys.k * self.phys.k;
+        let k2 = self.phys[0].k * self.phys[0].k;
         let (me_kin, opp_kin, ball, forecast_vel) = match self.mode(slot) {
             ObservationMode::Exact => {
                 let ball = self.world.ball();
@@ -696,7 +715,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             }
         };
         Ctx {
-            phys: &self.phys,
+            phys: &self.phys[slot],
             opts: &self.config.skills,
             me: me_kin,
             opp: opp_kin,
@@ -712,7 +731,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     fn hold_goal(&self, dribbler: bool) -> Vec2 {
         let x = match self.config.skills.hold_turn_target {
             HoldTurnTarget::AttackedGoal => 52.5,
-            HoldTurnTarget::LineMiddle => 10.0,
+            HoldTurnTarget::LineMiddle => self.config.field_half_side(),
         };
         Vec2::new(if dribbler { x } else { -x }, 0.0)
     }
@@ -722,7 +741,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     /// player never kicks a ball it sees out of reach (nor intercepts one it sees in reach).
     fn sees_kickable(&self, ctx: &Ctx<'_>, id: PlayerId) -> bool {
         let slot = usize::from(id != self.drib);
-        let near = (ctx.ball.pos - ctx.me.pos).r2() <= self.phys.k * self.phys.k;
+        let near = (ctx.ball.pos - ctx.me.pos).r2() <= self.phys[0].k * self.phys[0].k;
         match self.mode(slot) {
             ObservationMode::Exact => self.world.is_kickable(id),
             ObservationMode::Quantised => near,

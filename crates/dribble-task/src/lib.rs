@@ -56,8 +56,8 @@ pub mod worldmodel;
 pub use action::DribbleAction;
 pub use coach::{Outcome, Referee};
 pub use config::{
-    ConfigError, DribbleConfig, InterceptChoice, ObservationMode, Observers, SkillConfig,
-    TimeoutMode,
+    ConfigError, DribbleConfig, InterceptChoice, ObservationMode, Observers, PlayerTypeConfig,
+    SkillConfig, TimeoutMode,
 };
 pub use env::{DribbleEnv, EpisodeSummary, Step, StepInfo};
 pub use observation::Observation;

@@ -38,6 +38,22 @@ pub struct Observation {
     pub dist_ball_adversary: f64,
 }
 
+/// `pos_y` of a dribbler at height `y` on a field of half side `half_side` (m): +1 within
+/// 1 m of the top line (`y < -(half_side - 1)`), -1 within 1 m of the bottom line, else 0.
+/// The band keeps its 1 m width on every field; on the study's (`half_side` 10) it is
+/// `|y| > 9`.
+#[must_use]
+pub fn near_line(y: f64, half_side: f64) -> i8 {
+    let inner = half_side - 1.0;
+    if y < -inner {
+        1
+    } else if y > inner {
+        -1
+    } else {
+        0
+    }
+}
+
 impl Observation {
     /// Number of state variables.
     pub const LEN: usize = 5;
@@ -46,13 +62,7 @@ impl Observation {
     /// adversary `o`).
     #[must_use]
     pub fn from_state(p: Vec2, body_deg: f64, b: Vec2, o: Vec2, frame: AngleFrame) -> Self {
-        let pos_y = if p.y < -9.0 {
-            1
-        } else if p.y > 9.0 {
-            -1
-        } else {
-            0
-        };
+        let pos_y = near_line(p.y, crate::coach::FIELD_HALF_SIDE_M);
         let rel = match frame {
             AngleFrame::Global => 0.0,
             AngleFrame::BodyRelative => body_deg,

@@ -176,8 +176,16 @@ fn cap_length(v: Vec2, cap: f64) -> Vec2 {
 
 impl Phys {
     pub fn from_world<W: SoccerWorld + ?Sized>(w: &W) -> Self {
+        Self::with_type(w, w.player_type())
+    }
+
+    /// The physics of player `id` of `w`: its own player type's.
+    pub fn for_player<W: SoccerWorld + ?Sized>(w: &W, id: soccer_sim::PlayerId) -> Self {
+        Self::with_type(w, w.player_type_of(id))
+    }
+
+    fn with_type<W: SoccerWorld + ?Sized>(w: &W, pt: &soccer_sim::PlayerType) -> Self {
         let sp: &ServerParams = w.params();
-        let pt = w.player_type();
         Phys {
             player_size: pt.player_size,
             ball_size: sp.ball_size,

@@ -10,12 +10,18 @@ use thiserror::Error;
 
 use crate::physics::dir_deg;
 
-/// The dribbler's start position without jitter (C3).
+/// The dribbler's start position without jitter on the study's field (C3): 2 m inside
+/// the left line, on the midline ([`Placement::dribbler_start`] on any field).
 pub const DRIBBLER_START: Vec2 = Vec2::new(-8.0, 0.0);
 /// How far ahead of the dribbler the ball starts, m (C3).
 pub const BALL_AHEAD_M: f64 = 0.5;
-/// Half the side of the square the adversary is drawn in, m (C4).
+/// Half the side of the square the adversary is drawn in on the study's field, m (C4):
+/// 0.5 m inside the lines.
 pub const ADVERSARY_HALF_SIDE_M: f64 = 9.5;
+/// How far inside the left line the dribbler starts, m (C3; with jitter 1 to 3 m).
+pub const DRIBBLER_INSIDE_M: f64 = 2.0;
+/// How far inside the lines the adversary's start square ends, m (C4).
+pub const ADVERSARY_INSIDE_M: f64 = 0.5;
 
 /// The seed the committed test set `data/test_configs_v1.csv` was generated from (spec
 /// §2.5: a dedicated seed that no training run uses).
@@ -64,7 +70,7 @@ impl StartConfig {
         Vec2::new(self.adv_x, self.adv_y)
     }
 
-    fn check(&self) -> Result<(), StartError> {
+    fn check(&self, half_side: f64) -> Result<(), StartError> {
         let vals = [
             self.adv_x,
             self.adv_y,
@@ -75,26 +81,43 @@ impl StartConfig {
         if vals.iter().any(|v| !v.is_finite()) {
             return Err(StartError::NonFinite { index: self.index });
         }
-        if self.adv_x.abs() > 10.0
-            || self.adv_y.abs() > 10.0
-            || self.drib_x.abs() > 10.0
-            || self.drib_y.abs() > 10.0
+        if self.adv_x.abs() > half_side
+            || self.adv_y.abs() > half_side
+            || self.drib_x.abs() > half_side
+            || self.drib_y.abs() > half_side
         {
-            return Err(StartError::OffField { index: self.index });
+            return Err(StartError::OffField {
+                index: self.index,
+                side: 2.0 * half_side,
+            });
         }
         Ok(())
     }
+
+    /// Checks that the values are finite and the players on a field of side
+    /// `field_side_m` (m).
+    ///
+    /// # Errors
+    /// [`StartError::NonFinite`] or [`StartError::OffField`].
+    pub fn check_on_field(&self, field_side_m: f64) -> Result<(), StartError> {
+        self.check(field_side_m / 2.0)
+    }
 }
 
-/// How start positions are drawn (spec §2.1, C3, C4).
+/// How start positions are drawn (spec §2.1, C3, C4), on a field of any side: the
+/// distances to the lines are the study's (the dribbler 2 m inside the left line, the
+/// adversary's square 0.5 m inside the lines), the distances between the players too.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Placement {
-    /// Draw the dribbler in x in [-9, -7], y in [-1, 1] (C3 option).
+    /// Draw the dribbler in x in [-9, -7], y in [-1, 1] (C3 option; on another field 1 to
+    /// 3 m inside the left line).
     pub dribbler_jitter: bool,
     /// The adversary's minimum distance to ball and dribbler, m (C4).
     pub min_distance_m: f64,
     /// The adversary faces the ball instead of a uniform angle (C4 option).
     pub faces_ball: bool,
+    /// The field's side, m (the study's: 20).
+    pub field_side_m: f64,
 }
 
 impl Default for Placement {
@@ -103,22 +126,54 @@ impl Default for Placement {
             dribbler_jitter: false,
             min_distance_m: 3.0,
             faces_ball: false,
+            field_side_m: crate::config::STUDY_FIELD_SIDE_M,
         }
     }
 }
 
 impl Placement {
+    /// The dribbler's start without jitter: 2 m inside the left line, on the midline
+    /// ([`DRIBBLER_START`] on the study's field).
+    #[must_use]
+    pub fn dribbler_start(&self) -> Vec2 {
+        Vec2::new(-self.field_side_m / 2.0 + DRIBBLER_INSIDE_M, 0.0)
+    }
+
+    /// Half the side of the adversary's start square ([`ADVERSARY_HALF_SIDE_M`] on the
+    /// study's field).
+    #[must_use]
+    pub fn adversary_half_side(&self) -> f64 {
+        self.field_side_m / 2.0 - ADVERSARY_INSIDE_M
+    }
+
+    /// The distance from the ball to the farthest corner of the adversary's start square,
+    /// for the worst start of the dribbler (on the midline; with jitter 3 m inside the left
+    /// line): how far from the ball the adversary can be drawn at most, which must exceed
+    /// its minimum distance ([`crate::DribbleConfig::validate`] requires 1 m more). The
+    /// dribbler, 0.5 m behind the ball, is farther from that corner than the ball.
+    #[must_use]
+    pub fn farthest_start_room(&self) -> f64 {
+        let h = self.adversary_half_side();
+        let jitter = if self.dribbler_jitter { 1.0 } else { 0.0 };
+        let ball = self.dribbler_start() + Vec2::new(jitter + BALL_AHEAD_M, 0.0);
+        (Vec2::new(h, h) - ball).r()
+    }
+
     /// Draws one start configuration: the dribbler (if jittered), then the adversary by
     /// rejection, then its body angle, then the noise seed. `min_distance_m` must be at
     /// most 8 (checked by [`crate::DribbleConfig::validate`]) so that the loop ends.
     pub fn draw<R: Rng + ?Sized>(&self, index: u32, rng: &mut R) -> StartConfig {
+        let start = self.dribbler_start();
         let drib = if self.dribbler_jitter {
-            Vec2::new(rng.random_range(-9.0..=-7.0), rng.random_range(-1.0..=1.0))
+            Vec2::new(
+                rng.random_range(start.x - 1.0..=start.x + 1.0),
+                rng.random_range(-1.0..=1.0),
+            )
         } else {
-            DRIBBLER_START
+            start
         };
         let ball = drib + Vec2::new(BALL_AHEAD_M, 0.0);
-        let h = ADVERSARY_HALF_SIDE_M;
+        let h = self.adversary_half_side();
         let adv = loop {
             let a = Vec2::new(rng.random_range(-h..=h), rng.random_range(-h..=h));
             if (a - ball).r() >= self.min_distance_m && (a - drib).r() >= self.min_distance_m {
@@ -157,11 +212,13 @@ pub enum StartError {
         /// Row index.
         index: u32,
     },
-    /// Row `index` places a player outside the 20 m x 20 m field.
-    #[error("test configuration {index}: a player is outside the field")]
+    /// Row `index` places a player outside the field.
+    #[error("test configuration {index}: a player is outside the {side} m x {side} m field")]
     OffField {
         /// Row index.
         index: u32,
+        /// The field's side, m.
+        side: f64,
     },
     /// The rows are not numbered 0, 1, 2, … in order.
     #[error("test configuration at row {row} has index {index}")]
@@ -199,16 +256,28 @@ pub fn write_start_configs<W: Write>(w: W, configs: &[StartConfig]) -> Result<()
     Ok(())
 }
 
-/// Reads configurations from CSV (the format of [`write_start_configs`]) and checks them.
+/// Reads configurations from CSV (the format of [`write_start_configs`]) and checks them
+/// on the study's 20 m field.
 ///
 /// # Errors
 /// A CSV error, a non-finite value, a player off the field, or indices not 0, 1, 2, ….
 pub fn read_start_configs<R: Read>(r: R) -> Result<Vec<StartConfig>, StartError> {
+    read_start_configs_on(r, crate::config::STUDY_FIELD_SIDE_M)
+}
+
+/// [`read_start_configs`] on a field of side `field_side_m`.
+///
+/// # Errors
+/// As [`read_start_configs`].
+pub fn read_start_configs_on<R: Read>(
+    r: R,
+    field_side_m: f64,
+) -> Result<Vec<StartConfig>, StartError> {
     let mut rd = csv::Reader::from_reader(r);
     let mut out = Vec::new();
     for (row, rec) in rd.deserialize().enumerate() {
         let c: StartConfig = rec?;
-        c.check()?;
+        c.check(field_side_m / 2.0)?;
         if c.index as usize != row {
             return Err(StartError::BadIndex {
                 row,
@@ -256,6 +325,62 @@ mod tests {
     }
 
     #[test]
+    fn draws_on_other_fields_keep_the_distances_to_the_lines() {
+        for side in [7.0, 10.0, 30.0, 40.0, 68.0] {
+            let h = side / 2.0;
+            for jitter in [false, true] {
+                let p = Placement {
+                    dribbler_jitter: jitter,
+                    field_side_m: side,
+                    ..Default::default()
+                };
+                assert_eq!(p.dribbler_start(), Vec2::new(-h + 2.0, 0.0));
+                assert_eq!(p.adversary_half_side(), h - 0.5);
+                let mut seen_far = false;
+                for c in generate_start_configs(3, 1000, &p) {
+                    let (a, b, d) = (c.adversary(), c.ball(), c.dribbler());
+                    assert!(
+                        a.x.abs() <= h - 0.5 && a.y.abs() <= h - 0.5,
+                        "{side}: {c:?}"
+                    );
+                    assert!((a - b).r() >= 3.0 && (a - d).r() >= 3.0);
+                    seen_far |= a.x > h - 2.0;
+                    if jitter {
+                        assert!((-h + 1.0..=-h + 3.0).contains(&d.x) && d.y.abs() <= 1.0);
+                    } else {
+                        assert_eq!(d, p.dribbler_start());
+                    }
+                    c.check_on_field(side).unwrap();
+                }
+                assert!(seen_far, "{side}: the adversary uses the whole square");
+            }
+        }
+        // The study's field is the committed geometry.
+        let p = Placement::default();
+        assert_eq!(p.dribbler_start(), DRIBBLER_START);
+        assert_eq!(p.adversary_half_side(), ADVERSARY_HALF_SIDE_M);
+        // Room: from the ball (-7.5, 0) to the corner (9.5, 9.5).
+        assert!((p.farthest_start_room() - (17.0f64.hypot(9.5))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn files_are_checked_against_their_field() {
+        let on_30 = generate_start_configs(
+            4,
+            200,
+            &Placement {
+                field_side_m: 30.0,
+                ..Default::default()
+            },
+        );
+        let mut buf = Vec::new();
+        write_start_configs(&mut buf, &on_30).unwrap();
+        assert_eq!(read_start_configs_on(&buf[..], 30.0).unwrap(), on_30);
+        let err = read_start_configs(&buf[..]).unwrap_err().to_string();
+        assert!(err.contains("outside the 20 m x 20 m field"), "{err}");
+    }
+
+    #[test]
     fn csv_round_trip_is_exact() {
         let cs = generate_start_configs(42, 50, &Placement::default());
         let mut buf = Vec::new();
@@ -285,7 +410,7 @@ mod tests {
         let header = "index,adv_x,adv_y,adv_body_deg,drib_x,drib_y,noise_seed\n";
         for (body, want) in [
             ("0,NaN,1,0,-8,0,5\n", "not finite"),
-            ("0,30,1,0,-8,0,5\n", "outside the field"),
+            ("0,30,1,0,-8,0,5\n", "outside the 20 m x 20 m field"),
             ("1,3,1,0,-8,0,5\n", "has index 1"),
             ("0,abc,1,0,-8,0,5\n", "CSV"),
         ] {

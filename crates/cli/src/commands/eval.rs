@@ -21,7 +21,7 @@ pub fn run(a: &EvalArgs, stop: &Stop) -> Result<Finish> {
         stop: Some(stop.shared()),
     };
     let task = options.task_for(&policy);
-    let configs = config_set(&a.set, task.placement())?;
+    let configs = config_set(&a.set, task.placement())?.on_field(task.field_side_m);
     let pb = crate::progress::bar(configs.len() as u64, "eval");
     let start = Instant::now();
     let progress = |n| pb.inc(n);

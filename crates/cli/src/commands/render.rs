@@ -22,7 +22,7 @@ pub fn run(a: &RenderArgs) -> Result<Finish> {
     };
     let mut task = policy.task().clone();
     task.record = true;
-    let configs = config_set(&a.set, task.placement())?;
+    let configs = config_set(&a.set, task.placement())?.on_field(task.field_side_m);
     if a.config_index >= configs.len() {
         bail!(
             "--config-index {} is out of range: {} has {}",
