@@ -34,6 +34,8 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// The protocol for a list of experiment files, and one comparison table (sweep.md, sweep.csv).
     Sweep(SweepArgs),
+    /// Train on each adversary, test every trained run against each: matrix.md, matrix.csv, heat maps.
+    Matrix(MatrixArgs),
     /// Render one test episode as an animated HTML page, a four-moment strip or a game log.
     Render(RenderArgs),
     /// Redraw learning curves from per-episode logs (log.csv files).
@@ -324,6 +326,33 @@ pub struct SweepArgs {
     #[arg(long)]
     pub no_default: bool,
     /// The protocol of every experiment.
+    #[command(flatten)]
+    pub protocol: ProtocolArgs,
+}
+
+/// `dribble matrix`.
+#[derive(Debug, Args)]
+pub struct MatrixArgs {
+    /// The adversaries, in table order: built-in ones (study: the study's, keepaway's taker;
+    /// holder: the holder rule, C28; quantised: the adversary sees through the server's
+    /// quantised vision, C2; hysteresis: keepaway's interception hysteresis, C18; faster:
+    /// player_speed_max 1.2 and dash_power_rate 0.0072) or TOML task files (as for
+    /// `eval --task`, named by their file stem).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "study,holder,quantised,hysteresis,faster"
+    )]
+    pub adversaries: Vec<String>,
+    /// Output folder: one folder per training adversary, matrix.md, matrix.csv,
+    /// matrix.json and a heat map per variant (matrix_5d.png, .svg, …).
+    #[arg(long, default_value = "results/matrix")]
+    pub out: PathBuf,
+    /// A TOML file as for `train` (learner settings and `[task]` options): the base task
+    /// the built-in adversaries change (default: the defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The protocol of every training adversary.
     #[command(flatten)]
     pub protocol: ProtocolArgs,
 }

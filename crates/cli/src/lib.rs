@@ -4,6 +4,7 @@
 
 pub mod cli;
 pub mod commands;
+pub mod heatmap;
 pub mod plot;
 pub mod progress;
 pub mod render;

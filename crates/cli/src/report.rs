@@ -78,22 +78,30 @@ pub fn task_differences(s: &Summary) -> Vec<String> {
     };
     let have = toml::Value::try_from(&s.config).ok();
     let default = toml::Value::try_from(default).ok();
-    let mut out = Vec::new();
-    if let (Some(h), Some(d)) = (have, default) {
-        diff(&h, &d, "", &mut out);
+    match (have, default) {
+        (Some(h), Some(d)) => value_differences(&h, &d),
+        _ => Vec::new(),
     }
+}
+
+/// The values of `have` that differ from `default` (or that `default` lacks), as
+/// `key = value` with dotted keys.
+pub fn value_differences(have: &toml::Value, default: &toml::Value) -> Vec<String> {
+    let mut out = Vec::new();
+    diff(have, default, "", &mut out);
     out
 }
 
-fn cell(x: Option<&VariantSummary>) -> [String; 4] {
+fn cell(x: Option<&VariantSummary>) -> [String; 5] {
     match x {
         Some(x) => [
             pct(x.train_win_mean),
             pct(x.final_bin_win_mean),
             format!("{} ± {}", pct(x.test_win_mean), pct(x.test_win_sd)),
             pct(x.test_timeout_mean),
+            format!("{:.0}", x.episodes_to_90_mean),
         ],
-        None => ["—".into(), "—".into(), "—".into(), "—".into()],
+        None => ["—".into(), "—".into(), "—".into(), "—".into(), "—".into()],
     }
 }
 
@@ -104,7 +112,7 @@ fn gap(s: &Summary) -> Option<f64> {
 /// The comparison table of a sweep (Markdown), its command line above it.
 pub fn sweep_md(command: &str, rows: &[(String, Option<std::path::PathBuf>, Summary)]) -> String {
     let mut t = format!(
-        "`{command}`\n\n| experiment | what it changes | 5-D train % | 5-D last bin % | 5-D test % (mean ± sd) | 5-D test timeouts % | 1-D train % | 1-D last bin % | 1-D test % (mean ± sd) | 1-D test timeouts % | 5-D − 1-D test |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "`{command}`\n\n| experiment | what it changes | 5-D train % | 5-D last bin % | 5-D test % (mean ± sd) | 5-D test timeouts % | 5-D episodes to 90 % | 1-D train % | 1-D last bin % | 1-D test % (mean ± sd) | 1-D test timeouts % | 1-D episodes to 90 % | 5-D − 1-D test |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for (name, file, s) in rows {
         let d = task_differences(s);
@@ -123,21 +131,23 @@ pub fn sweep_md(command: &str, rows: &[(String, Option<std::path::PathBuf>, Summ
         let a = cell(s.variants.get("5d"));
         let b = cell(s.variants.get("1d"));
         t.push_str(&format!(
-            "| {label} | {what} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {label} | {what} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             a[0],
             a[1],
             a[2],
             a[3],
+            a[4],
             b[0],
             b[1],
             b[2],
             b[3],
+            b[4],
             gap(s).map_or("—".into(), |g| format!("{:.1}", 100.0 * g))
         ));
     }
     if let Some((_, _, s)) = rows.first() {
         t.push_str(&format!(
-            "\n{} runs × {} episodes per variant and experiment, master seed {}; rates in % (mean over runs); timeouts: test episodes that reached the cycle limit.\n",
+            "\n{} runs × {} episodes per variant and experiment, master seed {}; rates in % (mean over runs); timeouts: test episodes that reached the cycle limit; episodes to 90 %: training episodes until a 500-episode bin first reaches 90 % of the run's final training win rate (that of its last tenth), mean over runs.\n",
             s.runs, s.episodes, s.master_seed
         ));
     }
@@ -159,11 +169,13 @@ pub fn sweep_csv(rows: &[(String, Option<std::path::PathBuf>, Summary)]) -> anyh
         "d5_test_mean",
         "d5_test_sd",
         "d5_test_timeouts",
+        "d5_episodes_to_90",
         "d1_train",
         "d1_last_bin",
         "d1_test_mean",
         "d1_test_sd",
         "d1_test_timeouts",
+        "d1_episodes_to_90",
         "d5_minus_d1_test",
     ])?;
     for (name, file, s) in rows {
@@ -178,17 +190,20 @@ pub fn sweep_csv(rows: &[(String, Option<std::path::PathBuf>, Summary)]) -> anyh
         ];
         for v in ["5d", "1d"] {
             match s.variants.get(v) {
-                Some(x) => r.extend(
-                    [
-                        x.train_win_mean,
-                        x.final_bin_win_mean,
-                        x.test_win_mean,
-                        x.test_win_sd,
-                        x.test_timeout_mean,
-                    ]
-                    .map(|f| format!("{f:.6}")),
-                ),
-                None => r.extend(std::iter::repeat_n(String::new(), 5)),
+                Some(x) => {
+                    r.extend(
+                        [
+                            x.train_win_mean,
+                            x.final_bin_win_mean,
+                            x.test_win_mean,
+                            x.test_win_sd,
+                            x.test_timeout_mean,
+                        ]
+                        .map(|f| format!("{f:.6}")),
+                    );
+                    r.push(format!("{:.1}", x.episodes_to_90_mean));
+                }
+                None => r.extend(std::iter::repeat_n(String::new(), 6)),
             }
         }
         r.push(gap(s).map_or(String::new(), |g| format!("{g:.6}")));

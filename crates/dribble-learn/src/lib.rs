@@ -14,6 +14,8 @@
 //!   [`Policy::evaluate_on`] any [`soccer_sim::SoccerWorld`] (a live server).
 //! * [`RunDir`]: a run's files, and [`RunDir::train`] with periodic checkpoints.
 //! * [`protocol`]: jobs, sharding, reuse of finished runs, `summary.json`.
+//! * [`matrix`]: a train × test matrix of adversaries (each trained on, each tested
+//!   against), with reuse of finished runs and tests.
 //!
 //! # Seeding
 //! A run has one seed. Episode `i` draws its start placement and its simulator noise from
@@ -50,6 +52,7 @@
 mod config;
 mod error;
 mod eval;
+pub mod matrix;
 mod model;
 pub mod protocol;
 mod run;

@@ -409,6 +409,13 @@ pub struct VariantSummary {
     pub test_timeout: Vec<f64>,
     /// Mean of `test_timeout`.
     pub test_timeout_mean: f64,
+    /// Learning speed of each run: [`episodes_to_fraction`] of 0.9 (the episodes until a
+    /// 500-episode bin first reaches 90 % of the run's final training win rate).
+    #[serde(default)]
+    pub episodes_to_90: Vec<u64>,
+    /// Mean of `episodes_to_90`.
+    #[serde(default)]
+    pub episodes_to_90_mean: f64,
 }
 
 /// `summary.json`.
@@ -472,6 +479,24 @@ pub fn bin_percent(rows: &[EpisodeRow], bin: usize, f: fn(&EpisodeRow) -> bool) 
         .collect()
 }
 
+/// Learning speed: the episodes of `rows` up to the end of the first [`BIN`]-episode bin
+/// whose win rate reaches `fraction` of the final training win rate, the win rate of the
+/// last tenth of the run (at least one bin; a run shorter than a bin is one bin). A run
+/// that never wins is at its final rate from the first bin on.
+#[must_use]
+pub fn episodes_to_fraction(rows: &[EpisodeRow], fraction: f64) -> u64 {
+    let tail = (rows.len() / 10).max(BIN).min(rows.len());
+    let target = fraction * rate(&rows[rows.len() - tail..], EpisodeRow::won);
+    let bin = BIN.min(rows.len()).max(1);
+    rows.chunks(bin)
+        .scan(0usize, |seen, c| {
+            *seen += c.len();
+            Some((*seen, rate(c, EpisodeRow::won)))
+        })
+        .find(|&(_, r)| r >= target)
+        .map_or(rows.len() as u64, |(n, _)| n as u64)
+}
+
 /// Reads the finished folders of `protocol`'s jobs under `out` and summarises them.
 /// `wall_seconds`, `threads` and `reused_runs` are left 0 for the caller to fill.
 ///
@@ -522,6 +547,7 @@ pub fn collect(out: &Path, protocol: &Protocol) -> Result<Summary, LearnError> {
             .iter()
             .map(|r| rate(&r.1, EpisodeRow::timed_out))
             .collect();
+        let to_90: Vec<u64> = rs.iter().map(|r| episodes_to_fraction(&r.1, 0.9)).collect();
         let best_run = train_win
             .iter()
             .enumerate()
@@ -564,8 +590,46 @@ pub fn collect(out: &Path, protocol: &Protocol) -> Result<Summary, LearnError> {
                 ),
                 test_timeout_mean: mean(&test_timeout),
                 test_timeout,
+                episodes_to_90_mean: mean(&to_90.iter().map(|&n| n as f64).collect::<Vec<_>>()),
+                episodes_to_90: to_90,
             },
         );
     }
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(wins: impl Iterator<Item = bool>) -> Vec<EpisodeRow> {
+        wins.enumerate()
+            .map(|(i, w)| EpisodeRow {
+                episode: i as u64,
+                outcome: if w { "win" } else { "adv_possession" }.into(),
+                cycles: 1,
+                decisions: 1,
+                hold: 0,
+                d30_5: 0,
+                d330_5: 0,
+                d0_5: 0,
+                d0_10: 0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn learning_speed_is_the_first_bin_at_90_percent_of_the_final_rate() {
+        // Win rate i/10000 rising to 100 % over 10,000 episodes, then 1,000 at 100 %:
+        // the final rate is that of the last 1,100 episodes, about 99.5 %; 90 % of it is
+        // first reached by the bin ending at 9,500 (mean 92.5 %).
+        let ramp = rows((0..11_000).map(|i| (i * 7919 % 10_000) < i.min(10_000)));
+        assert_eq!(episodes_to_fraction(&ramp, 0.9), 9_500);
+        assert_eq!(episodes_to_fraction(&ramp, 0.0), 500);
+        let never = rows((0..2_000).map(|_| false));
+        assert_eq!(episodes_to_fraction(&never, 0.9), 500);
+        let short = rows((0..20).map(|i| i % 2 == 0));
+        assert_eq!(episodes_to_fraction(&short, 0.9), 20);
+        assert_eq!(episodes_to_fraction(&[], 0.9), 0);
+    }
 }

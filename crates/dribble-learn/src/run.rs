@@ -246,7 +246,7 @@ impl RunDir {
         .then_some(rec)
     }
 
-    fn weights_checksum(&self) -> Result<u64, LearnError> {
+    pub(crate) fn weights_checksum(&self) -> Result<u64, LearnError> {
         let p = self.weights_path();
         let bytes = std::fs::read(&p).map_err(|e| LearnError::text("cannot read", &p, e))?;
         Ok(checked_file::fnv1a64(&bytes))

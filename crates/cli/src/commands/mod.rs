@@ -1,6 +1,7 @@
 //! The commands, one module each.
 
 mod eval;
+mod matrix;
 pub mod plot;
 mod render;
 mod reproduce;
@@ -19,6 +20,7 @@ pub fn run(cli: &Cli, stop: &Stop) -> Result<Finish> {
         Command::Eval(a) => eval::run(a, stop),
         Command::Reproduce(a) => reproduce::reproduce(a, stop),
         Command::Sweep(a) => reproduce::sweep(a, stop),
+        Command::Matrix(a) => matrix::run(a, stop),
         Command::Render(a) => render::run(a),
         Command::Plot(a) => plot::run(a),
     }

@@ -14,7 +14,7 @@ use crate::setup::{apply_learner, config_set, load_config_file, pool, Stop};
 use crate::Finish;
 
 /// The protocol of `config` (a file, or the defaults) with the flags applied.
-fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protocol> {
+pub(crate) fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protocol> {
     let mut base = match config {
         Some(p) => load_config_file(p)?,
         None => TrainConfig::default(),
@@ -40,7 +40,7 @@ fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protocol> {
     Ok(p)
 }
 
-fn quote(p: &Path) -> String {
+pub(crate) fn quote(p: &Path) -> String {
     let s = p.display().to_string();
     if s.chars()
         .all(|c| c.is_ascii_alphanumeric() || "/._-+=,:".contains(c))
@@ -146,7 +146,7 @@ fn write_results(
 
 /// The command line as the user typed it, with the program called `dribble` and without
 /// the flags that only say how the jobs ran (`--threads`, `--shard`), which change no result.
-fn command_line() -> String {
+pub(crate) fn command_line() -> String {
     let mut out = vec!["dribble".to_string()];
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
