@@ -1,6 +1,7 @@
 //! The soccer dribbling task of Carvalho and Oliveira (CIG 2011) on `soccer-sim`: one
 //! dribbler with the ball against one adversary with a fixed policy on a 20 m x 20 m
-//! training field, behind a Gymnasium-style environment.
+//! training field (the study's; [`DribbleConfig::field_side_m`] sets another side), behind
+//! a Gymnasium-style environment.
 //!
 //! * [`DribbleEnv`]: the coach (placement, stamina schedule, end conditions), the
 //!   dribbler's macro-actions ([`DribbleAction`]: HoldBall and four Dribbles built from the

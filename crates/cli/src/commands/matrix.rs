@@ -3,10 +3,9 @@
 
 use anyhow::{bail, Context, Result};
 use dribble_learn::matrix::{self, Adversary, Matrix, MatrixSummary, PRESETS};
-use dribble_learn::protocol::{self, Hooks};
+use dribble_learn::protocol;
 use dribble_learn::{JobStatus, Variant};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use crate::cli::MatrixArgs;
@@ -211,25 +210,10 @@ pub fn run(a: &MatrixArgs, stop: &Stop) -> Result<Finish> {
     }
     let pool = pool(a.protocol.threads)?;
     let total: u64 = jobs.iter().map(|j| j.job.config.episodes).sum();
-    let set_len = m.protocol.test_set.len() as u64;
-    let pb = crate::progress::bar(total, "train");
-    let pe = crate::progress::bar(set_len * (jobs.len() + tests.len()) as u64, "test ");
-    let done = AtomicU64::new(0);
-    let tick = || {
-        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        if n.is_multiple_of(256) || n == total {
-            pb.set_position(n);
-        }
-    };
-    let tested = |n| pe.inc(n);
-    let hooks = Hooks {
-        train_episode: &tick,
-        test_episodes: &tested,
-        stop: Some(stop.flag()),
-    };
-    let result = pool.install(|| matrix::run(&a.out, &m, &jobs, &tests, hooks));
-    pb.finish_and_clear();
-    pe.finish_and_clear();
+    let tests_total = m.protocol.test_set.len() as u64 * (jobs.len() + tests.len()) as u64;
+    let result = crate::progress::with_protocol_bars(total, tests_total, stop.flag(), |hooks| {
+        pool.install(|| matrix::run(&a.out, &m, &jobs, &tests, hooks))
+    });
     let (statuses, reused_tests) = result?;
     if statuses.contains(&JobStatus::Stopped) {
         println!(

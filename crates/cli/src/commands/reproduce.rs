@@ -3,10 +3,9 @@
 //! comparison table.
 
 use anyhow::{Context, Result};
-use dribble_learn::protocol::{self, Hooks};
+use dribble_learn::protocol;
 use dribble_learn::{Experiment, JobStatus, Protocol, Summary, SweepJob, TrainConfig};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use crate::cli::{ProtocolArgs, ReproduceArgs, SweepArgs};
@@ -102,24 +101,9 @@ fn run_with_progress(
         .iter()
         .map(|j| experiments[j.experiment].protocol.test_set.len() as u64)
         .sum();
-    let pb = crate::progress::bar(total, "train");
-    let pe = crate::progress::bar(tests, "test ");
-    let done = AtomicU64::new(0);
-    let tick = || {
-        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        if n.is_multiple_of(256) || n == total {
-            pb.set_position(n);
-        }
-    };
-    let tested = |n| pe.inc(n);
-    let hooks = Hooks {
-        train_episode: &tick,
-        test_episodes: &tested,
-        stop: Some(stop.flag()),
-    };
-    let status = pool.install(|| protocol::run_sweep_jobs(out, experiments, jobs, hooks));
-    pb.finish_and_clear();
-    pe.finish_and_clear();
+    let status = crate::progress::with_protocol_bars(total, tests, stop.flag(), |hooks| {
+        pool.install(|| protocol::run_sweep_jobs(out, experiments, jobs, hooks))
+    });
     Ok((status?, pool.current_num_threads()))
 }
 
