@@ -19,6 +19,8 @@ pub struct Episode<'a> {
     pub outcome: Option<Outcome>,
     /// A title line (e.g. the test configuration and the weights file).
     pub title: String,
+    /// Half the training field's side, m (10 for the study's field).
+    pub half_side: f64,
 }
 
 #[derive(Serialize)]
@@ -79,7 +81,7 @@ fn escape_html(s: &str) -> String {
 }
 
 /// A self-contained HTML page (no external files or scripts) that animates the episode:
-/// the 20 m × 20 m field, both players with their body direction, the ball, the
+/// the training field (the study's 20 m × 20 m or another), both players with their body direction, the ball, the
 /// macro-action in force and the outcome.
 pub fn html(ep: &Episode<'_>) -> String {
     let frames = serde_json::to_string(&poses(ep)).expect("frames serialise");
@@ -88,6 +90,7 @@ pub fn html(ep: &Episode<'_>) -> String {
     HTML_TEMPLATE
         .replace("__TITLE__", &title)
         .replace("__OUTCOME__", outcome)
+        .replace("__HALF__", &ep.half_side.to_string())
         .replace("__FRAMES__", &frames)
 }
 
@@ -113,7 +116,7 @@ const OUTCOME = "__OUTCOME__";
 const cv = document.getElementById('c'), g = cv.getContext('2d');
 const slider = document.getElementById('slider'), info = document.getElementById('info');
 slider.max = F.length - 1;
-const M = 12, S = cv.width / (2 * M);           // metres shown each side of the centre, pixels per metre
+const H = __HALF__, M = H + 2, S = cv.width / (2 * M);   // half the field's side, metres shown each side of the centre, pixels per metre
 const X = x => (x + M) * S, Y = y => (y + M) * S;
 function player(p, colour) {
   g.fillStyle = colour; g.beginPath(); g.arc(X(p[0]), Y(p[1]), 0.3 * S, 0, 2 * Math.PI); g.fill();
@@ -131,8 +134,8 @@ function trail(k, i, colour) {
 function draw(i) {
   const f = F[i];
   g.fillStyle = '#3a8d3a'; g.fillRect(0, 0, cv.width, cv.height);
-  g.strokeStyle = 'white'; g.lineWidth = 2; g.strokeRect(X(-10), Y(-10), 20 * S, 20 * S);
-  g.strokeStyle = '#ffeb3b'; g.beginPath(); g.moveTo(X(10), Y(-10)); g.lineTo(X(10), Y(10)); g.stroke();
+  g.strokeStyle = 'white'; g.lineWidth = 2; g.strokeRect(X(-H), Y(-H), 2 * H * S, 2 * H * S);
+  g.strokeStyle = '#ffeb3b'; g.beginPath(); g.moveTo(X(H), Y(-H)); g.lineTo(X(H), Y(H)); g.stroke();
   trail('b', i, 'rgba(0,0,0,0.4)'); trail('d', i, 'rgba(40,80,255,0.5)'); trail('o', i, 'rgba(255,60,60,0.5)');
   player(f.d, '#2850ff'); player(f.o, '#ff3030');
   g.fillStyle = 'white'; g.beginPath(); g.arc(X(f.b[0]), Y(f.b[1]), Math.max(0.085 * S, 3), 0, 2 * Math.PI); g.fill();
@@ -175,34 +178,38 @@ where
     let last = f.len() - 1;
     let moments = [0, last / 3, 2 * last / 3, last];
     let pw = w as f64 / 4.0;
-    // The view: x in [-11, 13] (the race beyond the right line), y in [-11, 11].
-    let scale = ((pw - 16.0) / 24.0).min((h as f64 - 110.0) / 22.0).max(1.0);
-    let side = 22.0 * scale;
+    // The view (on the study's field): x in [-11, 13] (the race beyond the right line),
+    // y in [-11, 11].
+    let half = ep.half_side;
+    let scale = ((pw - 16.0) / (2.0 * half + 4.0))
+        .min((h as f64 - 110.0) / (2.0 * half + 2.0))
+        .max(1.0);
+    let side = (2.0 * half + 2.0) * scale;
     let green = RGBColor(58, 141, 58);
     for (panel, &m) in panels.iter().zip(&moments) {
         let ox = 8.0;
         let oy = 8.0;
         let px = |p: [f64; 2]| -> (i32, i32) {
             (
-                (ox + (p[0] + 11.0) * scale) as i32,
-                (oy + (p[1] + 11.0) * scale) as i32,
+                (ox + (p[0] + half + 1.0) * scale) as i32,
+                (oy + (p[1] + half + 1.0) * scale) as i32,
             )
         };
         panel
             .draw(&Rectangle::new(
-                [px([-11.0, -11.0]), px([11.0, 11.0])],
+                [px([-half - 1.0, -half - 1.0]), px([half + 1.0, half + 1.0])],
                 green.filled(),
             ))
             .map_err(e)?;
         panel
             .draw(&Rectangle::new(
-                [px([-10.0, -10.0]), px([10.0, 10.0])],
+                [px([-half, -half]), px([half, half])],
                 WHITE.stroke_width(2),
             ))
             .map_err(e)?;
         panel
             .draw(&PathElement::new(
-                vec![px([10.0, -10.0]), px([10.0, 10.0])],
+                vec![px([half, -half]), px([half, half])],
                 RGBColor(255, 235, 59).stroke_width(2),
             ))
             .map_err(e)?;

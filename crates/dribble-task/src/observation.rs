@@ -59,7 +59,8 @@ impl Observation {
     pub const LEN: usize = 5;
 
     /// The variables from raw positions (dribbler `p`, body `body_deg`, ball `b`,
-    /// adversary `o`).
+    /// adversary `o`), `pos_y` for the study's 20 m field (an environment on another
+    /// field sets it with [`near_line`] and its own half side).
     #[must_use]
     pub fn from_state(p: Vec2, body_deg: f64, b: Vec2, o: Vec2, frame: AngleFrame) -> Self {
         let pos_y = near_line(p.y, crate::coach::FIELD_HALF_SIDE_M);

@@ -62,6 +62,7 @@ pub fn run(a: &RenderArgs) -> Result<Finish> {
         record: &record,
         outcome: Some(summary.outcome),
         title,
+        half_side: task.field_half_side(),
     };
     let out = a.out.clone().unwrap_or_else(|| {
         PathBuf::from(match a.format {

@@ -39,7 +39,7 @@ pub(crate) fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protoc
     Ok(p)
 }
 
-pub(crate) fn quote(p: &Path) -> String {
+fn quote(p: &Path) -> String {
     let s = p.display().to_string();
     if s.chars()
         .all(|c| c.is_ascii_alphanumeric() || "/._-+=,:".contains(c))
