@@ -121,6 +121,13 @@ fn travel(pow: f64, decay: f64) -> f64 {
     (1.0 - pow) / (1.0 - decay)
 }
 
+/// `(1 - pow, player_speed_max * (1 - pow) * (1 + 1e-9))`, [`Phys::dash_denom`] for
+/// `pow = player_decay^n`.
+fn dash_denom(pow: f64, speed_max: f64) -> (f64, f64) {
+    let denom = 1.0 - pow;
+    (denom, speed_max * denom * (1.0 + 1e-9))
+}
+
 /// The physical constants the skills need (default player type), with tables of the
 /// powers of the decays that the forward simulations use every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -148,6 +155,9 @@ pub(crate) struct Phys {
     ball_decay_pow: [f64; POW_TABLE_MAX as usize + 1],
     /// `(1 - ball_decay^n) / (1 - ball_decay)` for `n <= POW_TABLE_MAX`.
     ball_travel: [f64; POW_TABLE_MAX as usize + 1],
+    /// `dash_power_to`'s denominator `1 - player_decay^n` and its speed limit
+    /// `player_speed_max * (1 - player_decay^n) * (1 + 1e-9)` for `n <= POW_TABLE_MAX`.
+    dash_denom: [(f64, f64); POW_TABLE_MAX as usize + 1],
     /// Squared lengths below which a dash's acceleration and the resulting velocity are
     /// certainly within `player_accel_max` and `player_speed_max` (the caps less a
     /// relative 1e-9, squared), so [`Phys::dash_after`] can skip the exact tests.
@@ -198,6 +208,7 @@ impl Phys {
             player_decay_pow: powers(pt.player_decay),
             ball_decay_pow: powers(sp.ball_decay),
             ball_travel: powers(sp.ball_decay).map(|p| travel(p, sp.ball_decay)),
+            dash_denom: powers(pt.player_decay).map(|p| dash_denom(p, pt.player_speed_max)),
             accel_surely_within2: surely_within2(sp.player_accel_max),
             speed_surely_within2: surely_within2(pt.player_speed_max),
         }
@@ -222,6 +233,17 @@ impl Phys {
         }
     }
 
+    /// `dash_power_to`'s denominator `1 - player_decay^n` and the quotient's limit
+    /// `player_speed_max * (1 - player_decay^n) * (1 + 1e-9)`, with the bits of these
+    /// expressions (a table lookup for `n <= POW_TABLE_MAX`).
+    #[inline]
+    pub fn dash_denom(&self, n: u32) -> (f64, f64) {
+        match self.dash_denom.get(n as usize) {
+            Some(&d) => d,
+            None => dash_denom(self.player_decay_powi(n as i32), self.player_speed_max),
+        }
+    }
+
     /// `ball_decay.powi(n)` (a table lookup for `0 <= n <= POW_TABLE_MAX`).
     #[inline]
     pub fn ball_decay_powi(&self, n: i32) -> f64 {
@@ -236,13 +258,38 @@ impl Phys {
         self.player_size + self.ball_size
     }
 
-    /// Position after `n` cycles of coasting (no dash).
-    pub fn coast_pos(&self, k: &Kin, n: u32) -> Vec2 {
-        let mut pos = k.pos;
-        let mut vel = k.vel;
-        for _ in 0..n {
-            pos += vel;
-            vel *= self.player_decay;
+    /// Position after `n` cycles of coasting from `pos` with velocity `vel` (the steps
+    /// written out up to the 4 cycles the skills look ahead).
+    #[inline]
+    pub fn coast_from(&self, mut pos: Vec2, mut vel: Vec2, n: u32) -> Vec2 {
+        let d = self.player_decay;
+        let step = |pos: &mut Vec2, vel: &mut Vec2| {
+            *pos += *vel;
+            *vel *= d;
+        };
+        match n {
+            0 => {}
+            1 => step(&mut pos, &mut vel),
+            2 => {
+                step(&mut pos, &mut vel);
+                step(&mut pos, &mut vel);
+            }
+            3 => {
+                step(&mut pos, &mut vel);
+                step(&mut pos, &mut vel);
+                step(&mut pos, &mut vel);
+            }
+            4 => {
+                step(&mut pos, &mut vel);
+                step(&mut pos, &mut vel);
+                step(&mut pos, &mut vel);
+                step(&mut pos, &mut vel);
+            }
+            _ => {
+                for _ in 0..n {
+                    step(&mut pos, &mut vel);
+                }
+            }
         }
         pos
     }
@@ -256,20 +303,31 @@ impl Phys {
         }
     }
 
+    /// The divisor of a turn's moment, `1 + inertia_moment * |v|`.
+    #[inline]
+    pub fn turn_factor(&self, k: &Kin) -> f64 {
+        1.0 + self.inertia_moment * k.vel.r()
+    }
+
     /// The turn actually made by a moment (noise-free), degrees.
+    #[cfg(test)]
     pub fn turn_amount(&self, k: &Kin, moment: f64) -> f64 {
-        clip(moment, -self.max_moment, self.max_moment) / (1.0 + self.inertia_moment * k.vel.r())
+        clip(moment, -self.max_moment, self.max_moment) / self.turn_factor(k)
+    }
+
+    /// [`Self::after`] for a turn of `moment`, `factor` being [`Self::turn_factor`]`(k)`.
+    #[inline]
+    pub fn after_turn(&self, k: &Kin, moment: f64, factor: f64) -> Kin {
+        let mut n = self.coast(k);
+        n.body = norm_deg(k.body + clip(moment, -self.max_moment, self.max_moment) / factor);
+        n
     }
 
     /// The player's state after one cycle with `cmd` (noise-free, dashes at angle 0,
     /// stamina not limiting).
     pub fn after(&self, k: &Kin, cmd: Option<Command>) -> Kin {
         match cmd {
-            Some(Command::Turn { moment }) => {
-                let mut n = self.coast(k);
-                n.body = norm_deg(k.body + self.turn_amount(k, moment));
-                n
-            }
+            Some(Command::Turn { moment }) => self.after_turn(k, moment, self.turn_factor(k)),
             Some(Command::Dash { power, .. }) => self.dash_after(k, power, polar_deg(1.0, k.body)),
             Some(Command::Kick { .. }) | None => self.coast(k),
         }
@@ -288,13 +346,44 @@ impl Phys {
     #[inline]
     pub fn dash_after_clipped(&self, k: &Kin, power: f64, body: Vec2) -> Kin {
         // body * r has the bits of polar_deg(r, k.body): both are (r cos, r sin).
-        let mut acc = body * (k.effort * power * self.dash_power_rate);
+        let acc = self.dash_accel(body, k.effort * power * self.dash_power_rate);
+        self.dash_after_accel(k, acc)
+    }
+
+    /// A dash's acceleration `body * scale` (`scale = effort * power * dash_power_rate`),
+    /// capped at `player_accel_max`.
+    #[inline]
+    pub fn dash_accel(&self, body: Vec2, scale: f64) -> Vec2 {
+        let acc = body * scale;
         // The caps `if |v| > cap { v *= cap / |v| }`, decided on |v|^2 when it is clearly
         // below (the common case), so that no square root or division lies on the path
         // from one simulated cycle to the next.
         if acc.r2() > self.accel_surely_within2 {
-            acc = cap_length(acc, self.player_accel_max);
+            cap_length(acc, self.player_accel_max)
+        } else {
+            acc
         }
+    }
+
+    /// The position and velocity after a dash of acceleration `acc`
+    /// ([`Self::dash_accel`]) from `pos` with velocity `vel`.
+    #[inline]
+    pub fn dash_move(&self, pos: Vec2, vel: Vec2, acc: Vec2) -> (Vec2, Vec2) {
+        let k = self.dash_after_accel(
+            &Kin {
+                pos,
+                vel,
+                body: 0.0,
+                effort: 0.0,
+            },
+            acc,
+        );
+        (k.pos, k.vel)
+    }
+
+    /// The player's state after a dash of acceleration `acc` ([`Self::dash_accel`]).
+    #[inline]
+    pub fn dash_after_accel(&self, k: &Kin, acc: Vec2) -> Kin {
         let mut vel = k.vel + acc;
         if vel.r2() > self.speed_surely_within2 {
             vel = cap_length(vel, self.player_speed_max);
@@ -386,6 +475,10 @@ mod tests {
                 let r = ph.ball_decay;
                 let want = (1.0 - r.powi(n)) / (1.0 - r);
                 assert_eq!(bits(ph.ball_travel(n as u32)), bits(want));
+                let denom = 1.0 - ph.player_decay.powi(n);
+                let lim = ph.player_speed_max * denom * (1.0 + 1e-9);
+                let (d, l) = ph.dash_denom(n as u32);
+                assert_eq!((bits(d), bits(l)), (bits(denom), bits(lim)));
             }
         }
     }

@@ -246,18 +246,53 @@ impl<'a> Reach<'a> {
     /// cycles; false only if it certainly cannot.
     #[inline]
     fn may_end_within(&self, s: &Kin, target: Vec2, m: u32) -> bool {
-        if !self.enabled {
+        self.from(s).may_end_within(target, m)
+    }
+
+    /// The bound for a player in state `s`, for any target and number of cycles.
+    #[inline]
+    fn from(&self, s: &Kin) -> ReachFrom<'_, 'a> {
+        let v2 = s.vel.r2();
+        let linear = v2 <= self.linear_v2;
+        ReachFrom {
+            reach: self,
+            pos: s.pos,
+            vel: s.vel,
+            linear,
+            speed: if linear { 0.0 } else { v2.sqrt() },
+        }
+    }
+}
+
+/// [`Reach`] for one state of the player.
+#[derive(Debug, Clone, Copy)]
+struct ReachFrom<'r, 'a> {
+    reach: &'r Reach<'a>,
+    pos: Vec2,
+    vel: Vec2,
+    /// Whether the linear bound holds.
+    linear: bool,
+    /// `|v|` (needed without the linear bound).
+    speed: f64,
+}
+
+impl ReachFrom<'_, '_> {
+    /// Whether the player may end within K of `target` after `m` more cycles; false only
+    /// if it certainly cannot.
+    #[inline]
+    fn may_end_within(&self, target: Vec2, m: u32) -> bool {
+        let r = self.reach;
+        if !r.enabled {
             return true;
         }
-        let ph = self.phys;
-        let g = (1.0 - ph.player_decay_powi(m as i32)) * self.inv;
-        let v2 = s.vel.r2();
-        let (centre, lim) = if v2 <= self.linear_v2 {
-            let spread = self.a * (f64::from(m) - ph.player_decay * g) * self.inv;
-            (s.pos + s.vel * g, spread + self.k_margin)
+        let ph = r.phys;
+        let g = ph.dash_denom(m).0 * r.inv;
+        let (centre, lim) = if self.linear {
+            let spread = r.a * (f64::from(m) - ph.player_decay * g) * r.inv;
+            (self.pos + self.vel * g, spread + r.k_margin)
         } else {
-            let r = f64::from(m) * self.top + (v2.sqrt() - self.rest) * g;
-            (s.pos, r + self.k_margin)
+            let lim = f64::from(m) * r.top + (self.speed - r.rest) * g;
+            (self.pos, lim + r.k_margin)
         };
         (centre - target).r2() <= lim * lim
     }
@@ -276,6 +311,57 @@ enum Plan {
     /// A turn; its moment needs the coasting point `f` and the angle `alpha` from the
     /// body to the target seen from there, if already computed.
     Turn { f: Vec2, alpha: Option<f64> },
+}
+
+/// The move-to-point controller's constants for the acting player in one cycle (its
+/// effort is the same in every forecast cycle), each with the bits of the expression
+/// it replaces.
+#[derive(Debug, Clone, Copy)]
+struct Mover {
+    /// `0.9 K`, the smallest tolerance of the turn test.
+    k_min_tol: f64,
+    /// Whether the turn test reads the angle ([`MoveTurnTest::WithAngle`]).
+    with_angle: bool,
+    /// `1 - player_decay`.
+    keep: f64,
+    /// `dash_power_rate * max(effort, 1e-9)`.
+    rate: f64,
+    /// `max_power * rate * (1 + 1e-9)`: a speed change from which the power clips to
+    /// `max_power` (when `rate > 0`).
+    rate_lim: f64,
+    /// `effort * max_power * dash_power_rate`: a full-power dash's acceleration per unit
+    /// of body direction.
+    full: f64,
+}
+
+/// The interception loop's view of the player's start: the controller's constants, the
+/// reach bound from the start and from the coasted state (after a first turn), and the
+/// body direction's unit vector.
+#[derive(Debug, Clone, Copy)]
+struct Approach<'r, 'a> {
+    mover: Mover,
+    reach: &'r Reach<'a>,
+    from_start: ReachFrom<'r, 'a>,
+    coasted: Kin,
+    from_coasted: ReachFrom<'r, 'a>,
+    u0: Vec2,
+}
+
+impl Mover {
+    fn new(phys: &Phys, opts: &SkillConfig, effort: f64) -> Self {
+        let rate = phys.dash_power_rate * effort.max(1e-9);
+        Mover {
+            k_min_tol: 0.9 * phys.k,
+            with_angle: match opts.move_turn_test {
+                MoveTurnTest::WithAngle => true,
+                MoveTurnTest::Literal => false,
+            },
+            keep: 1.0 - phys.player_decay,
+            rate,
+            rate_lim: phys.max_power * rate * (1.0 + 1e-9),
+            full: effort * phys.max_power * phys.dash_power_rate,
+        }
+    }
 }
 
 impl Ctx<'_> {
@@ -346,14 +432,33 @@ impl Ctx<'_> {
     /// rounding), so the result has the bits of the full computation, without two
     /// divisions on the path from one simulated cycle to the next.
     fn dash_power_to_from(&self, k: &Kin, u: Vec2, target: Vec2, n: u32) -> f64 {
+        self.dash_power_with(&self.mover_for(k), k.pos, k.vel, u, target, n)
+    }
+
+    /// The controller's constants for a player of `k`'s effort.
+    fn mover_for(&self, k: &Kin) -> Mover {
+        Mover::new(self.phys, self.opts, k.effort)
+    }
+
+    /// [`Self::dash_power_to_from`] for a player at `pos` with velocity `vel`, the
+    /// constants `m` of its effort.
+    #[inline(always)]
+    fn dash_power_with(
+        &self,
+        m: &Mover,
+        pos: Vec2,
+        vel: Vec2,
+        u: Vec2,
+        target: Vec2,
+        n: u32,
+    ) -> f64 {
         let ph = self.phys;
-        let d = dot(target - k.pos, u);
-        let n = n.max(1);
-        let denom = 1.0 - ph.player_decay_powi(n as i32);
+        let d = dot(target - pos, u);
+        let (denom, lim) = ph.dash_denom(n.max(1));
         let capped = |s: f64| clip(s, -ph.player_speed_max, ph.player_speed_max);
         let mut s = if denom > 1e-12 {
-            let num = d * (1.0 - ph.player_decay);
-            if num >= ph.player_speed_max * denom * (1.0 + 1e-9) {
+            let num = d * m.keep;
+            if num >= lim {
                 // num / denom > player_speed_max: the clip gives the cap.
                 ph.player_speed_max
             } else {
@@ -362,13 +467,12 @@ impl Ctx<'_> {
         } else {
             capped(d)
         };
-        s -= dot(k.vel, u);
-        let rate = ph.dash_power_rate * k.effort.max(1e-9);
-        if rate > 0.0 && s >= ph.max_power * rate * (1.0 + 1e-9) {
+        s -= dot(vel, u);
+        if m.rate > 0.0 && s >= m.rate_lim {
             // s / rate > max_power: the clip gives the limit.
             return ph.max_power;
         }
-        let power = s / rate;
+        let power = s / m.rate;
         clip(power, -ph.max_power, ph.max_power)
     }
 
@@ -603,7 +707,7 @@ impl Ctx<'_> {
     }
 
     /// The player's coasting positions after 0 to 4 cycles, `c(i)` of §4.2 step 3 (the
-    /// bits of [`Phys::coast_pos`]).
+    /// bits of [`Phys::coast_from`]).
     fn coast_points(&self) -> [Vec2; 5] {
         let mut c = [self.me.pos; 5];
         let mut vel = self.me.vel;
@@ -635,81 +739,191 @@ impl Ctx<'_> {
     /// [`Self::intercept_point_from`] for the player's own body direction.
     #[cfg(test)]
     pub fn intercept_point(&self) -> (u32, Vec2) {
-        self.intercept_point_from(polar_deg(1.0, self.me.body))
+        let (i, p, _) =
+            self.intercept_point_from(polar_deg(1.0, self.me.body), &self.coast_points());
+        (i, p)
     }
 
     /// The interception cycle and point of §4.2 (by default the first reachable cycle;
     /// keepaway's hysteresis with [`InterceptChoice::KeepawayHysteresis`], C18), or
-    /// `(100, resting point)` when none is reachable.
-    /// `u0` is the unit vector of the player's body direction.
-    fn intercept_point_from(&self, u0: Vec2) -> (u32, Vec2) {
+    /// `(100, resting point)` when none is reachable; with the first reachable cycle also
+    /// the controller's command toward that point in this cycle when the simulation that
+    /// found it reachable made it (it is [`Self::move_to_point_from`]'s, bit for bit).
+    /// `u0` is the unit vector of the player's body direction, `coast` its coasting
+    /// points ([`Self::coast_points`]).
+    fn intercept_point_from(&self, u0: Vec2, coast: &[Vec2; 5]) -> (u32, Vec2, Option<Command>) {
         match self.opts.intercept_choice {
-            InterceptChoice::FirstReachable => self.intercept_point_first(u0),
+            InterceptChoice::FirstReachable => self.intercept_point_first(u0, coast),
             InterceptChoice::KeepawayHysteresis => {
                 let (i, p) = self.intercept_point_hysteresis(u0);
                 self.chosen_intercept.set(Some(p));
-                (i, p)
+                (i, p, None)
             }
         }
     }
 
     /// §4.2 step 4: the player's final distance to `target` after `i` cycles of the
-    /// move-to-point controller aimed at it, if that is within K; `None` otherwise.
+    /// move-to-point controller aimed at it, if that is within K, with the controller's
+    /// first command if it made one (`None` for `i = 0`, and for a turn in the last
+    /// cycle, whose moment the simulation does not need); `None` if the final distance
+    /// is beyond K.
     ///
-    /// The simulation gives up as soon as `reach` (made for this player) shows that the
+    /// The simulation gives up as soon as the reach bound of `st` shows that the
     /// remaining cycles cannot bring the player within K of the target, so the answer is
     /// the full simulation's. The bound is read at the start and after every turn (a turn
     /// costs a cycle of acceleration); reading it after dashes too costs more than it
-    /// saves. `u0` is the unit vector of the player's body direction.
+    /// saves. Most cycles fail at the start or after a first turn, before the simulation
+    /// proper ([`Self::simulate_approach`]) is called.
     #[inline(always)]
-    fn approach_within_k(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
-        // Most cycles fail here, in the caller's loop.
-        if i > 0 && !reach.may_end_within(&self.me, target, i) {
+    fn approach_within_k(
+        &self,
+        st: &Approach<'_, '_>,
+        target: Vec2,
+        i: u32,
+    ) -> Option<(f64, Option<Command>)> {
+        let me = &self.me;
+        if i == 0 {
+            let d = (me.pos - target).r();
+            return (d <= self.k()).then_some((d, None));
+        }
+        if !st.from_start.may_end_within(target, i) {
             return None;
         }
-        self.simulate_approach(reach, u0, target, i)
-    }
-
-    /// [`Self::approach_within_k`] once the bound has passed the start.
-    #[inline(never)]
-    fn simulate_approach(&self, reach: &Reach<'_>, u0: Vec2, target: Vec2, i: u32) -> Option<f64> {
-        let ph = self.phys;
-        let k = self.k();
-        let mut s = self.me;
-        let mut u = u0;
-        for step in 0..i {
-            let left = i - step;
-            match self.move_to_point_plan(&s, u, target, left) {
-                Plan::Dash(power) => s = ph.dash_after_clipped(&s, power, u),
-                Plan::Turn { f, alpha } => {
-                    // A turn moves the player as coasting does, whatever its moment: the
-                    // bound (or, in the last cycle, the final test) reads the coasted
-                    // state before the turn's trigonometry is done.
-                    let coast = ph.coast(&s);
-                    if left == 1 {
-                        s = coast;
-                        break;
-                    }
-                    if !reach.may_end_within(&coast, target, left - 1) {
-                        return None;
-                    }
-                    (s, u) = self.turn_step(&s, target, f, alpha, left);
-                }
+        let plan = self.move_to_point_plan(&st.mover, me.pos, me.vel, me.body, st.u0, target, i);
+        if let Plan::Turn { .. } = plan {
+            // A turn moves the player as coasting does, whatever its moment: the bound
+            // (or, with one cycle, the final test) reads the coasted state before the
+            // turn's trigonometry is done.
+            if i == 1 {
+                let d = (st.coasted.pos - target).r();
+                return (d <= self.k()).then_some((d, None));
+            }
+            if !st.from_coasted.may_end_within(target, i - 1) {
+                return None;
             }
         }
-        let d = (s.pos - target).r();
-        (d <= k).then_some(d)
+        self.simulate_approach(st, plan, target, i)
+    }
+
+    /// [`Self::approach_within_k`] once the first cycle's plan `plan` has passed the
+    /// bound (`i >= 1`, and `i >= 2` for a turn).
+    ///
+    /// A full-power dash (almost every dash of a chase) reuses the acceleration computed
+    /// at the last change of body direction: the same product of the same factors.
+    #[inline(never)]
+    fn simulate_approach(
+        &self,
+        st: &Approach<'_, '_>,
+        plan: Plan,
+        target: Vec2,
+        i: u32,
+    ) -> Option<(f64, Option<Command>)> {
+        let ph = self.phys;
+        let m = &st.mover;
+        let full_bits = ph.max_power.to_bits();
+        let effort = self.me.effort;
+        let (mut pos, mut vel, mut body) = (self.me.pos, self.me.vel, self.me.body);
+        let mut u = st.u0;
+        let mut full = ph.dash_accel(u, m.full);
+        let first = match plan {
+            Plan::Dash(power) => {
+                let acc = if power.to_bits() == full_bits {
+                    full
+                } else {
+                    ph.dash_accel(u, effort * power * ph.dash_power_rate)
+                };
+                (pos, vel) = ph.dash_move(pos, vel, acc);
+                dash(power)
+            }
+            Plan::Turn { f, alpha } => {
+                let (next, next_u, moment) = self.turn_step(&self.me, target, f, alpha, i);
+                (pos, vel, body, u) = (next.pos, next.vel, next.body, next_u);
+                full = ph.dash_accel(u, m.full);
+                turn(moment)
+            }
+        };
+        let mut left = i - 1;
+        while left > 0 {
+            // The common case: a run of cycles whose plan is a full-power dash, decided
+            // by the tests of the general step below (the same comparisons) in a loop
+            // that keeps everything in registers. Anything else leaves it.
+            while left > 0 {
+                let f = ph.coast_from(pos, vel, left.min(4));
+                let w = target - f;
+                if cross(u, w).abs() > m.k_min_tol {
+                    break;
+                }
+                // Beyond 2.5 m, clearly less than 90 degrees off; or clearly within.
+                let r2 = w.r2();
+                let ahead = if r2 > 6.25 * (1.0 + 1e-9) {
+                    dot(u, w) > 1e-9 * (w.x.abs() + w.y.abs())
+                } else {
+                    r2 < 6.25 * (1.0 - 1e-9)
+                };
+                if !ahead {
+                    break;
+                }
+                // The planned speed at the cap, the power at the limit.
+                let (denom, lim) = ph.dash_denom(left);
+                let full_power = denom > 1e-12
+                    && dot(target - pos, u) * m.keep >= lim
+                    && m.rate > 0.0
+                    && ph.player_speed_max - dot(vel, u) >= m.rate_lim;
+                if !full_power {
+                    break;
+                }
+                (pos, vel) = ph.dash_move(pos, vel, full);
+                left -= 1;
+            }
+            if left == 0 {
+                break;
+            }
+            match self.move_to_point_plan(m, pos, vel, body, u, target, left) {
+                Plan::Dash(power) => {
+                    let acc = if power.to_bits() == full_bits {
+                        full
+                    } else {
+                        ph.dash_accel(u, effort * power * ph.dash_power_rate)
+                    };
+                    (pos, vel) = ph.dash_move(pos, vel, acc);
+                }
+                Plan::Turn { f, alpha } => {
+                    let s = Kin {
+                        pos,
+                        vel,
+                        body,
+                        effort,
+                    };
+                    let coast = ph.coast(&s);
+                    if left == 1 {
+                        pos = coast.pos;
+                        break;
+                    }
+                    if !st.reach.may_end_within(&coast, target, left - 1) {
+                        return None;
+                    }
+                    let (next, next_u, _) = self.turn_step(&s, target, f, alpha, left);
+                    (pos, vel, body, u) = (next.pos, next.vel, next.body, next_u);
+                    full = ph.dash_accel(u, m.full);
+                }
+            }
+            left -= 1;
+        }
+        let d = (pos - target).r();
+        (d <= self.k()).then_some((d, Some(first)))
     }
 
     /// The state after the move-to-point controller's turn in state `s` (target `t`,
     /// coasting point `f`, angle `alpha` if known, `n` cycles left), with the unit vector
-    /// of its new body direction. Kept out of line, so that the dashes' loop stays small.
+    /// of its new body direction and the turn's moment. Kept out of line, so that the
+    /// dashes' loop stays small.
     #[inline(never)]
-    fn turn_step(&self, s: &Kin, t: Vec2, f: Vec2, alpha: Option<f64>, n: u32) -> (Kin, Vec2) {
+    fn turn_step(&self, s: &Kin, t: Vec2, f: Vec2, alpha: Option<f64>, n: u32) -> (Kin, Vec2, f64) {
         let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(t - f) - s.body));
-        let moment = self.move_turn(s, t, f, alpha, n);
-        let next = self.phys.after(s, Some(turn(moment)));
-        (next, polar_deg(1.0, next.body))
+        let factor = self.phys.turn_factor(s);
+        let moment = self.move_turn(s, t, f, alpha, n, factor);
+        let next = self.phys.after_turn(s, moment, factor);
+        (next, polar_deg(1.0, next.body), moment)
     }
 
     /// §4.2 with keepaway's hysteresis (C18): the loop runs while `i <= 40` (the option
@@ -728,6 +942,7 @@ impl Ctx<'_> {
         let k = self.k();
         let mut choice = Hysteresis::new(k, self.old_intercept);
         let reach = Reach::new(ph, self.me.effort, k);
+        let st = self.approach(&reach, u0);
         let coast = self.coast_points();
         let outside = |p: Vec2| p.x.abs() > PITCH_HALF_LENGTH || p.y.abs() > PITCH_HALF_WIDTH;
         let mut prev = self.forecast(0);
@@ -751,7 +966,7 @@ impl Ctx<'_> {
             if prune && !choice.could_use(i, bi, ball_speed) {
                 continue;
             }
-            if let Some(final_dist) = self.approach_within_k(&reach, u0, bi, i) {
+            if let Some((final_dist, _)) = self.approach_within_k(&st, bi, i) {
                 choice.visit(&Reachable {
                     i,
                     ball: bi,
@@ -764,12 +979,11 @@ impl Ctx<'_> {
         (i, self.forecast(i))
     }
 
-    /// §4.2 with the first reachable cycle (C18 default).
-    fn intercept_point_first(&self, u0: Vec2) -> (u32, Vec2) {
-        let ph = self.phys;
-        let k = self.k();
-        let reach = Reach::new(ph, self.me.effort, k);
-        let coast = self.coast_points();
+    /// §4.2 with the first reachable cycle (C18 default), and the controller's first
+    /// command toward it when the simulation made it ([`Self::intercept_point_from`]).
+    fn intercept_point_first(&self, u0: Vec2, coast: &[Vec2; 5]) -> (u32, Vec2, Option<Command>) {
+        let reach = Reach::new(self.phys, self.me.effort, self.k());
+        let st = self.approach(&reach, u0);
         let mut prev = self.forecast(0);
         for i in 0..=self.opts.intercept_max_cycles {
             if i > 0 && (prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH) {
@@ -780,42 +994,58 @@ impl Ctx<'_> {
             if self.quick_rejects(coast[i.min(4) as usize], bi, i) {
                 continue;
             }
-            if self.approach_within_k(&reach, u0, bi, i).is_some() {
-                return (i, bi);
+            if let Some((_, first)) = self.approach_within_k(&st, bi, i) {
+                return (i, bi, first);
             }
         }
-        (100, self.forecast(100))
+        (100, self.forecast(100), None)
+    }
+
+    /// What [`Self::approach_within_k`] needs of the player's start, for the reach bound
+    /// `reach` and the body direction's unit vector `u0`.
+    fn approach<'r, 'a>(&self, reach: &'r Reach<'a>, u0: Vec2) -> Approach<'r, 'a> {
+        let coasted = self.phys.coast(&self.me);
+        Approach {
+            mover: self.mover_for(&self.me),
+            reach,
+            from_start: reach.from(&self.me),
+            coasted,
+            from_coasted: reach.from(&coasted),
+            u0,
+        }
     }
 
     /// `intercept` (§3.6 with §4.2 step 7).
     pub fn intercept(&self) -> Command {
         let u0 = polar_deg(1.0, self.me.body);
-        let (i, target) = self.intercept_point_from(u0);
+        let coast = self.coast_points();
+        let (i, target, first) = self.intercept_point_from(u0, &coast);
         if i < 3 {
             if let Some(c) = self.close_intercept_from(u0) {
                 return c;
             }
         }
-        let ci = self.phys.coast_pos(&self.me, i.min(4));
-        if (ci - target).r() < 0.5 {
+        if (coast[i.min(4) as usize] - target).r() < 0.5 {
             return self.turn_toward(self.heading());
         }
-        self.move_to_point_from(&self.me, u0, target, i)
+        first.unwrap_or_else(|| self.move_to_point_from(&self.me, u0, target, i))
     }
 
     /// The move-to-point controller (§4.3) from state `k` whose body direction has the
     /// unit vector `u` (`polar_deg(1, k.body)`), target `t`, `n` cycles left.
     fn move_to_point_from(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Command {
-        match self.move_to_point_plan(k, u, t, n) {
+        match self.move_to_point_plan(&self.mover_for(k), k.pos, k.vel, k.body, u, t, n) {
             Plan::Dash(p) => dash(p),
             Plan::Turn { f, alpha } => {
                 let alpha = alpha.unwrap_or_else(|| norm_deg(dir_deg(t - f) - k.body));
-                turn(self.move_turn(k, t, f, alpha, n))
+                turn(self.move_turn(k, t, f, alpha, n, self.phys.turn_factor(k)))
             }
         }
     }
 
-    /// [`Self::move_to_point_from`] as a [`Plan`].
+    /// [`Self::move_to_point_from`] as a [`Plan`] for a player at `pos` with velocity
+    /// `vel` and body direction `body` (unit vector `u`), the constants `m` of its
+    /// effort.
     ///
     /// The turn test reads the angle `alpha` from the body to the target only through
     /// its size against 7 and 90 degrees. Its cosine, `dot(u, t - f) / |t - f|`, tells
@@ -825,20 +1055,26 @@ impl Ctx<'_> {
     /// the test is too close to call). The distance `|t - p|` (which picks the tolerance
     /// ratio) is needed only when `e` exceeds the smallest ratio times K.
     #[inline(always)]
-    fn move_to_point_plan(&self, k: &Kin, u: Vec2, t: Vec2, n: u32) -> Plan {
+    #[allow(clippy::too_many_arguments)]
+    fn move_to_point_plan(
+        &self,
+        m: &Mover,
+        pos: Vec2,
+        vel: Vec2,
+        body: f64,
+        u: Vec2,
+        t: Vec2,
+        n: u32,
+    ) -> Plan {
         let kk = self.k();
-        let f = self.phys.coast_pos(k, n.min(4));
+        let f = self.phys.coast_from(pos, vel, n.min(4));
         let w = t - f;
-        let alpha = || norm_deg(dir_deg(w) - k.body);
+        let alpha = || norm_deg(dir_deg(w) - body);
         let e = cross(u, w).abs();
-        let with_angle = match self.opts.move_turn_test {
-            MoveTurnTest::WithAngle => true,
-            MoveTurnTest::Literal => false,
-        };
         // need_turn = (!with_angle || |alpha| > 7) && (e > ratio K || (|f - t| > 2.5 && |alpha| > 90)).
         let c = dot(u, w);
-        let turn_alpha = if e > 0.9 * kk && e > tolerance_ratio((t - k.pos).r()) * kk {
-            if !with_angle {
+        let turn_alpha = if e > m.k_min_tol && e > tolerance_ratio((t - pos).r()) * kk {
+            if !m.with_angle {
                 Some(None)
             } else {
                 // |alpha| > 7 if cos(alpha) = c / |w| < cos 7, read on the squares (and
@@ -884,15 +1120,15 @@ impl Ctx<'_> {
         };
         match turn_alpha {
             Some(alpha) => Plan::Turn { f, alpha },
-            None => Plan::Dash(self.dash_power_to_from(k, u, t, n)),
+            None => Plan::Dash(self.dash_power_with(m, pos, vel, u, t, n)),
         }
     }
 
     /// The turn of the move-to-point controller (§4.3 steps 3 and 4): `alpha` is the
-    /// angle from the body to the target `t` seen from the coasting point `f`.
-    fn move_turn(&self, k: &Kin, t: Vec2, f: Vec2, alpha: f64, n: u32) -> f64 {
+    /// angle from the body to the target `t` seen from the coasting point `f`, `factor`
+    /// the player's turn divisor ([`Phys::turn_factor`]).
+    fn move_turn(&self, k: &Kin, t: Vec2, f: Vec2, alpha: f64, n: u32, factor: f64) -> f64 {
         let ph = self.phys;
-        let factor = 1.0 + ph.inertia_moment * k.vel.r();
         let max_turn = ph.max_moment / factor;
         if alpha.abs() > max_turn && n < 4 && (t - k.pos).r() < 2.5 {
             let back = norm_deg(alpha + 180.0);
@@ -1648,8 +1884,19 @@ mod tests {
         }
     }
 
-    /// The interception scheme (its choice of cycle and point, and the controller's
-    /// command) equals the plain transcription bit for bit on random states: players at
+    /// The coasting position `c(i)` of §4.2 step 3, written out.
+    fn plain_coast(c: &Ctx<'_>, i: u32) -> Vec2 {
+        let (mut pos, mut vel) = (c.me.pos, c.me.vel);
+        for _ in 0..i.min(4) {
+            pos += vel;
+            vel *= c.phys.player_decay;
+        }
+        pos
+    }
+
+    /// The interception scheme (its choice of cycle and point, the command `intercept`
+    /// sends, and the controller's command) equals the plain transcription bit for bit on
+    /// random states: players at
     /// rest and running (up to and beyond the speed where the linear reach bound holds),
     /// tired and fresh, near and far from balls rolling at any speed, both turn tests.
     #[test]
@@ -1687,6 +1934,16 @@ mod tests {
                 let (ri, rp) = plain::intercept_point(&c);
                 assert_eq!((i, bits(p)), (ri, bits(rp)), "case {case}");
                 found[usize::from(i == 100)] += 1;
+                // The command: the simulation's first command when it made one.
+                let close = if ri < 3 { c.close_intercept() } else { None };
+                let want = close.unwrap_or_else(|| {
+                    if (plain_coast(&c, ri) - rp).r() < 0.5 {
+                        c.turn_toward(c.heading())
+                    } else {
+                        plain::move_to_point(&c, &c.me, rp, ri)
+                    }
+                });
+                assert_eq!(cmd_bits(c.intercept()), cmd_bits(want), "case {case}");
                 let u = polar_deg(1.0, c.me.body);
                 for n in [1, 2, 3, 4, 7, 20, 100] {
                     let t = c.forecast(n.min(40));
@@ -1712,7 +1969,7 @@ mod tests {
         let mut rng = Pcg64Mcg::seed_from_u64(18);
         use rand::Rng;
         let mut kept = 0;
-        for _ in 0..400 {
+        for _ in 0..3000 {
             let mut c = rolling(&phys, &opts, None);
             c.me.pos = Vec2::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0));
             c.me.vel = polar_deg(rng.random_range(0.0..0.4), rng.random_range(-180.0..180.0));
@@ -1728,7 +1985,7 @@ mod tests {
             let a = c.intercept_point_hysteresis_pruned(true, u0);
             let b = c.intercept_point_hysteresis_pruned(false, u0);
             assert_eq!(a, b);
-            if a.0 != c.intercept_point_first(u0).0 {
+            if a.0 != c.intercept_point_first(u0, &c.coast_points()).0 {
                 kept += 1;
             }
         }
