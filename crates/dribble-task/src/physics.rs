@@ -63,6 +63,24 @@ pub fn polar_deg(r: f64, a_deg: f64) -> Vec2 {
     Vec2::polar(r, a_deg.to_radians())
 }
 
+/// [`polar_deg`] through the simulator's sine and cosine memo
+/// ([`soccer_sim::geom::sin_cos_memo`]), for an angle that is likely to come back: a
+/// player's body direction, which stays the same from cycle to cycle while it dashes.
+#[must_use]
+pub(crate) fn polar_deg_memo(r: f64, a_deg: f64) -> Vec2 {
+    Vec2::polar_memo(r, a_deg.to_radians())
+}
+
+/// [`dir_deg`] through the simulator's `atan2` memo ([`soccer_sim::geom::atan2_memo`]),
+/// for a direction that is likely to be asked for again in the cycle.
+pub(crate) fn dir_deg_memo(v: Vec2) -> f64 {
+    if v.r() < 1e-9 {
+        0.0
+    } else {
+        soccer_sim::geom::atan2_memo(v.y, v.x).to_degrees()
+    }
+}
+
 /// Clips `v` to `[lo, hi]`.
 #[must_use]
 pub(crate) fn clip(v: f64, lo: f64, hi: f64) -> f64 {
@@ -328,7 +346,9 @@ impl Phys {
     pub fn after(&self, k: &Kin, cmd: Option<Command>) -> Kin {
         match cmd {
             Some(Command::Turn { moment }) => self.after_turn(k, moment, self.turn_factor(k)),
-            Some(Command::Dash { power, .. }) => self.dash_after(k, power, polar_deg(1.0, k.body)),
+            Some(Command::Dash { power, .. }) => {
+                self.dash_after(k, power, polar_deg_memo(1.0, k.body))
+            }
             Some(Command::Kick { .. }) | None => self.coast(k),
         }
     }
@@ -403,7 +423,8 @@ impl Phys {
         if dist > self.k {
             return 0.0;
         }
-        let dba = norm_deg(dir_deg(rel) - k.body).abs();
+        // The kick's skills ask several times per cycle, the simulator's kick once more.
+        let dba = norm_deg(dir_deg_memo(rel) - k.body).abs();
         self.kick_power_rate
             * (1.0 - 0.25 * dba / 180.0 - 0.25 * (dist - self.touch()) / self.kickable_margin)
     }

@@ -15,7 +15,9 @@ use crate::config::{
     DribbleKickDir, HoldPlacedTest, InterceptChoice, MoveTurnTest, PreferredHeading, SkillConfig,
     TurnForm,
 };
-use crate::physics::{clip, cross, dir_deg, dot, norm_deg, polar_deg, BallKin, Kin, Phys};
+use crate::physics::{
+    clip, cross, dir_deg, dot, norm_deg, polar_deg, polar_deg_memo, BallKin, Kin, Phys,
+};
 
 /// Half the pitch length and width: the interception loop stops at the pitch edge (§4.2).
 const PITCH_HALF_LENGTH: f64 = 52.5;
@@ -477,7 +479,7 @@ impl Ctx<'_> {
     }
 
     pub fn dash_power_to(&self, target: Vec2, n: u32) -> f64 {
-        self.dash_power_to_from(&self.me, polar_deg(1.0, self.me.body), target, n)
+        self.dash_power_to_from(&self.me, polar_deg_memo(1.0, self.me.body), target, n)
     }
 
     // ----- kicking -------------------------------------------------------------------
@@ -491,7 +493,7 @@ impl Ctx<'_> {
     /// `polar(touch + ratio * kickable_margin, body + phi)`.
     fn close_offset(&self, phi: f64, ratio: f64) -> Vec2 {
         let ph = self.phys;
-        polar_deg(ph.touch() + ratio * ph.kickable_margin, self.me.body + phi)
+        polar_deg_memo(ph.touch() + ratio * ph.kickable_margin, self.me.body + phi)
     }
 
     /// [`Self::kick_close`] with its offset from the player's next position.
@@ -656,7 +658,7 @@ impl Ctx<'_> {
             DribbleKickDir::Body => th,
             DribbleKickDir::Exact => theta_star,
         };
-        let g = self.me.pos + polar_deg(k_m, aim);
+        let g = self.me.pos + polar_deg_memo(k_m, aim);
         let cmd = self.kick_to(g, 0.5);
         if let Command::Kick { power, .. } = cmd {
             if power < 7.0 {
@@ -740,7 +742,7 @@ impl Ctx<'_> {
     #[cfg(test)]
     pub fn intercept_point(&self) -> (u32, Vec2) {
         let (i, p, _) =
-            self.intercept_point_from(polar_deg(1.0, self.me.body), &self.coast_points());
+            self.intercept_point_from(polar_deg_memo(1.0, self.me.body), &self.coast_points());
         (i, p)
     }
 
@@ -1017,7 +1019,8 @@ impl Ctx<'_> {
 
     /// `intercept` (§3.6 with §4.2 step 7).
     pub fn intercept(&self) -> Command {
-        let u0 = polar_deg(1.0, self.me.body);
+        // The body direction of the last cycle, while the player dashes.
+        let u0 = polar_deg_memo(1.0, self.me.body);
         let coast = self.coast_points();
         let (i, target, first) = self.intercept_point_from(u0, &coast);
         if i < 3 {
@@ -1144,7 +1147,7 @@ impl Ctx<'_> {
     /// [`Self::close_intercept_from`] for the player's own body direction.
     #[cfg(test)]
     pub fn close_intercept(&self) -> Option<Command> {
-        self.close_intercept_from(polar_deg(1.0, self.me.body))
+        self.close_intercept_from(polar_deg_memo(1.0, self.me.body))
     }
 
     /// The full `close_intercept` (§3.6): can I have the ball within one or two cycles?

@@ -5,6 +5,7 @@
 //! real server to the last printed digit.
 
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 use std::f64::consts::PI;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
@@ -91,6 +92,63 @@ pub fn max(a: f64, b: f64) -> f64 {
     }
 }
 
+/// Entries of the [`sin_cos_memo`] and the [`atan2_memo`] (a power of two).
+const MEMO: usize = 16;
+
+thread_local! {
+    /// The [`sin_cos_memo`]: `(bits of a, sin a, cos a)`, direct-mapped by a hash of the
+    /// bits. Every entry starts as the exact value at 0.
+    static SIN_COS: [Cell<(u64, f64, f64)>; MEMO] =
+        const { [const { Cell::new((0, 0.0, 1.0)) }; MEMO] };
+}
+
+/// `a.sin_cos()`, bit for bit, remembering the last few angles (per thread). Some angles
+/// come back cycle after cycle (a body direction stays the same while a player dashes,
+/// and its skills and the simulator both turn it into a vector); a hit costs a few
+/// instructions where the library call costs a hundred, a miss a few more than the call.
+#[inline]
+pub fn sin_cos_memo(a: f64) -> (f64, f64) {
+    let bits = a.to_bits();
+    let slot = (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 60) as usize % MEMO;
+    SIN_COS.with(|m| {
+        let (k, s, c) = m[slot].get();
+        if k == bits {
+            (s, c)
+        } else {
+            let (s, c) = a.sin_cos();
+            m[slot].set((bits, s, c));
+            (s, c)
+        }
+    })
+}
+
+thread_local! {
+    /// The [`atan2_memo`]: `(bits of y, bits of x, atan2(y, x))`, direct-mapped by a hash
+    /// of the bits. Every entry starts as the exact value at (0, 0).
+    static ATAN2: [Cell<(u64, u64, f64)>; MEMO] =
+        const { [const { Cell::new((0, 0, 0.0)) }; MEMO] };
+}
+
+/// `y.atan2(x)`, bit for bit, remembering the last few arguments (per thread): some
+/// directions are wanted several times in a cycle (the ball's direction from a kicker,
+/// by the kicker's skills and by the simulator's kick).
+#[inline]
+pub fn atan2_memo(y: f64, x: f64) -> f64 {
+    let (yb, xb) = (y.to_bits(), x.to_bits());
+    let h = yb.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ xb.wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    let slot = (h >> 60) as usize % MEMO;
+    ATAN2.with(|m| {
+        let (ky, kx, v) = m[slot].get();
+        if ky == yb && kx == xb {
+            v
+        } else {
+            let v = y.atan2(x);
+            m[slot].set((yb, xb, v));
+            v
+        }
+    })
+}
+
 /// A plane vector in metres (positions) or metres per cycle (velocities), in the
 /// server's frame: +x towards the right goal, +y towards the bottom touch line.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -115,6 +173,14 @@ impl Vec2 {
     #[inline]
     pub fn polar(r: f64, a: f64) -> Self {
         let (s, c) = a.sin_cos();
+        Vec2::new(r * c, r * s)
+    }
+
+    /// [`Vec2::polar`] through the [`sin_cos_memo`], for an angle that is likely to come
+    /// back (a body direction, say).
+    #[inline]
+    pub fn polar_memo(r: f64, a: f64) -> Self {
+        let (s, c) = sin_cos_memo(a);
         Vec2::new(r * c, r * s)
     }
 
@@ -158,6 +224,17 @@ impl Vec2 {
     #[inline]
     pub fn rotated(self, ang: f64) -> Self {
         Vec2::polar(self.r(), self.th() + ang)
+    }
+
+    /// [`Vec2::th`] through the [`atan2_memo`], for a direction that is likely to be asked
+    /// for again.
+    #[inline]
+    pub fn th_memo(self) -> f64 {
+        if self.x == 0.0 && self.y == 0.0 {
+            0.0
+        } else {
+            atan2_memo(self.y, self.x)
+        }
     }
 
     /// True when both components are finite.
@@ -245,6 +322,48 @@ impl From<[f64; 2]> for Vec2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The memos answer with the bits of the library calls: for fresh arguments, for
+    /// arguments that come back (hits), for arguments that share a slot and evict each
+    /// other, and for the special values.
+    #[test]
+    fn the_memos_give_the_bits_of_the_calls() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+        let mut args: Vec<f64> = vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            PI,
+            -PI,
+            1e300,
+        ];
+        args.extend((0..2000).map(|_| rng.random_range(-7.0..7.0)));
+        let bits = |v: f64| v.to_bits();
+        for _ in 0..3 {
+            for &a in &args {
+                let (s, c) = sin_cos_memo(a);
+                let (ws, wc) = a.sin_cos();
+                assert_eq!((bits(s), bits(c)), (bits(ws), bits(wc)), "sin_cos({a})");
+                // Right away again: a hit.
+                assert_eq!(bits(sin_cos_memo(a).0), bits(ws));
+                let v = Vec2::polar_memo(2.5, a);
+                let w = Vec2::polar(2.5, a);
+                assert_eq!((bits(v.x), bits(v.y)), (bits(w.x), bits(w.y)));
+            }
+            for w in args.windows(2) {
+                let (y, x) = (w[0], w[1]);
+                assert_eq!(bits(atan2_memo(y, x)), bits(y.atan2(x)), "atan2({y}, {x})");
+                assert_eq!(bits(atan2_memo(y, x)), bits(y.atan2(x)));
+                let v = Vec2::new(x, y);
+                assert_eq!(bits(v.th_memo()), bits(v.th()));
+            }
+            args.reverse();
+        }
+    }
 
     #[test]
     fn normalize_matches_server_rule() {

@@ -754,7 +754,8 @@ impl<R: Rng> World<R> {
             }
         }
         let dir_a = dir + select_unpredictable(back, 180.0, 0.0);
-        p.accel += Vec2::polar(mag, normalize_angle(p.body + deg_to_rad(dir_a)));
+        // The body direction of a dash is usually that of the last one.
+        p.accel += Vec2::polar_memo(mag, normalize_angle(p.body + deg_to_rad(dir_a)));
         Ok(())
     }
 
@@ -886,7 +887,8 @@ impl<R: Rng> World<R> {
             return Ok(false);
         }
         p.counts.kick = p.counts.kick.wrapping_add(1);
-        let dir_diff = normalize_angle(rel.th() - p.body).abs();
+        // The kicker's skills have just asked for the same direction.
+        let dir_diff = normalize_angle(rel.th_memo() - p.body).abs();
         let dist_ball = rel.r() - pt.player_size - sp.ball_size;
         let eff = power
             * pt.kick_power_rate
