@@ -146,6 +146,13 @@ fn dash_denom(pow: f64, speed_max: f64) -> (f64, f64) {
     (denom, speed_max * denom * (1.0 + 1e-9))
 }
 
+/// [`Phys::quick_limits`] of cycle `i` for kickable distance `k`.
+fn quick_limits(i: u32, k: f64, speed_max: f64) -> (f64, f64) {
+    let t = speed_max * (f64::from(i) + k);
+    let t2 = t * t;
+    (t2 * (1.0 + 1e-9), t2 * (1.0 - 1e-9))
+}
+
 /// The physical constants the skills need (default player type), with tables of the
 /// powers of the decays that the forward simulations use every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -176,6 +183,10 @@ pub(crate) struct Phys {
     /// `dash_power_to`'s denominator `1 - player_decay^n` and its speed limit
     /// `player_speed_max * (1 - player_decay^n) * (1 + 1e-9)` for `n <= POW_TABLE_MAX`.
     dash_denom: [(f64, f64); POW_TABLE_MAX as usize + 1],
+    /// The interception's quick rejection of cycle `i` (§4.2 step 3) on squared lengths:
+    /// `(t (1 + 1e-9), t (1 - 1e-9))` with `t = (player_speed_max (i + K))^2`, for
+    /// `i <= POW_TABLE_MAX`.
+    quick_limits: [(f64, f64); POW_TABLE_MAX as usize + 1],
     /// Squared lengths below which a dash's acceleration and the resulting velocity are
     /// certainly within `player_accel_max` and `player_speed_max` (the caps less a
     /// relative 1e-9, squared), so [`Phys::dash_after`] can skip the exact tests.
@@ -227,6 +238,9 @@ impl Phys {
             ball_decay_pow: powers(sp.ball_decay),
             ball_travel: powers(sp.ball_decay).map(|p| travel(p, sp.ball_decay)),
             dash_denom: powers(pt.player_decay).map(|p| dash_denom(p, pt.player_speed_max)),
+            quick_limits: std::array::from_fn(|i| {
+                quick_limits(i as u32, w.kickable_area(), pt.player_speed_max)
+            }),
             accel_surely_within2: surely_within2(sp.player_accel_max),
             speed_surely_within2: surely_within2(pt.player_speed_max),
         }
@@ -259,6 +273,18 @@ impl Phys {
         match self.dash_denom.get(n as usize) {
             Some(&d) => d,
             None => dash_denom(self.player_decay_powi(n as i32), self.player_speed_max),
+        }
+    }
+
+    /// The squared distances beyond and within which the interception's quick test of
+    /// cycle `i` (`|c - b| / player_speed_max > i + K`, §4.2 step 3) certainly rejects
+    /// and certainly keeps the cycle: the limit squared, plus and minus a relative 1e-9
+    /// (a table lookup for `i <= POW_TABLE_MAX`).
+    #[inline]
+    pub fn quick_limits(&self, i: u32) -> (f64, f64) {
+        match self.quick_limits.get(i as usize) {
+            Some(&l) => l,
+            None => quick_limits(i, self.k, self.player_speed_max),
         }
     }
 

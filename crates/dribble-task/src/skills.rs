@@ -723,18 +723,16 @@ impl Ctx<'_> {
     /// §4.2 step 3's quick rejection of cycle `i` with coasting point `c` and forecast
     /// `b`: `|c - b| / player_speed_max > i + K`, decided on the squared distance when it
     /// is clearly away from the limit (a relative margin of 1e-9), else exactly.
+    #[inline(always)]
     fn quick_rejects(&self, c: Vec2, b: Vec2, i: u32) -> bool {
-        let vmax = self.phys.player_speed_max;
-        let lim = f64::from(i) + self.k();
         let d2 = (c - b).r2();
-        let t = vmax * lim;
-        let t2 = t * t;
-        if d2 > t2 * (1.0 + 1e-9) {
+        let (beyond, within) = self.phys.quick_limits(i);
+        if d2 > beyond {
             true
-        } else if d2 < t2 * (1.0 - 1e-9) {
+        } else if d2 < within {
             false
         } else {
-            d2.sqrt() / vmax > lim
+            quick_rejects_exactly(self.phys, d2, i)
         }
     }
 
@@ -1228,6 +1226,13 @@ impl Ctx<'_> {
             d1
         }
     }
+}
+
+/// §4.2 step 3's quick test on the squared distance `d2`, as written.
+#[cold]
+#[inline(never)]
+fn quick_rejects_exactly(ph: &Phys, d2: f64, i: u32) -> bool {
+    d2.sqrt() / ph.player_speed_max > f64::from(i) + ph.k
 }
 
 /// `|w| > 2.5`, on the squared length when it is clearly away from the limit.

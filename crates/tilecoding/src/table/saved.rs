@@ -169,6 +169,68 @@ impl TryFrom<SavedTable> for IndexTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// The keys the saved form writes (read from the slots in index order) and the sorted
+    /// entries of `t`, which must agree; and the table read back holds the same entries.
+    fn check_export(t: &IndexTable) -> Result<(), TestCaseError> {
+        let want: Vec<i32> = t.entries().into_iter().flat_map(|e| e.1).collect();
+        let Inner::Dense(d) = &t.inner else {
+            return Err(TestCaseError::fail("a dense table"));
+        };
+        prop_assert_eq!(d.keys_in_index_order(), Some(want.clone()));
+        let saved = SavedTable::from(t.clone());
+        prop_assert_eq!(&saved.keys, &want);
+        let back = IndexTable::try_from(saved).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(back.entries(), t.entries());
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+        /// Tables filled by coders of every layout (joint, one group per input with group
+        /// words, integers in the keys), with enough points to make the map grow.
+        #[test]
+        fn index_order_export_of_coder_tables_is_the_sorted_entries(
+            dims in 1usize..=4,
+            ints in 0u32..=2,
+            log_n in 0u32..=5,
+            per_variable in any::<bool>(),
+            points in proptest::collection::vec(
+                (proptest::collection::vec(-400i32..400, 4), proptest::collection::vec(-3i32..3, 2)),
+                1..400,
+            ),
+        ) {
+            let widths: Vec<f64> = (0..dims).map(|i| [0.5, 1.0, 2.0, 0.25][i]).collect();
+            let layout = if per_variable { crate::Layout::PerVariable } else { crate::Layout::Joint };
+            let coder = crate::TileCoder::builder(&widths, 1 << log_n)
+                .ints(ints)
+                .layout(layout)
+                .build()
+                .unwrap();
+            let mut table = IndexTable::growable();
+            let mut out = vec![0; coder.num_active()];
+            for (x, k) in &points {
+                let x: Vec<f64> = x[..dims].iter().map(|&v| f64::from(v) / 16.0).collect();
+                coder.encode_into(&x, &k[..ints as usize], &mut table, &mut out).unwrap();
+            }
+            check_export(&table)?;
+        }
+
+        /// Tables of raw keys of any width, repeats included.
+        #[test]
+        fn index_order_export_of_raw_tables_is_the_sorted_entries(
+            width in 1usize..=6,
+            keys in proptest::collection::vec(proptest::collection::vec(-50i32..50, 6), 0..600),
+        ) {
+            let mut table = IndexTable::growable();
+            for k in &keys {
+                table.get_or_insert(&k[..width]).unwrap();
+            }
+            check_export(&table)?;
+        }
+    }
 
     /// The saved keys (read from the slots in index order) are the keys of the sorted
     /// entries, for a coder's tiled table and a table of raw keys.
