@@ -361,7 +361,6 @@ pub const FIELD_SIDES: [f64; 4] = [10.0, 20.0, 30.0, 40.0];
 /// adversary room (at the corner farthest from the ball), m.
 const PLACEMENT_ROOM_M: f64 = 1.0;
 
-#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if takes a reference
 fn is_study_side(side: &f64) -> bool {
     *side == STUDY_FIELD_SIDE_M
 }
