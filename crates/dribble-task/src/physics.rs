@@ -187,6 +187,8 @@ pub(crate) struct Phys {
     /// `(t (1 + 1e-9), t (1 - 1e-9))` with `t = (player_speed_max (i + K))^2`, for
     /// `i <= POW_TABLE_MAX`.
     quick_limits: [(f64, f64); POW_TABLE_MAX as usize + 1],
+    /// `1 / (1 - player_decay)`, and whether the decay is in [0, 1) with that finite.
+    coast_factor: (f64, bool),
     /// Squared lengths below which a dash's acceleration and the resulting velocity are
     /// certainly within `player_accel_max` and `player_speed_max` (the caps less a
     /// relative 1e-9, squared), so [`Phys::dash_after`] can skip the exact tests.
@@ -238,6 +240,13 @@ impl Phys {
             ball_decay_pow: powers(sp.ball_decay),
             ball_travel: powers(sp.ball_decay).map(|p| travel(p, sp.ball_decay)),
             dash_denom: powers(pt.player_decay).map(|p| dash_denom(p, pt.player_speed_max)),
+            coast_factor: {
+                let inv = 1.0 / (1.0 - pt.player_decay);
+                (
+                    inv,
+                    (0.0..1.0).contains(&pt.player_decay) && inv.is_finite(),
+                )
+            },
             quick_limits: std::array::from_fn(|i| {
                 quick_limits(i as u32, w.kickable_area(), pt.player_speed_max)
             }),
@@ -286,6 +295,13 @@ impl Phys {
             Some(&l) => l,
             None => quick_limits(i, self.k, self.player_speed_max),
         }
+    }
+
+    /// `1 / (1 - player_decay)`, how far a player coasts in the long run per m/cycle of
+    /// speed, and whether the decay is in [0, 1) with that finite.
+    #[inline]
+    pub fn player_coast_factor(&self) -> (f64, bool) {
+        self.coast_factor
     }
 
     /// `ball_decay.powi(n)` (a table lookup for `0 <= n <= POW_TABLE_MAX`).

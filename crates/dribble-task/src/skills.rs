@@ -221,20 +221,19 @@ impl<'a> Reach<'a> {
 
     fn new(phys: &'a Phys, effort: f64, k: f64) -> Self {
         let a = (effort.abs() * phys.max_power * phys.dash_power_rate).min(phys.player_accel_max);
-        let d = phys.player_decay;
-        let inv = 1.0 / (1.0 - d);
-        let rest = a * d * inv;
+        let (inv, usable) = phys.player_coast_factor();
+        let rest = a * phys.player_decay * inv;
         let room = phys.player_speed_max * (1.0 - 1e-9) - a;
+        // |v| up to room / (1 + 1e-9), read conservatively as room (1 - 1e-9).
         let linear_v2 = if rest * (1.0 + 1e-9) <= room {
-            let v = room / (1.0 + 1e-9);
+            let v = room * (1.0 - 1e-9);
             v * v
         } else {
             -1.0
         };
         Reach {
             phys,
-            enabled: (0.0..1.0).contains(&d)
-                && [a, inv, rest, room, k].iter().all(|x| x.is_finite()),
+            enabled: usable && [a, rest, room, k].iter().all(|x| x.is_finite()),
             a,
             inv,
             top: a * inv,
@@ -984,8 +983,13 @@ impl Ctx<'_> {
     fn intercept_point_first(&self, u0: Vec2, coast: &[Vec2; 5]) -> (u32, Vec2, Option<Command>) {
         let reach = Reach::new(self.phys, self.me.effort, self.k());
         let st = self.approach(&reach, u0);
+        let last = u64::from(self.opts.intercept_max_cycles);
         let mut prev = self.forecast(0);
-        for i in 0..=self.opts.intercept_max_cycles {
+        // i = 0, 1, ..., last (a plain counter: cheaper than an inclusive range).
+        let mut n = 0u64;
+        while n <= last {
+            let i = n as u32;
+            n += 1;
             if i > 0 && (prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH) {
                 break;
             }
