@@ -16,7 +16,8 @@ use crate::config::{
     TurnForm,
 };
 use crate::physics::{
-    clip, cross, dir_deg, dot, norm_deg, polar_deg, polar_deg_memo, BallKin, Kin, Phys,
+    clip, cross, dir_deg, dir_deg_memo, dot, norm_deg, polar_deg, polar_deg_memo, BallKin, Kin,
+    Phys,
 };
 
 /// Half the pitch length and width: the interception loop stops at the pitch edge (§4.2).
@@ -404,7 +405,7 @@ impl Ctx<'_> {
 
     /// `turn_to_point(g)`: aim the body at `g` as seen from the coasting position.
     pub fn turn_to_point(&self, g: Vec2) -> Command {
-        self.turn_to_angle_from(&self.me, dir_deg(g - self.p1()))
+        self.turn_to_angle_from(&self.me, dir_deg_memo(g - self.p1()))
     }
 
     /// "Turn to angle `a`" as the skills mean it (C26).
@@ -622,7 +623,7 @@ impl Ctx<'_> {
         let p = self.me.pos;
         let th = self.me.body;
         let phi = if (self.opp.pos - self.ball.pos).r() < 5.0 {
-            let a_me = dir_deg(p - self.opp.pos);
+            let a_me = dir_deg_memo(p - self.opp.pos);
             let delta = norm_deg(self.opp.body - a_me);
             let sigma = if delta <= 0.0 { 1.0 } else { -1.0 };
             norm_deg(a_me + 45.0 * sigma - th)
