@@ -825,14 +825,18 @@ impl Ctx<'_> {
         let (mut pos, mut vel, mut body) = (self.me.pos, self.me.vel, self.me.body);
         let mut u = st.u0;
         let mut full = ph.dash_accel(u, m.full);
+        // A dash's acceleration: the full-power one (`full`, for body direction `u`) or
+        // computed.
+        let accel = |power: f64, u: Vec2, full: Vec2| {
+            if power.to_bits() == full_bits {
+                full
+            } else {
+                ph.dash_accel(u, effort * power * ph.dash_power_rate)
+            }
+        };
         let first = match plan {
             Plan::Dash(power) => {
-                let acc = if power.to_bits() == full_bits {
-                    full
-                } else {
-                    ph.dash_accel(u, effort * power * ph.dash_power_rate)
-                };
-                (pos, vel) = ph.dash_move(pos, vel, acc);
+                (pos, vel) = ph.dash_move(pos, vel, accel(power, u, full));
                 dash(power)
             }
             Plan::Turn { f, alpha } => {
@@ -879,14 +883,7 @@ impl Ctx<'_> {
                 break;
             }
             match self.move_to_point_plan(m, pos, vel, body, u, target, left) {
-                Plan::Dash(power) => {
-                    let acc = if power.to_bits() == full_bits {
-                        full
-                    } else {
-                        ph.dash_accel(u, effort * power * ph.dash_power_rate)
-                    };
-                    (pos, vel) = ph.dash_move(pos, vel, acc);
-                }
+                Plan::Dash(power) => (pos, vel) = ph.dash_move(pos, vel, accel(power, u, full)),
                 Plan::Turn { f, alpha } => {
                     let s = Kin {
                         pos,
