@@ -16,7 +16,8 @@ use crate::config::{
     TurnForm,
 };
 use crate::physics::{
-    clip, cross, dir_deg, dot, norm_deg, polar_deg, polar_deg_memo, BallKin, Kin, Phys,
+    clip, cross, dir_deg, dir_deg_memo, dot, norm_deg, polar_deg, polar_deg_memo, BallKin, Kin,
+    Phys,
 };
 
 /// Half the pitch length and width: the interception loop stops at the pitch edge (§4.2).
@@ -221,20 +222,19 @@ impl<'a> Reach<'a> {
 
     fn new(phys: &'a Phys, effort: f64, k: f64) -> Self {
         let a = (effort.abs() * phys.max_power * phys.dash_power_rate).min(phys.player_accel_max);
-        let d = phys.player_decay;
-        let inv = 1.0 / (1.0 - d);
-        let rest = a * d * inv;
+        let (inv, usable) = phys.player_coast_factor();
+        let rest = a * phys.player_decay * inv;
         let room = phys.player_speed_max * (1.0 - 1e-9) - a;
+        // |v| up to room / (1 + 1e-9), read conservatively as room (1 - 1e-9).
         let linear_v2 = if rest * (1.0 + 1e-9) <= room {
-            let v = room / (1.0 + 1e-9);
+            let v = room * (1.0 - 1e-9);
             v * v
         } else {
             -1.0
         };
         Reach {
             phys,
-            enabled: (0.0..1.0).contains(&d)
-                && [a, inv, rest, room, k].iter().all(|x| x.is_finite()),
+            enabled: usable && [a, rest, room, k].iter().all(|x| x.is_finite()),
             a,
             inv,
             top: a * inv,
@@ -405,7 +405,7 @@ impl Ctx<'_> {
 
     /// `turn_to_point(g)`: aim the body at `g` as seen from the coasting position.
     pub fn turn_to_point(&self, g: Vec2) -> Command {
-        self.turn_to_angle_from(&self.me, dir_deg(g - self.p1()))
+        self.turn_to_angle_from(&self.me, dir_deg_memo(g - self.p1()))
     }
 
     /// "Turn to angle `a`" as the skills mean it (C26).
@@ -623,7 +623,7 @@ impl Ctx<'_> {
         let p = self.me.pos;
         let th = self.me.body;
         let phi = if (self.opp.pos - self.ball.pos).r() < 5.0 {
-            let a_me = dir_deg(p - self.opp.pos);
+            let a_me = dir_deg_memo(p - self.opp.pos);
             let delta = norm_deg(self.opp.body - a_me);
             let sigma = if delta <= 0.0 { 1.0 } else { -1.0 };
             norm_deg(a_me + 45.0 * sigma - th)
@@ -825,14 +825,18 @@ impl Ctx<'_> {
         let (mut pos, mut vel, mut body) = (self.me.pos, self.me.vel, self.me.body);
         let mut u = st.u0;
         let mut full = ph.dash_accel(u, m.full);
+        // A dash's acceleration: the full-power one (`full`, for body direction `u`) or
+        // computed.
+        let accel = |power: f64, u: Vec2, full: Vec2| {
+            if power.to_bits() == full_bits {
+                full
+            } else {
+                ph.dash_accel(u, effort * power * ph.dash_power_rate)
+            }
+        };
         let first = match plan {
             Plan::Dash(power) => {
-                let acc = if power.to_bits() == full_bits {
-                    full
-                } else {
-                    ph.dash_accel(u, effort * power * ph.dash_power_rate)
-                };
-                (pos, vel) = ph.dash_move(pos, vel, acc);
+                (pos, vel) = ph.dash_move(pos, vel, accel(power, u, full));
                 dash(power)
             }
             Plan::Turn { f, alpha } => {
@@ -879,14 +883,7 @@ impl Ctx<'_> {
                 break;
             }
             match self.move_to_point_plan(m, pos, vel, body, u, target, left) {
-                Plan::Dash(power) => {
-                    let acc = if power.to_bits() == full_bits {
-                        full
-                    } else {
-                        ph.dash_accel(u, effort * power * ph.dash_power_rate)
-                    };
-                    (pos, vel) = ph.dash_move(pos, vel, acc);
-                }
+                Plan::Dash(power) => (pos, vel) = ph.dash_move(pos, vel, accel(power, u, full)),
                 Plan::Turn { f, alpha } => {
                     let s = Kin {
                         pos,
@@ -984,8 +981,13 @@ impl Ctx<'_> {
     fn intercept_point_first(&self, u0: Vec2, coast: &[Vec2; 5]) -> (u32, Vec2, Option<Command>) {
         let reach = Reach::new(self.phys, self.me.effort, self.k());
         let st = self.approach(&reach, u0);
+        let last = u64::from(self.opts.intercept_max_cycles);
         let mut prev = self.forecast(0);
-        for i in 0..=self.opts.intercept_max_cycles {
+        // i = 0, 1, ..., last (a plain counter: cheaper than an inclusive range).
+        let mut n = 0u64;
+        while n <= last {
+            let i = n as u32;
+            n += 1;
             if i > 0 && (prev.x.abs() > PITCH_HALF_LENGTH || prev.y.abs() > PITCH_HALF_WIDTH) {
                 break;
             }
