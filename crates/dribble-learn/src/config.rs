@@ -347,8 +347,8 @@ impl TrainConfig {
             },
             extras: self.features.clone(),
             angle_width_deg: self.angle_width_deg,
-            distance_width_m: self.distance_width_m,
-            ..FeatureConfig::default()
+            // Field sizes: the distance tiles scale with the field (3 m on the study's).
+            distance_width_m: self.distance_width_m * self.task.field_scale(),
         }
     }
 
@@ -486,8 +486,14 @@ mod tests {
                 .to_string()
         };
         let cases = [
-            ("initial_q = 11.0", "initial_q = 11 must be finite and in [-10, 10]"),
-            ("hash_slots = 100", "hash_slots = 100 must be in [1024, 4194304]"),
+            (
+                "initial_q = 11.0",
+                "initial_q = 11 must be finite and in [-10, 10]",
+            ),
+            (
+                "hash_slots = 100",
+                "hash_slots = 100 must be in [1024, 4194304]",
+            ),
             (
                 "hash_slots = 1024\ntilings = 64\nvariant = \"1d\"",
                 "hash_slots = 1024 is less than 4 × the 320 active tiles of a state",
@@ -551,7 +557,10 @@ mod tests {
         assert_eq!(s.max_features, 8_388_608);
         assert!(c.validate().unwrap_err().to_string().contains("hash_slots"));
         let d = TrainConfig::default().sarsa_config();
-        assert_eq!((d.rule, d.initial_weight, d.num_actions), (Rule::Sarsa, 0.0, 5));
+        assert_eq!(
+            (d.rule, d.initial_weight, d.num_actions),
+            (Rule::Sarsa, 0.0, 5)
+        );
         assert_eq!(d, SarsaConfig::new(5));
     }
 

@@ -14,15 +14,49 @@ use crate::eval::EvalResult;
 use crate::model::Policy;
 use crate::train::{Checkpoint, EpisodeRow, Trainer};
 
-/// Writes per-episode rows as CSV (with a header), atomically.
+/// A row of the study's five actions: the columns a log has when no episode used a sixth
+/// action (the `extra` columns then read back as 0).
+#[derive(Serialize)]
+struct StudyRow<'a> {
+    episode: u64,
+    outcome: &'a str,
+    cycles: u32,
+    decisions: u32,
+    hold: u32,
+    d30_5: u32,
+    d330_5: u32,
+    d0_5: u32,
+    d0_10: u32,
+}
+
+/// Writes per-episode rows as CSV (with a header), atomically. The columns of the
+/// actions beyond the study's five (`extra1` to `extra4`) are written only when some row
+/// used one, so that a log of the study's action set keeps the study's columns.
 ///
 /// # Errors
 /// The file cannot be written.
 pub fn write_log(path: &Path, rows: &[EpisodeRow]) -> Result<(), LearnError> {
     let mut w = csv::Writer::from_writer(Vec::new());
+    let extras = rows
+        .iter()
+        .any(|r| r.extra1 + r.extra2 + r.extra3 + r.extra4 > 0);
     for r in rows {
-        w.serialize(r)
-            .map_err(|e| LearnError::text("cannot write", path, e))?;
+        if extras {
+            w.serialize(r)
+        } else {
+            w.serialize(StudyRow {
+                episode: r.episode,
+                outcome: &r.outcome,
+                cycles: r.cycles,
+                decisions: r.decisions,
+                hold: r.hold,
+                d30_5: r.d30_5,
+                d330_5: r.d330_5,
+                d0_5: r.d0_5,
+                d0_10: r.d0_10,
+            })
+        }
+        .map_err(|e| LearnError::text("cannot write", path, e))?;
     }
     let bytes = w
         .into_inner()
@@ -246,7 +280,7 @@ impl RunDir {
         .then_some(rec)
     }
 
-    fn weights_checksum(&self) -> Result<u64, LearnError> {
+    pub(crate) fn weights_checksum(&self) -> Result<u64, LearnError> {
         let p = self.weights_path();
         let bytes = std::fs::read(&p).map_err(|e| LearnError::text("cannot read", &p, e))?;
         Ok(checked_file::fnv1a64(&bytes))

@@ -263,9 +263,13 @@ fn every_documented_experiment_file_loads() {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with("# "), "{}: no comment line", path.display());
-        let cfg = TrainConfig::from_toml(&text)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            text.starts_with("# "),
+            "{}: no comment line",
+            path.display()
+        );
+        let cfg =
+            TrainConfig::from_toml(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         for variant in Variant::ALL {
             TrainConfig {
                 variant,
@@ -306,11 +310,17 @@ fn options_beyond_the_study_train_save_load_and_test() {
         placement: Placement::default(),
     };
     for variant in Variant::ALL {
-        let cfg = TrainConfig { variant, ..base.clone() };
+        let cfg = TrainConfig {
+            variant,
+            ..base.clone()
+        };
         let mut t = Trainer::new(cfg.clone()).unwrap();
         let rows: Vec<_> = t.episodes().map(Result::unwrap).collect();
         // The long set's four last actions are chosen and logged by their position.
-        let extra: u32 = rows.iter().map(|r| r.extra1 + r.extra2 + r.extra3 + r.extra4).sum();
+        let extra: u32 = rows
+            .iter()
+            .map(|r| r.extra1 + r.extra2 + r.extra3 + r.extra4)
+            .sum();
         assert!(extra > 0, "{variant}: no long kick in 40 episodes");
         let policy = t.into_policy();
         assert_eq!(policy.num_actions(), 9);
@@ -334,7 +344,10 @@ fn options_beyond_the_study_train_save_load_and_test() {
             task: Some(dribble_task::DribbleConfig::default()),
             ..EvalOptions::default()
         };
-        assert_eq!(other.task_for(&policy).actions, dribble_task::ActionSet::Long);
+        assert_eq!(
+            other.task_for(&policy).actions,
+            dribble_task::ActionSet::Long
+        );
         assert_eq!(policy.evaluate(&configs, &other).unwrap(), a);
     }
 }

@@ -582,7 +582,14 @@ mod tests {
             let f = with_extras(layout, e);
             assert_eq!(f.num_active(), 32 * groups, "{:?}", f.config());
         }
-        assert_eq!(pairs.used(), [StateVar::HoldStreak, StateVar::RightLine, StateVar::AdvFacing]);
+        assert_eq!(
+            pairs.used(),
+            [
+                StateVar::HoldStreak,
+                StateVar::RightLine,
+                StateVar::AdvFacing
+            ]
+        );
         assert_eq!(pairs.width(StateVar::RightLine), Some(4.0));
         assert_eq!(pairs.width(StateVar::AdvFacing), Some(30.0));
         // The study's layouts read none of the extras.
@@ -591,7 +598,8 @@ mod tests {
             let mut a = Vec::new();
             let mut b = Vec::new();
             f.keys(&base, &mut a).unwrap();
-            f.keys(&extra(base, StateVar::Cycles, 400.0), &mut b).unwrap();
+            f.keys(&extra(base, StateVar::Cycles, 400.0), &mut b)
+                .unwrap();
             assert_eq!(a, b);
         }
     }

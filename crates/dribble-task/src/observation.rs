@@ -47,21 +47,32 @@ pub struct Observation {
     pub extras: Extras,
 }
 
+/// `pos_y` of a dribbler at height `y` on a field of half side `half_side` (m): +1 within
+/// 1 m of the top line (`y < -(half_side - 1)`), -1 within 1 m of the bottom line, else 0.
+/// The band keeps its 1 m width on every field; on the study's (`half_side` 10) it is
+/// `|y| > 9`.
+#[must_use]
+pub fn near_line(y: f64, half_side: f64) -> i8 {
+    let inner = half_side - 1.0;
+    if y < -inner {
+        1
+    } else if y > inner {
+        -1
+    } else {
+        0
+    }
+}
+
 impl Observation {
     /// Number of state variables.
     pub const LEN: usize = 5;
 
     /// The variables from raw positions (dribbler `p`, body `body_deg`, ball `b`,
-    /// adversary `o`).
+    /// adversary `o`), `pos_y` for the study's 20 m field (an environment on another
+    /// field sets it with [`near_line`] and its own half side).
     #[must_use]
     pub fn from_state(p: Vec2, body_deg: f64, b: Vec2, o: Vec2, frame: AngleFrame) -> Self {
-        let pos_y = if p.y < -9.0 {
-            1
-        } else if p.y > 9.0 {
-            -1
-        } else {
-            0
-        };
+        let pos_y = near_line(p.y, crate::coach::FIELD_HALF_SIDE_M);
         let rel = match frame {
             AngleFrame::Global => 0.0,
             AngleFrame::BodyRelative => body_deg,
@@ -108,7 +119,7 @@ impl Observation {
 ///
 /// | extra | what | unit | default tile width |
 /// |---|---|---|---|
-/// | `right_line` | distance from the dribbler to the right line, `10 - x` | m | 2 |
+/// | `right_line` | distance from the dribbler to the right line, `half_side - x` (`10 - x` on the study's field) | m | 2 |
 /// | `dribbler_y` | the dribbler's y | m | 2 |
 /// | `ball_vel_x`, `ball_vel_y` | the ball's velocity relative to the dribbler's | m/cycle | 0.2 |
 /// | `ball_speed` | its length | m/cycle | 0.2 |
@@ -297,18 +308,21 @@ pub struct ExtrasInput {
     pub hold_streak: u32,
     /// Cycles since the episode began.
     pub cycles: u32,
+    /// Half the training field's side, m (10 on the study's field): the right line is at
+    /// x = `field_half_side`.
+    pub field_half_side: f64,
 }
 
 impl Extras {
     /// Number of extras.
     pub const LEN: usize = 15;
 
-    /// The extras of `x` (the right line at x = 10).
+    /// The extras of `x` (the right line at x = `x.field_half_side`).
     #[must_use]
     pub fn new(x: &ExtrasInput) -> Self {
         let rel = x.ball_vel - x.dribbler_vel;
         Extras([
-            10.0 - x.dribbler_pos.x,
+            x.field_half_side - x.dribbler_pos.x,
             x.dribbler_pos.y,
             rel.x,
             rel.y,
@@ -400,6 +414,7 @@ mod tests {
             a in 0u32..600, h in 0u32..600, c in 0u32..600,
             body in -180.0..180.0f64, abody in -180.0..180.0f64,
             qx in -12.0..12.0f64, qy in -12.0..12.0f64, ox in -12.0..12.0f64, oy in -12.0..12.0f64,
+            half in 3.5..34.0f64,
         ) {
             let e = Extras::new(&ExtrasInput {
                 dribbler_pos: Vec2::new(px, py),
@@ -414,10 +429,11 @@ mod tests {
                 since_advance: a,
                 hold_streak: h,
                 cycles: c,
+                field_half_side: half,
             });
             let obs = Observation { extras: e, ..Observation::from_state(
                 Vec2::new(px, py), 0.0, Vec2::ZERO, Vec2::new(1.0, 1.0), AngleFrame::Global) };
-            prop_assert_eq!(obs.get(StateVar::RightLine), 10.0 - px);
+            prop_assert_eq!(obs.get(StateVar::RightLine), half - px);
             prop_assert_eq!(obs.get(StateVar::DribblerY), py);
             prop_assert_eq!(obs.get(StateVar::BallVelX), bx - vx);
             prop_assert_eq!(obs.get(StateVar::BallVelY), by - vy);

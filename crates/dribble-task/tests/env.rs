@@ -655,6 +655,7 @@ fn exact_observation(
         since_advance: count(StateVar::SinceAdvance),
         hold_streak: count(StateVar::HoldStreak),
         cycles: count(StateVar::Cycles),
+        field_half_side: env.config().field_half_side(),
     });
     dribble_task::Observation {
         extras,
@@ -1068,7 +1069,11 @@ fn the_extras_counters_follow_the_episode() {
     let mut advanced = 0;
     for _ in 0..30 {
         let (o, _) = env.reset(None);
-        for v in [StateVar::Cycles, StateVar::HoldStreak, StateVar::SinceAdvance] {
+        for v in [
+            StateVar::Cycles,
+            StateVar::HoldStreak,
+            StateVar::SinceAdvance,
+        ] {
             assert_eq!(o.get(v), 0.0);
         }
         let x = |env: &DribbleEnv| env.world().players()[env.player_ids().0 .0].pos().x;
@@ -1131,10 +1136,7 @@ fn a_larger_action_set_is_played_and_counted_by_position() {
             counts[i] += 1;
             let s = env.step(set.get(i).unwrap());
             if let Some(sum) = s.info.summary {
-                assert_eq!(
-                    sum.action_counts.iter().sum::<u32>(),
-                    sum.decision_points
-                );
+                assert_eq!(sum.action_counts.iter().sum::<u32>(), sum.decision_points);
                 break;
             }
         }

@@ -3,10 +3,9 @@
 //! comparison table.
 
 use anyhow::{Context, Result};
-use dribble_learn::protocol::{self, Hooks};
+use dribble_learn::protocol;
 use dribble_learn::{Experiment, JobStatus, Protocol, Summary, SweepJob, TrainConfig};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use crate::cli::{ProtocolArgs, ReproduceArgs, SweepArgs};
@@ -14,7 +13,7 @@ use crate::setup::{apply_learner, config_set, load_config_file, pool, Stop};
 use crate::Finish;
 
 /// The protocol of `config` (a file, or the defaults) with the flags applied.
-fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protocol> {
+pub(crate) fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protocol> {
     let mut base = match config {
         Some(p) => load_config_file(p)?,
         None => TrainConfig::default(),
@@ -102,24 +101,9 @@ fn run_with_progress(
         .iter()
         .map(|j| experiments[j.experiment].protocol.test_set.len() as u64)
         .sum();
-    let pb = crate::progress::bar(total, "train");
-    let pe = crate::progress::bar(tests, "test ");
-    let done = AtomicU64::new(0);
-    let tick = || {
-        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        if n.is_multiple_of(256) || n == total {
-            pb.set_position(n);
-        }
-    };
-    let tested = |n| pe.inc(n);
-    let hooks = Hooks {
-        train_episode: &tick,
-        test_episodes: &tested,
-        stop: Some(stop.flag()),
-    };
-    let status = pool.install(|| protocol::run_sweep_jobs(out, experiments, jobs, hooks));
-    pb.finish_and_clear();
-    pe.finish_and_clear();
+    let status = crate::progress::with_protocol_bars(total, tests, stop.flag(), |hooks| {
+        pool.install(|| protocol::run_sweep_jobs(out, experiments, jobs, hooks))
+    });
     Ok((status?, pool.current_num_threads()))
 }
 
@@ -146,7 +130,7 @@ fn write_results(
 
 /// The command line as the user typed it, with the program called `dribble` and without
 /// the flags that only say how the jobs ran (`--threads`, `--shard`), which change no result.
-fn command_line() -> String {
+pub(crate) fn command_line() -> String {
     let mut out = vec!["dribble".to_string()];
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {

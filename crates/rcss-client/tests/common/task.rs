@@ -16,9 +16,5 @@ pub fn dribble_config(record: bool) -> DribbleConfig {
 
 /// The start placement of `config`.
 pub fn placement(config: &DribbleConfig) -> Placement {
-    Placement {
-        dribbler_jitter: config.dribbler_jitter,
-        min_distance_m: config.adversary_min_distance_m,
-        faces_ball: config.adversary_faces_ball,
-    }
+    config.placement()
 }
