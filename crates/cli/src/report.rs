@@ -221,9 +221,15 @@ fn diff(h: &toml::Value, d: &toml::Value, at: &str, out: &mut Vec<String>) {
                 } else {
                     format!("{at}.{k}")
                 };
-                match d.get(k) {
-                    Some(dv) => diff(v, dv, &key, out),
-                    None => out.push(format!("{key} = {v}")),
+                match (d.get(k), v) {
+                    (Some(dv), _) => diff(v, dv, &key, out),
+                    // A table the defaults leave out: its keys one by one.
+                    (None, toml::Value::Table(_)) => {
+                        diff(v, &toml::Value::Table(toml::Table::new()), &key, out);
+                    }
+                    // An empty list or table the defaults leave out says nothing.
+                    (None, toml::Value::Array(a)) if a.is_empty() => {}
+                    (None, _) => out.push(format!("{key} = {v}")),
                 }
             }
         }
@@ -330,4 +336,29 @@ pub fn report_md(s: &Summary, train_secs: f64) -> String {
         r.push_str("![both](curves_both.png)\n\n");
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::value_differences;
+
+    #[test]
+    fn a_table_the_defaults_leave_out_is_listed_key_by_key_without_empty_values() {
+        let have: toml::Value = toml::from_str(
+            "lambda = 0.5\nalpha = 0.125\n[features]\njoint = [\"hold_streak\"]\ngroups = []\nwidths = {}\n[task]\nactions = \"long\"\nrecord = false",
+        )
+        .unwrap();
+        let default: toml::Value =
+            toml::from_str("lambda = 0.0\nalpha = 0.125\n[task]\nrecord = false").unwrap();
+        let mut got = value_differences(&have, &default);
+        got.sort();
+        assert_eq!(
+            got,
+            [
+                "features.joint = [\"hold_streak\"]",
+                "lambda = 0.5",
+                "task.actions = \"long\""
+            ]
+        );
+    }
 }
