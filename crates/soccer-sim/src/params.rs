@@ -496,7 +496,7 @@ impl PlayerType {
     }
 
     /// Checks that the physics can work with the type: every value finite, `player_decay`
-    /// in [0, 1), `effort_min` <= `effort_max` in (0, 1], sizes, rates and the speed cap
+    /// in \[0, 1), `effort_min` <= `effort_max` in (0, 1\], sizes, rates and the speed cap
     /// positive, `stamina_inc_max`, `extra_stamina` and `kick_rand` not negative.
     ///
     /// # Errors
