@@ -326,7 +326,7 @@ mod tests {
         assert!(md.contains("* study: the defaults"), "{md}");
         assert!(
             md.contains(
-                "* faster: `adversary_type = { dash_power_rate = 0.0072, player_speed_max = 1.2 }`"
+                "* faster: `adversary_type.dash_power_rate = 0.0072`, `adversary_type.player_speed_max = 1.2`"
             ),
             "{md}"
         );
