@@ -1090,14 +1090,7 @@ impl Ctx<'_> {
                 } else {
                     None
                 };
-                match clear {
-                    Some(true) => Some(None),
-                    Some(false) => None,
-                    None => {
-                        let a = alpha();
-                        (a.abs() > 7.0).then_some(Some(a))
-                    }
-                }
+                settle_turn(clear, alpha, 7.0)
             }
         } else if beyond_2_5(w) {
             // |alpha| > 90 (which implies |alpha| > 7) if c < 0; the margin 1e-9 (|w_x| +
@@ -1110,14 +1103,7 @@ impl Ctx<'_> {
             } else {
                 None
             };
-            match clear {
-                Some(true) => Some(None),
-                Some(false) => None,
-                None => {
-                    let a = alpha();
-                    (a.abs() > 90.0).then_some(Some(a))
-                }
-            }
+            settle_turn(clear, alpha, 90.0)
         } else {
             None
         };
@@ -1235,6 +1221,26 @@ impl Ctx<'_> {
 #[inline(never)]
 fn quick_rejects_exactly(ph: &Phys, d2: f64, i: u32) -> bool {
     d2.sqrt() / ph.player_speed_max > f64::from(i) + ph.k
+}
+
+/// A turn test of [`Ctx::move_to_point_plan`] from its cosine reading `clear`: `Some(true)`
+/// (the angle is certainly beyond `limit`: turn, the angle computed later if needed),
+/// `Some(false)` (certainly not: no turn), or `None` (too close to call: the angle `alpha()`
+/// decides, and is kept for the turn).
+#[inline(always)]
+fn settle_turn(
+    clear: Option<bool>,
+    alpha: impl FnOnce() -> f64,
+    limit: f64,
+) -> Option<Option<f64>> {
+    match clear {
+        Some(true) => Some(None),
+        Some(false) => None,
+        None => {
+            let a = alpha();
+            (a.abs() > limit).then_some(Some(a))
+        }
+    }
 }
 
 /// `|w| > 2.5`, on the squared length when it is clearly away from the limit.

@@ -215,12 +215,8 @@ pub fn run(a: &MatrixArgs, stop: &Stop) -> Result<Finish> {
         pool.install(|| matrix::run(&a.out, &m, &jobs, &tests, hooks))
     });
     let (statuses, reused_tests) = result?;
-    if statuses.contains(&JobStatus::Stopped) {
-        println!(
-            "stopped: every unfinished run has a checkpoint under {}; run the same command again to continue",
-            a.out.display()
-        );
-        return Ok(Finish::Interrupted);
+    if let Some(f) = crate::commands::reproduce::stopped(&statuses, &a.out) {
+        return Ok(f);
     }
     if let Some(s) = a.protocol.shard {
         println!(

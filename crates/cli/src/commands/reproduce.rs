@@ -39,6 +39,18 @@ pub(crate) fn protocol(config: Option<&Path>, a: &ProtocolArgs) -> Result<Protoc
     Ok(p)
 }
 
+/// When Ctrl-C stopped some of `statuses`' runs: says how to continue the runs under `out`
+/// and gives [`Finish::Interrupted`].
+pub(crate) fn stopped(statuses: &[JobStatus], out: &Path) -> Option<Finish> {
+    statuses.contains(&JobStatus::Stopped).then(|| {
+        println!(
+            "stopped: every unfinished run has a checkpoint under {}; run the same command again to continue",
+            out.display()
+        );
+        Finish::Interrupted
+    })
+}
+
 fn quote(p: &Path) -> String {
     let s = p.display().to_string();
     if s.chars()
@@ -167,12 +179,8 @@ pub fn reproduce(a: &ReproduceArgs, stop: &Stop) -> Result<Finish> {
     let experiments = [x];
     let (statuses, threads) = run_with_progress(&a.protocol, &jobs, &experiments, &a.out, stop)?;
     let train_secs = start.elapsed().as_secs_f64();
-    if statuses.contains(&JobStatus::Stopped) {
-        println!(
-            "stopped: every unfinished run has a checkpoint in {}; run the same command again to continue",
-            a.out.display()
-        );
-        return Ok(Finish::Interrupted);
+    if let Some(f) = stopped(&statuses, &a.out) {
+        return Ok(f);
     }
     if let Some(s) = a.protocol.shard {
         println!(
@@ -243,12 +251,8 @@ pub fn sweep(a: &SweepArgs, stop: &Stop) -> Result<Finish> {
     }
     let (statuses, threads) = run_with_progress(&a.protocol, &jobs, &experiments, &a.out, stop)?;
     let train_secs = start.elapsed().as_secs_f64();
-    if statuses.contains(&JobStatus::Stopped) {
-        println!(
-            "stopped: every unfinished run has a checkpoint under {}; run the same command again to continue",
-            a.out.display()
-        );
-        return Ok(Finish::Interrupted);
+    if let Some(f) = stopped(&statuses, &a.out) {
+        return Ok(f);
     }
     if let Some(s) = a.protocol.shard {
         println!(

@@ -134,6 +134,17 @@ pub(super) fn cell_hash(cell: &[u32]) -> u64 {
     })
 }
 
+/// The misses of a chunk's lookup: none if every cell it read was `complete` (all its
+/// tilings placed), else the `EMPTY` entries of `out`.
+#[inline(always)]
+fn misses(complete: bool, out: &[u32]) -> u32 {
+    if complete {
+        0
+    } else {
+        out.iter().map(|&o| u32::from(o == EMPTY)).sum()
+    }
+}
+
 /// All ones if offset `o >= thr`, else 0. Offsets and thresholds are at most `MAX_TILINGS`, so `thr - 1 - o` does not
 /// overflow and its sign says it: plain arithmetic, which vectorises where a compare-and-select may not.
 #[inline(always)]
@@ -628,11 +639,10 @@ impl Dense {
         if p0 != g0.1 || p1 != g1.1 {
             blend(out, col, thr, t0, identity, row(p0), row(p1));
         }
-        if found0 && found1 && self.complete_at(p0) && (!upper || self.complete_at(p1)) {
-            0
-        } else {
-            out.iter().map(|&o| u32::from(o == EMPTY)).sum()
-        }
+        misses(
+            found0 && found1 && self.complete_at(p0) && (!upper || self.complete_at(p1)),
+            out,
+        )
     }
 
     /// [`lookup_cells`](Self::lookup_cells) when every coordinate's offsets are `0, 1, 2, …`: coordinate `j` moves
@@ -674,11 +684,7 @@ impl Dense {
                 h = h.wrapping_add(cells.dh[j % C]);
             }
         }
-        if complete {
-            0
-        } else {
-            out.iter().map(|&o| u32::from(o == EMPTY)).sum()
-        }
+        misses(complete, out)
     }
 
     /// [`lookup_cells`](Self::lookup_cells) for 0 to 6 coordinates (`M` = 2^coordinates, rounded up to 16 or 64).
@@ -774,11 +780,7 @@ impl Dense {
                 }
             }
         }
-        if complete {
-            0
-        } else {
-            out.iter().map(|&o| u32::from(o == EMPTY)).sum()
-        }
+        misses(complete, out)
     }
 
     /// `out[i]` = entry `t0 + i` of the row of the slot `slot[masks[i]]`, for the cells in `present`; `EMPTY` for
