@@ -2,6 +2,7 @@
 //! table operations on them.
 
 use super::dense::{Dense, Shape};
+use super::unh::Unh;
 use super::{IndexTable, Inner, EMPTY};
 use crate::error::TileError;
 use crate::hash::MAX_KEY_WORDS;
@@ -147,6 +148,20 @@ impl Batch<'_> {
 /// Tilings handled per pass of the batched lookup (bounded so the scratch arrays stay on the stack).
 pub(super) const CHUNK: usize = 32;
 
+/// The batch's indices in the UNH table `u` (`EMPTY` for a key it does not hold), and how
+/// many it does not hold.
+fn unh_lookup(u: &Unh, batch: &Batch<'_>, out: &mut [u32], probes: &mut u64) -> u32 {
+    let mut key = [0u32; MAX_KEY_WORDS];
+    let kw = batch.base.len();
+    let mut misses = 0;
+    for (t, o) in out.iter_mut().enumerate() {
+        batch.key(t, &mut key);
+        *o = u.find(&key[..kw], probes).unwrap_or(EMPTY);
+        misses += u32::from(*o == EMPTY);
+    }
+    misses
+}
+
 impl IndexTable {
     /// Looks up every tiling of `batch`; writes its index, or `u32::MAX` for an unseen key, into `out` and returns
     /// the number of unseen keys. Nothing is inserted.
@@ -182,15 +197,7 @@ impl IndexTable {
                         key: batch.base.len(),
                     });
                 }
-                let mut key = [0u32; MAX_KEY_WORDS];
-                let kw = batch.base.len();
-                let mut misses = 0;
-                for (t, o) in out.iter_mut().enumerate() {
-                    batch.key(t, &mut key);
-                    *o = u.find(&key[..kw], &mut probes).unwrap_or(EMPTY);
-                    misses += u32::from(*o == EMPTY);
-                }
-                misses
+                unh_lookup(u, batch, out, &mut probes)
             }
         };
         self.count_shared(out.len() as u64, probes);
@@ -219,15 +226,7 @@ impl IndexTable {
                     }
                     u.set_width(batch.base.len());
                 }
-                let mut key = [0u32; MAX_KEY_WORDS];
-                let kw = batch.base.len();
-                let mut misses = 0;
-                for (t, o) in out.iter_mut().enumerate() {
-                    batch.key(t, &mut key);
-                    *o = u.find(&key[..kw], &mut probes).unwrap_or(EMPTY);
-                    misses += u32::from(*o == EMPTY);
-                }
-                misses
+                unh_lookup(u, batch, out, &mut probes)
             }
         };
         *self.lookups.get_mut() += out.len() as u64;
