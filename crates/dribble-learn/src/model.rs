@@ -120,7 +120,22 @@ impl Model {
         })
     }
 
+    /// Whether the tiles read the observations' extras (the environment must compute them).
+    pub(crate) fn reads_extras(&self) -> bool {
+        self.features.reads_extras()
+    }
+
+    /// [`LearnError::NoExtras`] for an observation without the extras the tiles read.
+    fn check_extras(&self, obs: &Observation) -> Result<(), LearnError> {
+        if obs.extras.is_none() && self.reads_extras() {
+            Err(LearnError::NoExtras)
+        } else {
+            Ok(())
+        }
+    }
+
     fn encode(&mut self, obs: &Observation) -> Result<(), LearnError> {
+        self.check_extras(obs)?;
         Ok(self
             .features
             .encode(obs, &mut self.table, &mut self.active)?)
@@ -256,6 +271,7 @@ impl Policy {
         active: &mut [u32],
         q: &mut [f64],
     ) -> Result<(), LearnError> {
+        self.model.check_extras(obs)?;
         self.model.features.lookup(obs, &self.model.table, active)?;
         // Unseen tiles are `tilecoding::UNSEEN`, beyond the table: the initial weight.
         self.model.agent.q_values_into(active, q);
@@ -291,7 +307,9 @@ impl Policy {
     }
 
     /// Plays one greedy episode from `start` in `env` (which must run the policy's task or
-    /// the one the caller chose to test on, with the policy's action set).
+    /// the one the caller chose to test on, with the policy's action set). If the policy's
+    /// tiles read the observations' extras, the environment is set to compute them
+    /// ([`DribbleEnv::set_extras`]).
     ///
     /// # Errors
     /// The environment offers another action set than the policy's, the world failed, or
@@ -313,6 +331,9 @@ impl Policy {
         }
         let mut q = [0.0; DribbleAction::MAX_SET];
         let q = &mut q[..self.num_actions()];
+        if self.model.reads_extras() {
+            env.set_extras(true);
+        }
         let (mut obs, _) = env.try_reset_to(start)?;
         loop {
             self.q_into(&obs, &mut active, q)?;
@@ -397,5 +418,50 @@ mod tests {
         };
         assert!(matches!(policy.q_values(&bad), Err(LearnError::Tiles(_))));
         assert_eq!(policy.tiles(), tiles);
+    }
+
+    /// Tiles that read extras: training and the greedy test ask the environment for them;
+    /// an observation without them is refused with a clear error.
+    #[test]
+    fn tiles_that_read_extras_get_them_and_refuse_observations_without() {
+        use dribble_task::features::ExtraFeatures;
+        use dribble_task::StateVar;
+        let mut t = Trainer::new(TrainConfig {
+            episodes: 20,
+            features: ExtraFeatures {
+                joint: vec![StateVar::HoldStreak],
+                ..Default::default()
+            },
+            ..TrainConfig::default()
+        })
+        .unwrap();
+        for r in t.episodes() {
+            r.unwrap();
+        }
+        let policy = t.into_policy();
+        let start = dribble_task::StartConfig {
+            index: 0,
+            adv_x: 0.0,
+            adv_y: 3.0,
+            adv_body_deg: 90.0,
+            drib_x: -8.0,
+            drib_y: 0.0,
+            noise_seed: 1,
+        };
+        let mut env = DribbleEnv::new(policy.task().clone(), 0).unwrap();
+        assert!(!env.extras());
+        let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(1);
+        policy.play_episode(&mut env, &start, &mut rng).unwrap();
+        assert!(env.extras());
+        let bare = Observation::from_state(
+            soccer_sim::Vec2::new(-8.0, 0.0),
+            0.0,
+            soccer_sim::Vec2::new(-7.5, 0.0),
+            soccer_sim::Vec2::new(0.0, 3.0),
+            policy.task().angle_frame,
+        );
+        let e = policy.q_values(&bare).unwrap_err();
+        assert!(matches!(e, LearnError::NoExtras), "{e}");
+        assert!(e.to_string().contains("set_extras"), "{e}");
     }
 }

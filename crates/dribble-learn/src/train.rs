@@ -246,9 +246,11 @@ impl<W: SoccerWorld> Trainer<W> {
         Ok(t)
     }
 
-    fn on(config: TrainConfig, env: DribbleEnv<W>) -> Result<Self, LearnError> {
+    fn on(config: TrainConfig, mut env: DribbleEnv<W>) -> Result<Self, LearnError> {
+        let model = Model::new(&config)?;
+        env.set_extras(model.reads_extras());
         Ok(Trainer {
-            model: Model::new(&config)?,
+            model,
             env,
             config,
             next_episode: 0,

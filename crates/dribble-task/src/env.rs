@@ -157,7 +157,8 @@ enum Phase {
 /// with [`crate::ActionSet::Wide`] ([`DribbleConfig::actions`]).
 ///
 /// # Observation
-/// [`Observation`], five variables (see its table), and its extras (issue 16).
+/// [`Observation`], five variables (see its table), and its extras (issue 16) once asked
+/// for ([`set_extras`](DribbleEnv::set_extras)).
 ///
 /// # Rewards
 /// 0 at every decision point; +1 when the dribbler wins; -1 for every adversary outcome;
@@ -212,6 +213,8 @@ pub struct DribbleEnv<W = World<Pcg64Mcg>> {
     settle_cycles: u32,
     /// The counters of the observation's extras.
     counters: Counters,
+    /// Whether observations carry the extras ([`DribbleEnv::set_extras`]).
+    extras: bool,
 }
 
 /// The coach's counters behind the observation's extras ([`crate::StateVar`]).
@@ -397,6 +400,7 @@ impl<W: SoccerWorld> DribbleEnv<W> {
             models,
             settle_cycles: 0,
             counters: Counters::default(),
+            extras: false,
         })
     }
 
@@ -482,6 +486,20 @@ impl<W: SoccerWorld> DribbleEnv<W> {
     #[must_use]
     pub fn config(&self) -> &DribbleConfig {
         &self.config
+    }
+
+    /// Whether the observations carry their extras ([`Observation::extras`], computed at
+    /// every decision point from the same view as the five), from the next observation
+    /// on. Off by default: the study's tiles read none of them, and computing them costs
+    /// a few per cent of an episode. A learner whose tiles read them turns them on.
+    pub fn set_extras(&mut self, on: bool) {
+        self.extras = on;
+    }
+
+    /// Whether the observations carry their extras ([`set_extras`](Self::set_extras)).
+    #[must_use]
+    pub fn extras(&self) -> bool {
+        self.extras
     }
 
     /// The world (read-only), e.g. for rendering.
@@ -693,20 +711,22 @@ impl<W: SoccerWorld> DribbleEnv<W> {
                 )
             }
         };
-        let extras = Extras::new(&ExtrasInput {
-            dribbler_pos: me.0,
-            dribbler_vel: me.1,
-            dribbler_body_deg: me.2,
-            ball_pos: ball.0,
-            stamina: d.stamina,
-            ball_vel: ball.1,
-            adversary_pos: opp.0,
-            adversary_vel: opp.1,
-            adversary_body_deg: opp.2,
-            since_advance: self.counters.since_advance,
-            hold_streak: self.counters.hold_streak,
-            cycles: self.cycles,
-            field_half_side: self.config.field_half_side(),
+        let extras = self.extras.then(|| {
+            Extras::new(&ExtrasInput {
+                dribbler_pos: me.0,
+                dribbler_vel: me.1,
+                dribbler_body_deg: me.2,
+                ball_pos: ball.0,
+                stamina: d.stamina,
+                ball_vel: ball.1,
+                adversary_pos: opp.0,
+                adversary_vel: opp.1,
+                adversary_body_deg: opp.2,
+                since_advance: self.counters.since_advance,
+                hold_streak: self.counters.hold_streak,
+                cycles: self.cycles,
+                field_half_side: self.config.field_half_side(),
+            })
         });
         let mut obs = Observation {
             extras,

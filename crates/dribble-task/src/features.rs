@@ -337,6 +337,13 @@ impl Features {
         &self.coder
     }
 
+    /// Whether the tiles read any of the observation's extras (then an observation without
+    /// them, [`Observation::extras`] `None`, is refused as a non-finite input).
+    #[must_use]
+    pub fn reads_extras(&self) -> bool {
+        !self.extra_inputs.is_empty()
+    }
+
     /// Active tiles per state: 32 (5-D) or 160 (1-D) with the defaults.
     #[must_use]
     pub fn num_active(&self) -> usize {
@@ -355,8 +362,10 @@ impl Features {
             obs.ang_ball_adversary,
             obs.dist_ball_adversary,
         ]);
+        // Missing extras are NaN, which the coder refuses (`TileError::NonFinite`).
+        let extras = obs.extras.as_ref();
         for (slot, &v) in buf[4..].iter_mut().zip(&self.extra_inputs) {
-            *slot = obs.extras.get(v);
+            *slot = extras.map_or(f64::NAN, |e| e.get(v));
         }
         (&buf[..4 + self.extra_inputs.len()], [i32::from(obs.pos_y)])
     }
@@ -366,7 +375,9 @@ impl Features {
     ///
     /// # Errors
     /// The table refuses a new tile (full), `out` has the wrong length, or a value is not
-    /// finite (an [`Observation`] built by the environment always is).
+    /// finite (an [`Observation`] built by the environment always is), or missing: an
+    /// extra the tiles read while the observation carries none
+    /// ([`reads_extras`](Self::reads_extras)) is refused as `TileError::NonFinite`.
     pub fn encode(
         &self,
         obs: &Observation,
@@ -554,8 +565,38 @@ mod tests {
     }
 
     fn extra(mut o: Observation, v: StateVar, x: f64) -> Observation {
-        o.extras.0[v.extra_index().unwrap()] = x;
+        o.extras.get_or_insert_with(Extras::default).0[v.extra_index().unwrap()] = x;
         o
+    }
+
+    #[test]
+    fn tiles_that_read_extras_refuse_an_observation_without_them() {
+        let f = with_extras(
+            FeatureLayout::OneD,
+            ExtraFeatures {
+                joint: vec![StateVar::HoldStreak],
+                ..Default::default()
+            },
+        );
+        assert!(f.reads_extras());
+        assert!(layouts().iter().all(|f| !f.reads_extras()));
+        let bare = obs(10.0, 200.0, 300.0, 7.0, 0);
+        assert_eq!(bare.extras, None);
+        let mut t = IndexTable::growable();
+        let mut out = vec![0; f.num_active()];
+        assert_eq!(
+            f.encode(&bare, &mut t, &mut out),
+            Err(TileError::NonFinite { index: 4 })
+        );
+        assert_eq!(t.len(), 0);
+        f.encode(&extra(bare, StateVar::HoldStreak, 3.0), &mut t, &mut out)
+            .unwrap();
+        // The study's layouts encode it as they always did.
+        for f in layouts() {
+            let mut out = vec![0; f.num_active()];
+            f.encode(&bare, &mut IndexTable::growable(), &mut out)
+                .unwrap();
+        }
     }
 
     #[test]

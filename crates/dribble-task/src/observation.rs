@@ -27,9 +27,11 @@ use crate::physics::{deg_0_360, dir_deg, norm_deg};
 /// the dribbler's body instead. A distance below 1e-9 gives direction 0; the values are
 /// always finite.
 ///
-/// [`extras`](Self::extras) carries further variables ([`StateVar`]'s extras); the
-/// environment fills them at every decision point, [`Observation::from_state`] leaves them
-/// 0. The study's layouts ignore them.
+/// [`extras`](Self::extras) carries further variables ([`StateVar`]'s extras) when they
+/// were computed: an environment computes them at every decision point once asked to
+/// ([`crate::DribbleEnv::set_extras`]; a learner whose tiles read them asks), and leaves
+/// them out (`None`) otherwise, as [`Observation::from_state`] does. The study's layouts
+/// ignore them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Observation {
     /// Near-line indicator, -1, 0 or +1.
@@ -42,9 +44,9 @@ pub struct Observation {
     pub ang_ball_adversary: f64,
     /// Distance from the ball to the adversary, m.
     pub dist_ball_adversary: f64,
-    /// The further variables (0 unless the environment filled them).
+    /// The further variables, `None` where they were not computed.
     #[serde(default)]
-    pub extras: Extras,
+    pub extras: Option<Extras>,
 }
 
 /// `pos_y` of a dribbler at height `y` on a field of half side `half_side` (m): +1 within
@@ -83,21 +85,22 @@ impl Observation {
             ang_dribbler_adversary: deg_0_360(dir_deg(o - p) - rel),
             ang_ball_adversary: deg_0_360(dir_deg(o - b) - rel),
             dist_ball_adversary: (o - b).r(),
-            extras: Extras::default(),
+            extras: None,
         }
     }
 
-    /// The value of variable `v` (`pos_y` as -1.0 / 0.0 / 1.0).
+    /// The value of variable `v` (`pos_y` as -1.0 / 0.0 / 1.0); `None` for an extra the
+    /// observation does not carry ([`extras`](Self::extras) is `None`).
     #[must_use]
-    pub fn get(&self, v: StateVar) -> f64 {
-        match v {
+    pub fn get(&self, v: StateVar) -> Option<f64> {
+        Some(match v {
             StateVar::PosY => f64::from(self.pos_y),
             StateVar::AngDribbler => self.ang_dribbler,
             StateVar::AngDribblerAdversary => self.ang_dribbler_adversary,
             StateVar::AngBallAdversary => self.ang_ball_adversary,
             StateVar::DistBallAdversary => self.dist_ball_adversary,
-            _ => self.extras.get(v),
-        }
+            _ => return self.extras.map(|e| e.get(v)),
+        })
     }
 
     /// The five values in index order (spec §5.5), `pos_y` as -1.0 / 0.0 / 1.0.
@@ -431,32 +434,36 @@ mod tests {
                 cycles: c,
                 field_half_side: half,
             });
-            let obs = Observation { extras: e, ..Observation::from_state(
-                Vec2::new(px, py), 0.0, Vec2::ZERO, Vec2::new(1.0, 1.0), AngleFrame::Global) };
-            prop_assert_eq!(obs.get(StateVar::RightLine), half - px);
-            prop_assert_eq!(obs.get(StateVar::DribblerY), py);
-            prop_assert_eq!(obs.get(StateVar::BallVelX), bx - vx);
-            prop_assert_eq!(obs.get(StateVar::BallVelY), by - vy);
-            prop_assert!((obs.get(StateVar::BallSpeed) - (bx - vx).hypot(by - vy)).abs() < 1e-12);
-            prop_assert!((obs.get(StateVar::AdvSpeed) - ax.hypot(ay)).abs() < 1e-12);
-            prop_assert_eq!(obs.get(StateVar::AdvVelY), ay);
-            prop_assert_eq!(obs.get(StateVar::Stamina), st);
-            let facing = obs.get(StateVar::AdvFacing);
+            let bare = Observation::from_state(
+                Vec2::new(px, py), 0.0, Vec2::ZERO, Vec2::new(1.0, 1.0), AngleFrame::Global);
+            prop_assert_eq!(bare.get(StateVar::RightLine), None);
+            let obs = Observation { extras: Some(e), ..bare };
+            let get = |v| obs.get(v).expect("the extras are there");
+            prop_assert_eq!(get(StateVar::RightLine), half - px);
+            prop_assert_eq!(get(StateVar::DribblerY), py);
+            prop_assert_eq!(get(StateVar::BallVelX), bx - vx);
+            prop_assert_eq!(get(StateVar::BallVelY), by - vy);
+            prop_assert!((get(StateVar::BallSpeed) - (bx - vx).hypot(by - vy)).abs() < 1e-12);
+            prop_assert!((get(StateVar::AdvSpeed) - ax.hypot(ay)).abs() < 1e-12);
+            prop_assert_eq!(get(StateVar::AdvVelY), ay);
+            prop_assert_eq!(get(StateVar::Stamina), st);
+            let facing = get(StateVar::AdvFacing);
             prop_assert!((0.0..=180.0).contains(&facing));
             // Turning the adversary by `facing` one way or the other points it at the ball.
             let to_ball = dir_deg(Vec2::new(qx - ox, qy - oy));
             let miss = |t: f64| norm_deg(abody + t - to_ball).abs();
             prop_assert!(miss(facing).min(miss(-facing)) < 1e-6);
-            let ba = obs.get(StateVar::BallAngle);
+            let ba = get(StateVar::BallAngle);
             prop_assert!(-180.0 < ba && ba <= 180.0);
             prop_assert!(norm_deg(body + ba - dir_deg(Vec2::new(qx - px, qy - py))).abs() < 1e-6);
-            prop_assert!((obs.get(StateVar::BallDist) - (qx - px).hypot(qy - py)).abs() < 1e-12);
-            prop_assert_eq!(obs.get(StateVar::SinceAdvance), f64::from(a));
-            prop_assert_eq!(obs.get(StateVar::HoldStreak), f64::from(h));
-            prop_assert_eq!(obs.get(StateVar::Cycles), f64::from(c));
+            prop_assert!((get(StateVar::BallDist) - (qx - px).hypot(qy - py)).abs() < 1e-12);
+            prop_assert_eq!(get(StateVar::SinceAdvance), f64::from(a));
+            prop_assert_eq!(get(StateVar::HoldStreak), f64::from(h));
+            prop_assert_eq!(get(StateVar::Cycles), f64::from(c));
             for (i, v) in StateVar::STUDY.iter().enumerate() {
-                prop_assert_eq!(obs.get(*v), obs.to_array()[i]);
-                prop_assert_eq!(obs.extras.get(*v), 0.0);
+                prop_assert_eq!(obs.get(*v), Some(obs.to_array()[i]));
+                prop_assert_eq!(bare.get(*v), Some(obs.to_array()[i]));
+                prop_assert_eq!(e.get(*v), 0.0);
             }
         }
     }

@@ -630,8 +630,9 @@ fn start_alternatives_place_as_they_say() {
     );
 }
 
-/// Both players' true state as the observation would see it without noise; the extras'
-/// counters are taken from `seen` (they are the coach's, not a view of the state).
+/// Both players' true state as the observation would see it without noise; the extras
+/// (if `seen` has them) with their counters taken from `seen` (they are the coach's, not a
+/// view of the state).
 fn exact_observation(
     env: &DribbleEnv,
     seen: &dribble_task::Observation,
@@ -641,21 +642,24 @@ fn exact_observation(
     let (d, a) = env.player_ids();
     let w = env.world();
     let (d, a) = (&w.players()[d.0], &w.players()[a.0]);
-    let count = |v: StateVar| seen.get(v) as u32;
-    let extras = Extras::new(&ExtrasInput {
-        dribbler_pos: d.pos(),
-        dribbler_vel: d.vel(),
-        dribbler_body_deg: d.body_deg(),
-        ball_pos: w.ball().pos(),
-        stamina: d.stamina(),
-        ball_vel: w.ball().vel(),
-        adversary_pos: a.pos(),
-        adversary_vel: a.vel(),
-        adversary_body_deg: a.body_deg(),
-        since_advance: count(StateVar::SinceAdvance),
-        hold_streak: count(StateVar::HoldStreak),
-        cycles: count(StateVar::Cycles),
-        field_half_side: env.config().field_half_side(),
+    // The extras where the environment computed them.
+    let extras = seen.extras.map(|seen| {
+        let count = |v: StateVar| seen.get(v) as u32;
+        Extras::new(&ExtrasInput {
+            dribbler_pos: d.pos(),
+            dribbler_vel: d.vel(),
+            dribbler_body_deg: d.body_deg(),
+            ball_pos: w.ball().pos(),
+            stamina: d.stamina(),
+            ball_vel: w.ball().vel(),
+            adversary_pos: a.pos(),
+            adversary_vel: a.vel(),
+            adversary_body_deg: a.body_deg(),
+            since_advance: count(StateVar::SinceAdvance),
+            hold_streak: count(StateVar::HoldStreak),
+            cycles: count(StateVar::Cycles),
+            field_half_side: env.config().field_half_side(),
+        })
     });
     dribble_task::Observation {
         extras,
@@ -690,6 +694,7 @@ fn observed_and_exact(
     episodes: usize,
 ) -> Vec<(dribble_task::Observation, dribble_task::Observation)> {
     let mut env = DribbleEnv::new(cfg, seed).unwrap();
+    env.set_extras(true);
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let mut out = Vec::new();
     for _ in 0..episodes {
@@ -704,6 +709,38 @@ fn observed_and_exact(
         }
     }
     out
+}
+
+/// Without `set_extras` the observations carry no extras, and the rest is the same
+/// episode bit for bit.
+#[test]
+fn extras_only_when_asked_for_and_the_episodes_the_same() {
+    let run = |extras: bool| {
+        let mut env = DribbleEnv::new(DribbleConfig::default(), 8).unwrap();
+        env.set_extras(extras);
+        assert_eq!(env.extras(), extras);
+        let mut rng = Pcg64Mcg::seed_from_u64(8);
+        let mut seen = Vec::new();
+        for _ in 0..20 {
+            let (o, _) = env.reset(None);
+            seen.push(o);
+            loop {
+                let s = env.step(random_action(&mut rng));
+                seen.push(s.observation);
+                if s.terminated || s.truncated {
+                    break;
+                }
+            }
+        }
+        seen
+    };
+    let (bare, full) = (run(false), run(true));
+    assert_eq!(bare.len(), full.len());
+    for (b, f) in bare.iter().zip(&full) {
+        assert_eq!(b.extras, None);
+        assert!(f.extras.is_some());
+        assert_eq!(b.to_array(), f.to_array());
+    }
 }
 
 #[test]
@@ -1065,8 +1102,10 @@ fn the_extras_counters_follow_the_episode() {
     use dribble_task::observation::ADVANCE_STEP_M;
     use dribble_task::StateVar;
     let mut env = DribbleEnv::new(DribbleConfig::default(), 21).unwrap();
+    env.set_extras(true);
     let mut rng = Pcg64Mcg::seed_from_u64(21);
     let mut advanced = 0;
+    let get = |o: &dribble_task::Observation, v| o.get(v).expect("extras on");
     for _ in 0..30 {
         let (o, _) = env.reset(None);
         for v in [
@@ -1074,7 +1113,7 @@ fn the_extras_counters_follow_the_episode() {
             StateVar::HoldStreak,
             StateVar::SinceAdvance,
         ] {
-            assert_eq!(o.get(v), 0.0);
+            assert_eq!(get(&o, v), 0.0);
         }
         let x = |env: &DribbleEnv| env.world().players()[env.player_ids().0 .0].pos().x;
         let mut anchor = x(&env);
@@ -1092,13 +1131,13 @@ fn the_extras_counters_follow_the_episode() {
                 break;
             }
             let o = s.observation;
-            assert_eq!(o.get(StateVar::Cycles), f64::from(s.info.episode_cycles));
+            assert_eq!(get(&o, StateVar::Cycles), f64::from(s.info.episode_cycles));
             streak = if a == DribbleAction::HoldBall {
                 streak + s.duration_cycles
             } else {
                 0
             };
-            assert_eq!(o.get(StateVar::HoldStreak), f64::from(streak));
+            assert_eq!(get(&o, StateVar::HoldStreak), f64::from(streak));
             // The last cycle of the step decides whether the counter went back to 0.
             let now = x(&env);
             if now >= anchor + ADVANCE_STEP_M {
@@ -1106,7 +1145,7 @@ fn the_extras_counters_follow_the_episode() {
                 since = 0;
                 advanced += 1;
             }
-            let got = o.get(StateVar::SinceAdvance);
+            let got = get(&o, StateVar::SinceAdvance);
             assert!(got <= f64::from(s.info.episode_cycles));
             if since == 0 && got > 0.0 {
                 // The advance happened in an earlier cycle of the step.
