@@ -271,10 +271,16 @@ impl Policy {
         active: &mut [u32],
         q: &mut [f64],
     ) -> Result<(), LearnError> {
+        self.lookup(obs, active)?;
+        self.model.agent.q_values_into(active, q);
+        Ok(())
+    }
+
+    /// The active tiles of `obs` into `active`, read-only: an unseen tile is
+    /// `tilecoding::UNSEEN`, beyond the table, which Q reads as the initial weight.
+    fn lookup(&self, obs: &Observation, active: &mut [u32]) -> Result<(), LearnError> {
         self.model.check_extras(obs)?;
         self.model.features.lookup(obs, &self.model.table, active)?;
-        // Unseen tiles are `tilecoding::UNSEEN`, beyond the table: the initial weight.
-        self.model.agent.q_values_into(active, q);
         Ok(())
     }
 
@@ -335,8 +341,11 @@ impl Policy {
             env.set_extras(true);
         }
         let (mut obs, _) = env.try_reset_to(start)?;
+        // Consecutive states share tiles (a stall holds the ball for hundreds of cycles).
+        let mut cache = self.model.agent.q_cache();
         loop {
-            self.q_into(&obs, &mut active, q)?;
+            self.lookup(&obs, &mut active)?;
+            cache.q_values_into(&active, q);
             let action = self
                 .task()
                 .actions

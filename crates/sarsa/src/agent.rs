@@ -105,6 +105,28 @@ impl QMemo {
     }
 }
 
+/// Q(s, ·) of an agent whose weights stay as they are while the cache lives, summed from the
+/// longest run of whole blocks of features shared with the last query ([`SarsaAgent::q_cache`]).
+#[derive(Clone, Debug)]
+pub struct QCache<'a> {
+    agent: &'a SarsaAgent,
+    memo: QMemo,
+}
+
+impl QCache<'_> {
+    /// Writes Q(s, ·) for the state with active `features` into `out`, as
+    /// [`SarsaAgent::q_values_into`] does.
+    ///
+    /// # Panics
+    /// If `out.len()` is not the number of actions.
+    pub fn q_values_into(&mut self, features: &[u32], out: &mut [f64]) {
+        let agent = self.agent;
+        assert_eq!(out.len(), agent.num_actions(), "one output per action");
+        self.memo.q_values(&agent.weights, features, out);
+        agent.add_unseen(features, out);
+    }
+}
+
 impl SarsaAgent {
     /// An agent with no feature seen yet (a feature's weights start at the configured initial weight).
     ///
@@ -241,6 +263,33 @@ impl SarsaAgent {
         assert_eq!(out.len(), self.num_actions(), "one output per action");
         accumulate(&self.weights, features, out);
         self.add_unseen(features, out);
+    }
+
+    /// A cache of Q(s, ·) sums for a run of queries against this agent's current weights
+    /// (a greedy test: consecutive states often share their first tiles). It borrows the
+    /// agent, so the weights cannot change while it lives; its answers are
+    /// [`q_values_into`](Self::q_values_into)'s, bit for bit.
+    ///
+    /// ```
+    /// use sarsa::{SarsaAgent, SarsaConfig};
+    /// use rand::SeedableRng;
+    /// let mut agent = SarsaAgent::new(SarsaConfig::new(2))?;
+    /// let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    /// let a = agent.start_episode(&[3, 1, 4], &mut rng);
+    /// agent.end_episode(1.0, 1, sarsa::EpisodeEnd::Terminated, &mut rng);
+    /// let mut cache = agent.q_cache();
+    /// let mut q = [0.0; 2];
+    /// cache.q_values_into(&[3, 1, 4], &mut q);
+    /// assert_eq!(q.to_vec(), agent.q_values(&[3, 1, 4]));
+    /// assert!(q[a] > 0.0);
+    /// # Ok::<(), sarsa::ConfigError>(())
+    /// ```
+    #[must_use]
+    pub fn q_cache(&self) -> QCache<'_> {
+        QCache {
+            agent: self,
+            memo: QMemo::default(),
+        }
     }
 
     /// Adds the initial weight of every feature beyond the table to `out` (nothing when the
@@ -550,6 +599,37 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_pcg::Pcg64Mcg;
+
+    /// A [`QCache`] answers as `q_values_into`, bit for bit, over queries that share prefixes of every
+    /// length with the last one, features beyond the table and a non-zero initial weight.
+    #[test]
+    fn q_cache_answers_as_q_values_into() {
+        use rand::Rng;
+        let mut rng = Pcg64Mcg::seed_from_u64(17);
+        for (n, w0) in [(1u32, 0.0), (5, 0.0), (5, 0.25), (9, -1.5)] {
+            let config = SarsaConfig {
+                initial_weight: w0,
+                ..SarsaConfig::new(n)
+            };
+            let weights: Vec<f64> = (0..200 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let agent = SarsaAgent::from_parts(config, weights, config.trace_cutoff);
+            let mut cache = agent.q_cache();
+            let mut last: Vec<u32> = (0..40).map(|_| rng.random_range(0..210)).collect();
+            for _ in 0..500 {
+                let keep = rng.random_range(0..=last.len());
+                let len = rng.random_range(keep.max(1)..=60);
+                let mut f = last[..keep].to_vec();
+                f.extend((keep..len).map(|_| rng.random_range(0..210u32)));
+                let mut want = vec![0.0; n as usize];
+                agent.q_values_into(&f, &mut want);
+                let mut got = vec![0.0; n as usize];
+                cache.q_values_into(&f, &mut got);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want));
+                last = f;
+            }
+        }
+    }
 
     /// The frozen agent's memo gives the bits of a fresh sum, for states that share prefixes of every
     /// length with the last one (and feature indices beyond the table).

@@ -75,7 +75,7 @@ pub mod persist;
 mod select;
 mod traces;
 
-pub use agent::{EpisodeEnd, SarsaAgent};
+pub use agent::{EpisodeEnd, QCache, SarsaAgent};
 pub use config::{ConfigError, Rule, SarsaConfig};
 pub use persist::{PersistError, SavedAgent};
 pub use select::{epsilon_greedy, greedy};
