@@ -83,21 +83,24 @@ impl QMemo {
     /// Q(s, ·) into `out` (as [`accumulate`]), from the longest common run of whole blocks.
     fn q_values(&mut self, weights: &[f64], features: &[u32], out: &mut [f64]) {
         let n = out.len();
-        let same = features
-            .iter()
-            .zip(&self.features)
+        // Whole blocks equal to the last query's, as far as their sums are kept (the sums
+        // after block b sit at (b + 1) n; the start, all zeros, at 0).
+        let kept = (self.sums.len() / n.max(1)).saturating_sub(1);
+        let blocks = features
+            .chunks_exact(MEMO_BLOCK)
+            .zip(self.features.chunks_exact(MEMO_BLOCK))
+            .take(kept)
             .take_while(|(a, b)| a == b)
             .count();
-        let blocks = (same / MEMO_BLOCK).min((self.sums.len() / n.max(1)).saturating_sub(1));
         if self.sums.is_empty() {
             self.sums.resize(n, 0.0);
         }
         out.copy_from_slice(&self.sums[blocks * n..(blocks + 1) * n]);
         self.sums.truncate((blocks + 1) * n);
-        self.features.truncate(blocks * MEMO_BLOCK);
+        self.features.clear();
+        self.features.extend_from_slice(features);
         for block in features[blocks * MEMO_BLOCK..].chunks(MEMO_BLOCK) {
             accumulate_onto(weights, block, out);
-            self.features.extend_from_slice(block);
             if block.len() == MEMO_BLOCK {
                 self.sums.extend_from_slice(out);
             }
