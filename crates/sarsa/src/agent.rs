@@ -97,8 +97,9 @@ impl QMemo {
         }
         out.copy_from_slice(&self.sums[blocks * n..(blocks + 1) * n]);
         self.sums.truncate((blocks + 1) * n);
-        self.features.clear();
-        self.features.extend_from_slice(features);
+        self.features.truncate(blocks * MEMO_BLOCK);
+        self.features
+            .extend_from_slice(&features[blocks * MEMO_BLOCK..]);
         for block in features[blocks * MEMO_BLOCK..].chunks(MEMO_BLOCK) {
             accumulate_onto(weights, block, out);
             if block.len() == MEMO_BLOCK {
