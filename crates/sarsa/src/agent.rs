@@ -62,6 +62,11 @@ pub struct SarsaAgent {
 /// Features per block of [`QMemo`].
 const MEMO_BLOCK: usize = 16;
 
+/// [`QMemo`] sums a state of fewer features without itself: its bookkeeping costs more than
+/// the few blocks it could share save (measured: 2 % more for a greedy test with 32
+/// features, 3.5 % less with 160).
+const MEMO_MIN_FEATURES: usize = 4 * MEMO_BLOCK;
+
 /// For a frozen agent, whose weights do not change: the state whose Q-values were summed last and the
 /// running sums after every [`MEMO_BLOCK`] of its features. Q(s, a) is summed in feature order, so a state
 /// whose features begin with the same whole blocks has the same partial sums, bit for bit, and its sums start
@@ -82,6 +87,11 @@ impl QMemo {
 
     /// Q(s, ·) into `out` (as [`accumulate`]), from the longest common run of whole blocks.
     fn q_values(&mut self, weights: &[f64], features: &[u32], out: &mut [f64]) {
+        if features.len() < MEMO_MIN_FEATURES {
+            self.clear();
+            accumulate(weights, features, out);
+            return;
+        }
         let n = out.len();
         // Whole blocks equal to the last query's, as far as their sums are kept (the sums
         // after block b sit at (b + 1) n; the start, all zeros, at 0).
@@ -618,10 +628,10 @@ mod tests {
             let weights: Vec<f64> = (0..200 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
             let agent = SarsaAgent::from_parts(config, weights, config.trace_cutoff);
             let mut cache = agent.q_cache();
-            let mut last: Vec<u32> = (0..40).map(|_| rng.random_range(0..210)).collect();
+            let mut last: Vec<u32> = (0..100).map(|_| rng.random_range(0..210)).collect();
             for _ in 0..500 {
                 let keep = rng.random_range(0..=last.len());
-                let len = rng.random_range(keep.max(1)..=60);
+                let len = rng.random_range(keep.max(1)..=160);
                 let mut f = last[..keep].to_vec();
                 f.extend((keep..len).map(|_| rng.random_range(0..210u32)));
                 let mut want = vec![0.0; n as usize];
@@ -644,10 +654,10 @@ mod tests {
         for n in [1usize, 5, 9] {
             let weights: Vec<f64> = (0..200 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
             let mut memo = QMemo::default();
-            let mut last: Vec<u32> = (0..40).map(|_| rng.random_range(0..210)).collect();
+            let mut last: Vec<u32> = (0..100).map(|_| rng.random_range(0..210)).collect();
             for _ in 0..500 {
                 let keep = rng.random_range(0..=last.len());
-                let len = rng.random_range(keep.max(1)..=60);
+                let len = rng.random_range(keep.max(1)..=160);
                 let mut f = last[..keep].to_vec();
                 f.extend((keep..len).map(|_| rng.random_range(0..210u32)));
                 let mut want = vec![0.0; n];
