@@ -76,6 +76,18 @@ pub struct Job {
 }
 
 impl Job {
+    /// A rough relative cost, to start the longest jobs first: the training episodes,
+    /// times 1.35 for the 1-D CMACs (the study's protocol on this project's machine: 4.5 s
+    /// a 1-D job, training and test, against 3.3 s a 5-D one).
+    #[must_use]
+    pub fn cost(&self) -> f64 {
+        let per_episode = match self.variant {
+            Variant::D5 => 1.0,
+            Variant::D1 => 1.35,
+        };
+        self.config.episodes as f64 * per_episode
+    }
+
     /// The run's folder, relative to the protocol's output folder: `runs/5d/run1`, ….
     #[must_use]
     pub fn relative_dir(&self) -> PathBuf {
@@ -227,16 +239,38 @@ pub fn run_sweep_jobs(
     jobs: &[SweepJob],
     hooks: Hooks<'_>,
 ) -> Result<Vec<JobStatus>, LearnError> {
-    use rayon::prelude::*;
-    jobs.par_iter()
-        .map(|j| {
+    costliest_first(
+        jobs,
+        |j| j.job.cost(),
+        |j| {
             let x = &experiments[j.experiment];
             let dir = out.join(&x.name);
             run_job(&dir, &j.job, &x.protocol.test_set, hooks)
-        })
-        .collect::<Vec<_>>()
+        },
+    )
+    .into_iter()
+    .collect()
+}
+
+/// `work` for each of `items` over the current rayon pool, the costliest first (by `cost`;
+/// equal costs in list order), each started as soon as a thread is free; the results in
+/// list order. Starting the longest jobs first leaves short ones for the end, so that no
+/// thread waits long for the last job (a job's test is parallel, its training is not).
+fn costliest_first<T: Sync, R: Send>(
+    items: &[T],
+    cost: impl Fn(&T) -> f64,
+    work: impl Fn(&T) -> R + Sync + Send,
+) -> Vec<R> {
+    use rayon::iter::{ParallelBridge, ParallelIterator};
+    let mut order: Vec<usize> = (0..items.len()).collect();
+    order.sort_by(|&a, &b| cost(&items[b]).total_cmp(&cost(&items[a])));
+    let mut done: Vec<(usize, R)> = order
         .into_iter()
-        .collect()
+        .par_bridge()
+        .map(|i| (i, work(&items[i])))
+        .collect();
+    done.sort_by_key(|&(i, _)| i);
+    done.into_iter().map(|(_, r)| r).collect()
 }
 
 /// Callbacks and the stop flag of [`run_jobs`].
@@ -363,13 +397,12 @@ pub fn run_jobs(
     jobs: &[Job],
     hooks: Hooks<'_>,
 ) -> Result<Vec<JobStatus>, LearnError> {
-    use rayon::prelude::*;
     std::fs::create_dir_all(out).map_err(|e| LearnError::text("cannot create", out, e))?;
-    jobs.par_iter()
-        .map(|j| run_job(out, j, &protocol.test_set, hooks))
-        .collect::<Vec<_>>()
-        .into_iter()
-        .collect()
+    costliest_first(jobs, Job::cost, |j| {
+        run_job(out, j, &protocol.test_set, hooks)
+    })
+    .into_iter()
+    .collect()
 }
 
 /// One variant's entry of `summary.json` (rates are fractions in [0, 1]).
@@ -601,6 +634,37 @@ pub fn collect(out: &Path, protocol: &Protocol) -> Result<Summary, LearnError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The costliest job starts first (ties in list order); the results come in list order.
+    #[test]
+    fn costliest_first_starts_the_longest_and_keeps_the_list_order() {
+        let costs = [1.0, 3.0, 2.0, 3.0, 0.5];
+        let started = std::sync::Mutex::new(Vec::new());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let out = pool.install(|| {
+            costliest_first(
+                &[0usize, 1, 2, 3, 4],
+                |&i| costs[i],
+                |&i| {
+                    started.lock().unwrap().push(i);
+                    i * 10
+                },
+            )
+        });
+        assert_eq!(out, [0, 10, 20, 30, 40]);
+        assert_eq!(started.into_inner().unwrap(), [1, 3, 2, 0, 4]);
+        // On two threads the results keep their order too.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let items: Vec<usize> = (0..50).collect();
+        let out = pool.install(|| costliest_first(&items, |&i| (i % 7) as f64, |&i| i + 1));
+        assert_eq!(out, (1..=50).collect::<Vec<_>>());
+    }
 
     fn rows(wins: impl Iterator<Item = bool>) -> Vec<EpisodeRow> {
         wins.enumerate()
