@@ -228,15 +228,33 @@ impl Format {
     /// `deserialize_any`-style data), which plain structs, vectors and maps never use.
     #[must_use]
     pub fn encode<T: Serialize + ?Sized>(&self, value: &T) -> Vec<u8> {
-        let body = bincode::serde::encode_to_vec(value, bincode::config::standard())
-            .expect("plain serde values always encode with bincode");
-        let mut out = Vec::with_capacity(HEADER_LEN + body.len());
+        let mut out = Vec::new();
+        self.encode_into(value, &mut out);
+        out
+    }
+
+    /// `value` in the container, written over the contents of `out`. The body is encoded
+    /// straight after the header (no second copy), and `out` keeps its capacity, so a buffer
+    /// reused for the next value of about the same size is neither reallocated nor faulted
+    /// in again. The bytes are those of [`encode`](Self::encode).
+    ///
+    /// # Panics
+    /// As [`encode`](Self::encode).
+    pub fn encode_into<T: Serialize + ?Sized>(&self, value: &T, out: &mut Vec<u8>) {
+        out.clear();
         out.extend_from_slice(&self.magic);
         out.extend_from_slice(&self.version.to_le_bytes());
-        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
-        out.extend_from_slice(&fnv1a64(&body).to_le_bytes());
-        out.extend_from_slice(&body);
-        out
+        // Length and checksum, filled in once the body is there.
+        out.extend_from_slice(&[0; 16]);
+        bincode::serde::encode_into_std_write(value, out, bincode::config::standard())
+            .expect("plain serde values always encode with bincode");
+        let body = &out[HEADER_LEN..];
+        let (len, sum) = (
+            (body.len() as u64).to_le_bytes(),
+            fnv1a64(body).to_le_bytes(),
+        );
+        out[12..20].copy_from_slice(&len);
+        out[20..HEADER_LEN].copy_from_slice(&sum);
     }
 
     /// Checks the container and decodes its value.
@@ -244,7 +262,20 @@ impl Format {
     /// # Errors
     /// The first check that fails, in the order of the [crate docs](crate).
     pub fn decode<T: DeserializeOwned>(&self, bytes: &[u8]) -> Result<T, FileError> {
-        let body = self.body(bytes)?;
+        Ok(self.decode_with_checksum(bytes)?.0)
+    }
+
+    /// [`decode`](Self::decode), also giving [`fnv1a64`] of all of `bytes` (the header
+    /// included: the checksum a caller records to recognise the file later). It is computed in
+    /// the same pass over the bytes as the body's checksum, at no extra cost.
+    ///
+    /// # Errors
+    /// As [`decode`](Self::decode).
+    pub fn decode_with_checksum<T: DeserializeOwned>(
+        &self,
+        bytes: &[u8],
+    ) -> Result<(T, u64), FileError> {
+        let (body, file_checksum) = self.checked_body(bytes)?;
         let (value, used) =
             bincode::serde::decode_from_slice::<T, _>(body, bincode::config::standard()).map_err(
                 |e| {
@@ -258,7 +289,7 @@ impl Format {
                 reason: format!("{} bytes left over after the value", body.len() - used),
             }));
         }
-        Ok(value)
+        Ok((value, file_checksum))
     }
 
     /// The checked body of a container (magic, version, length and checksum verified).
@@ -266,6 +297,11 @@ impl Format {
     /// # Errors
     /// The first check that fails.
     pub fn body<'a>(&self, bytes: &'a [u8]) -> Result<&'a [u8], FileError> {
+        Ok(self.checked_body(bytes)?.0)
+    }
+
+    /// [`body`](Self::body) and the checksum of all of `bytes`.
+    fn checked_body<'a>(&self, bytes: &'a [u8]) -> Result<(&'a [u8], u64), FileError> {
         let found = bytes.len() as u64;
         let m = bytes.len().min(8);
         if bytes[..m] != self.magic[..m] {
@@ -292,12 +328,14 @@ impl Format {
         if found > expected {
             return Err(self.error(FileErrorKind::TrailingBytes { expected, found }));
         }
-        let body = &bytes[HEADER_LEN..];
-        let (stored, computed) = (u64_at(20), fnv1a64(body));
+        let (header, body) = bytes.split_at(HEADER_LEN);
+        let [computed, file_checksum] =
+            fnv1a64_continued([FNV_OFFSET_BASIS, fnv1a64(header)], body);
+        let stored = u64_at(20);
         if stored != computed {
             return Err(self.error(FileErrorKind::ChecksumMismatch { stored, computed }));
         }
-        Ok(body)
+        Ok((body, file_checksum))
     }
 
     /// Writes `value` to `path` atomically ([`write_atomic`]).
@@ -305,7 +343,23 @@ impl Format {
     /// # Errors
     /// [`FileErrorKind::Io`] when the file cannot be written, flushed or renamed.
     pub fn save<T: Serialize + ?Sized>(&self, value: &T, path: &Path) -> Result<(), FileError> {
-        write_atomic(path, &self.encode(value)).map_err(|e| FileError {
+        self.save_reusing(value, path, &mut Vec::new())
+    }
+
+    /// [`save`](Self::save), encoding into `buf` ([`encode_into`](Self::encode_into)): a
+    /// caller that saves the same kind of value again and again (a checkpoint) passes the
+    /// same buffer each time. `buf` holds the file's bytes afterwards.
+    ///
+    /// # Errors
+    /// As [`save`](Self::save).
+    pub fn save_reusing<T: Serialize + ?Sized>(
+        &self,
+        value: &T,
+        path: &Path,
+        buf: &mut Vec<u8>,
+    ) -> Result<(), FileError> {
+        self.encode_into(value, buf);
+        write_atomic(path, buf).map_err(|e| FileError {
             what: self.what,
             ..e
         })
@@ -317,6 +371,18 @@ impl Format {
     /// [`FileErrorKind::Io`] when the file cannot be read, else as [`decode`](Self::decode);
     /// the error names `path`.
     pub fn load<T: DeserializeOwned>(&self, path: &Path) -> Result<T, FileError> {
+        Ok(self.load_with_checksum(path)?.0)
+    }
+
+    /// [`load`](Self::load), also giving [`fnv1a64`] of the file's bytes
+    /// ([`decode_with_checksum`](Self::decode_with_checksum)).
+    ///
+    /// # Errors
+    /// As [`load`](Self::load).
+    pub fn load_with_checksum<T: DeserializeOwned>(
+        &self,
+        path: &Path,
+    ) -> Result<(T, u64), FileError> {
         let bytes = fs::read(path).map_err(|source| {
             self.error(FileErrorKind::Io {
                 action: "cannot read",
@@ -324,19 +390,25 @@ impl Format {
             })
             .at(path)
         })?;
-        self.decode(&bytes).map_err(|e| e.at(path))
+        self.decode_with_checksum(&bytes).map_err(|e| e.at(path))
     }
 }
+
+/// The state FNV-1a 64 starts from.
+const FNV_OFFSET_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// FNV-1a, 64 bits, over `bytes`.
 #[must_use]
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    fnv1a64_continued([FNV_OFFSET_BASIS], bytes)[0]
+}
+
+/// FNV-1a 64 continued over `bytes` from each of the states `from`, in one pass: the chains
+/// are independent, so the processor runs them side by side (two cost about as much as one).
+fn fnv1a64_continued<const N: usize>(from: [u64; N], bytes: &[u8]) -> [u64; N] {
+    bytes.iter().fold(from, |h, &b| {
+        h.map(|h| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+    })
 }
 
 /// Writes `bytes` to `path` atomically: a new temporary file in the same folder, flushed to
@@ -487,6 +559,36 @@ mod tests {
             e.to_string(),
             format!("{}: not a test file (bad magic bytes)", f.display())
         );
+    }
+
+    #[test]
+    fn the_file_checksum_is_that_of_all_the_bytes() {
+        let bytes = F.encode(&value());
+        let (v, sum) = F
+            .decode_with_checksum::<(u32, Vec<f64>, String)>(&bytes)
+            .unwrap();
+        assert_eq!((v, sum), (value(), fnv1a64(&bytes)));
+        // The reference values of FNV-1a 64.
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("w.bin");
+        std::fs::write(&f, &bytes).unwrap();
+        let (_, on_disk) = F.load_with_checksum::<(u32, Vec<f64>, String)>(&f).unwrap();
+        assert_eq!(on_disk, fnv1a64(&std::fs::read(&f).unwrap()));
+    }
+
+    #[test]
+    fn encoding_into_a_used_buffer_gives_the_bytes_of_encode() {
+        let mut buf = F.encode(&vec![9u64; 1000]);
+        F.encode_into(&value(), &mut buf);
+        assert_eq!(buf, F.encode(&value()));
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("w.bin");
+        F.save_reusing(&value(), &f, &mut buf).unwrap();
+        assert_eq!(std::fs::read(&f).unwrap(), F.encode(&value()));
+        assert_eq!(F.load::<(u32, Vec<f64>, String)>(&f).unwrap(), value());
     }
 
     proptest! {
