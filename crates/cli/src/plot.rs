@@ -198,20 +198,23 @@ where
 }
 
 /// Writes `<stem>.png` and `<stem>.svg` with the given curves (one variant: bars of the
-/// mean with min–max whiskers; several: mean lines with min–max bands).
+/// mean with min–max whiskers; several: mean lines with min–max bands); the two are drawn
+/// in parallel (rayon).
 pub fn learning_curves(stem: &Path, title: &str, curves: &[Curves]) -> Result<(), String> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    {
-        let root = BitMapBackend::new(&png, (900, 520)).into_drawing_area();
-        draw(&root, title, curves).map_err(|m| format!("{}: {m}", png.display()))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, (900, 520)).into_drawing_area();
-        draw(&root, title, curves).map_err(|m| format!("{}: {m}", svg.display()))?;
-    }
-    Ok(())
+    let (png_done, svg_done) = rayon::join(
+        || {
+            let root = BitMapBackend::new(&png, (900, 520)).into_drawing_area();
+            draw(&root, title, curves).map_err(|m| format!("{}: {m}", png.display()))
+        },
+        || {
+            let root = SVGBackend::new(&svg, (900, 520)).into_drawing_area();
+            draw(&root, title, curves).map_err(|m| format!("{}: {m}", svg.display()))
+        },
+    );
+    png_done.and(svg_done)
 }
 
 #[cfg(test)]

@@ -424,6 +424,16 @@ fn reproduce_writes_the_summary_and_is_thread_independent() {
     ] {
         assert!(a.join(f).exists(), "{f}");
     }
+    // The plots, drawn in parallel, do not depend on the number of threads either.
+    for v in ["5d", "1d", "both"] {
+        for ext in ["png", "svg"] {
+            let f = format!("curves_{v}.{ext}");
+            assert!(
+                std::fs::read(a.join(&f)).unwrap() == std::fs::read(b.join(&f)).unwrap(),
+                "{f} differs between 2 threads and 1"
+            );
+        }
+    }
     // The report carries the run's own numbers (its table row per variant, timeouts
     // included) beside the study's.
     let report = std::fs::read_to_string(a.join("REPORT.md")).unwrap();

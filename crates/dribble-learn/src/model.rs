@@ -18,13 +18,15 @@ use crate::error::LearnError;
 /// The container of a weights file (`weights.bin`).
 pub const WEIGHTS: Format = Format::new(*b"\x89DRBWTS\n", 3, "weights file");
 
-/// What a weights file (and a checkpoint) holds.
+/// What a weights file (and a checkpoint) holds. A save borrows the learner's coding and
+/// table ([`Model::saved_ref`]: `SavedModel<&FeatureConfig, &IndexTable>`), which serialises
+/// to the same bytes as the owned form a load gives.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub(crate) struct SavedModel {
-    feature_config: FeatureConfig,
+pub(crate) struct SavedModel<F = FeatureConfig, T = IndexTable> {
+    feature_config: F,
     /// The task the weights were trained on, as TOML (evaluations default to it).
     task_toml: String,
-    table: IndexTable,
+    table: T,
     agent: SavedAgent,
 }
 
@@ -81,13 +83,25 @@ impl Model {
         self.agent.weights()
     }
 
-    pub(crate) fn to_saved(&self) -> SavedModel {
+    /// The saved form, borrowing the coding and the table (only the weights are copied).
+    pub(crate) fn saved_ref(&self) -> SavedModel<&FeatureConfig, &IndexTable> {
         SavedModel {
-            feature_config: self.feature_config.clone(),
+            feature_config: &self.feature_config,
             task_toml: toml::to_string(&self.task)
                 .expect("task configurations always serialise to TOML"),
-            table: self.table.clone(),
+            table: &self.table,
             agent: self.agent.to_saved(),
+        }
+    }
+
+    /// The saved form, owned (a checkpoint kept in memory).
+    pub(crate) fn to_saved(&self) -> SavedModel {
+        let r = self.saved_ref();
+        SavedModel {
+            feature_config: r.feature_config.clone(),
+            task_toml: r.task_toml,
+            table: r.table.clone(),
+            agent: r.agent,
         }
     }
 
@@ -223,8 +237,17 @@ impl Policy {
     /// The file is missing, damaged or of another kind ([`LearnError::File`]), or its content
     /// does not fit the task ([`LearnError::BadContent`]).
     pub fn load(path: &Path) -> Result<Policy, LearnError> {
-        let s: SavedModel = WEIGHTS.load(path)?;
-        Ok(Model::from_saved(s, path)?.into_policy())
+        Ok(Policy::load_with_checksum(path)?.0)
+    }
+
+    /// [`load`](Self::load), also giving the FNV-1a 64 checksum of the file's bytes (what a
+    /// run's `test.json` records), computed in the same pass as the container's own.
+    ///
+    /// # Errors
+    /// As [`load`](Self::load).
+    pub fn load_with_checksum(path: &Path) -> Result<(Policy, u64), LearnError> {
+        let (s, checksum): (SavedModel, u64) = WEIGHTS.load_with_checksum(path)?;
+        Ok((Model::from_saved(s, path)?.into_policy(), checksum))
     }
 
     /// Writes the weights file, atomically.
@@ -232,7 +255,7 @@ impl Policy {
     /// # Errors
     /// [`LearnError::File`] when it cannot be written.
     pub fn save(&self, path: &Path) -> Result<(), LearnError> {
-        Ok(WEIGHTS.save(&self.model.to_saved(), path)?)
+        Ok(WEIGHTS.save(&self.model.saved_ref(), path)?)
     }
 
     /// The task the policy was trained on.

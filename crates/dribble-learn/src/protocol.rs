@@ -311,12 +311,19 @@ pub enum JobStatus {
     Stopped,
 }
 
-fn finished_rows(dir: &RunDir, cfg: &TrainConfig) -> Option<Vec<EpisodeRow>> {
+/// A run an earlier invocation finished: its folder holds the configuration `cfg`, the whole
+/// log and weights that load. Gives the log and the checksum of the weights (for
+/// [`RunDir::read_test_with_checksum`]).
+fn finished_run(dir: &RunDir, cfg: &TrainConfig) -> Option<(Vec<EpisodeRow>, u64)> {
     if !dir.has_config(cfg) || !dir.weights_path().exists() {
         return None;
     }
     let rows = dir.read_log().ok()?;
-    (rows.len() as u64 == cfg.episodes && dir.load_policy().is_ok()).then_some(rows)
+    if rows.len() as u64 != cfg.episodes {
+        return None;
+    }
+    let (_, weights_fnv1a) = dir.load_weights().ok()?;
+    Some((rows, weights_fnv1a))
 }
 
 /// Trains (or picks up) one job in its folder, then tests it on `test_set` unless its
@@ -333,11 +340,12 @@ pub fn run_job(
     let dir = job.dir(out);
     dir.create()?;
     let cfg = &job.config;
-    let status = if let Some(rows) = finished_rows(&dir, cfg) {
+    // With the checksum of the weights when they were read already.
+    let (status, weights_fnv1a) = if let Some((rows, fnv)) = finished_run(&dir, cfg) {
         for _ in 0..rows.len() {
             (hooks.train_episode)();
         }
-        JobStatus::Reused
+        (JobStatus::Reused, Some(fnv))
     } else {
         let resumed = if dir.has_config(cfg) {
             dir.load_checkpoint()
@@ -367,11 +375,15 @@ pub fn run_job(
         if report.stopped {
             return Ok(JobStatus::Stopped);
         }
-        JobStatus::Done
+        (JobStatus::Done, None)
     };
     let test_set = &test_set.on_field(cfg.task.field_side_m);
     let what = test_set.describe();
-    if dir.read_test(&what).is_none() {
+    let tested = match weights_fnv1a {
+        Some(fnv) => dir.read_test_with_checksum(&what, fnv),
+        None => dir.read_test(&what),
+    };
+    if tested.is_none() {
         let policy = dir.load_policy()?;
         let options = EvalOptions {
             stop: None,
@@ -530,31 +542,55 @@ pub fn episodes_to_fraction(rows: &[EpisodeRow], fraction: f64) -> u64 {
         .map_or(rows.len() as u64, |(n, _)| n as u64)
 }
 
+/// A finished protocol read back from its folder ([`collect_with_logs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collected {
+    /// The summary; `wall_seconds`, `threads` and `reused_runs` are left 0.
+    pub summary: Summary,
+    /// Per variant, in the order of [`Protocol::variants`], the logs of its runs in run
+    /// order (for the learning curves).
+    pub logs: Vec<(Variant, Vec<Vec<EpisodeRow>>)>,
+}
+
 /// Reads the finished folders of `protocol`'s jobs under `out` and summarises them.
 /// `wall_seconds`, `threads` and `reused_runs` are left 0 for the caller to fill.
 ///
 /// # Errors
-/// A job's folder lacks its whole log or its test result: the error names the run and says
-/// what to do.
+/// As [`collect_with_logs`].
 pub fn collect(out: &Path, protocol: &Protocol) -> Result<Summary, LearnError> {
+    Ok(collect_with_logs(out, protocol)?.summary)
+}
+
+/// [`collect`], keeping the logs it read. The folders are read in parallel over the current
+/// rayon pool; the result does not depend on the number of threads.
+///
+/// # Errors
+/// A job's folder lacks its whole log or its test result: the error (that of the first such
+/// job) names the run and says what to do.
+pub fn collect_with_logs(out: &Path, protocol: &Protocol) -> Result<Collected, LearnError> {
+    use rayon::prelude::*;
     let jobs = protocol.jobs();
-    let mut per_job = Vec::with_capacity(jobs.len());
-    for j in &jobs {
-        let what = protocol
-            .test_set
-            .on_field(j.config.task.field_side_m)
-            .describe();
-        let dir = j.dir(out);
-        let unfinished = || {
-            LearnError::content(
-                dir.path(),
-                "this run is not finished (run the protocol again, without --shard, to finish it)",
-            )
-        };
-        let rows = finished_rows(&dir, &j.config).ok_or_else(unfinished)?;
-        let test: TestRecord = dir.read_test(&what).ok_or_else(unfinished)?;
-        per_job.push((j, rows, test));
-    }
+    let per_job = jobs
+        .par_iter()
+        .map(|j| {
+            let what = protocol
+                .test_set
+                .on_field(j.config.task.field_side_m)
+                .describe();
+            let dir = j.dir(out);
+            let unfinished = || {
+                LearnError::content(
+                    dir.path(),
+                    "this run is not finished (run the protocol again, without --shard, to finish it)",
+                )
+            };
+            let (rows, fnv) = finished_run(&dir, &j.config).ok_or_else(unfinished)?;
+            let test: TestRecord = dir.read_test_with_checksum(&what, fnv).ok_or_else(unfinished)?;
+            Ok((j, rows, test))
+        })
+        .collect::<Vec<Result<_, LearnError>>>()
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
     let mut summary = Summary {
         variants: BTreeMap::new(),
         episodes: protocol.episodes,
@@ -628,7 +664,17 @@ pub fn collect(out: &Path, protocol: &Protocol) -> Result<Summary, LearnError> {
             },
         );
     }
-    Ok(summary)
+    let mut logs: Vec<(Variant, Vec<Vec<EpisodeRow>>)> = protocol
+        .variants()
+        .into_iter()
+        .map(|v| (v, Vec::new()))
+        .collect();
+    for (j, rows, _) in per_job {
+        if let Some((_, l)) = logs.iter_mut().find(|(v, _)| *v == j.variant) {
+            l.push(rows);
+        }
+    }
+    Ok(Collected { summary, logs })
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ use soccer_sim::{PlayerId, SoccerWorld, World};
 
 use crate::config::TrainConfig;
 use crate::error::LearnError;
-use crate::model::{Model, Policy, SavedModel};
+use crate::model::{Model, Policy, SavedModel, WEIGHTS};
 use crate::seed::stream;
 
 /// The container of a checkpoint file (`checkpoint.bin`).
@@ -92,11 +92,24 @@ impl EpisodeRow {
     }
 }
 
+/// What a checkpoint file holds; a save borrows the learner (`M` a reference, or the
+/// borrowing [`SavedModel`] of [`Model::saved_ref`]) and writes the bytes a load reads back.
 #[derive(Serialize, Deserialize)]
-struct SavedCheckpoint {
+struct SavedCheckpoint<M = SavedModel> {
     config_toml: String,
     next_episode: u64,
-    model: SavedModel,
+    model: M,
+}
+
+impl<M> SavedCheckpoint<M> {
+    /// The checkpoint of `config` after `next_episode` episodes, with the learner `model`.
+    fn new(config: &TrainConfig, next_episode: u64, model: M) -> Self {
+        SavedCheckpoint {
+            config_toml: config.to_toml(),
+            next_episode,
+            model,
+        }
+    }
 }
 
 /// A run saved between two episodes at a stamina restore point: its configuration, the
@@ -133,11 +146,7 @@ impl Checkpoint {
     /// # Errors
     /// [`LearnError::File`] when it cannot be written.
     pub fn save(&self, path: &Path) -> Result<(), LearnError> {
-        let s = SavedCheckpoint {
-            config_toml: self.config.to_toml(),
-            next_episode: self.next_episode,
-            model: self.model.clone(),
-        };
+        let s = SavedCheckpoint::new(&self.config, self.next_episode, &self.model);
         Ok(CHECKPOINT.save(&s, path)?)
     }
 
@@ -327,22 +336,50 @@ impl<W: SoccerWorld> Trainer<W> {
             .is_multiple_of(self.config.restore_period())
     }
 
+    /// [`LearnError::NotAtRestorePoint`] unless the run is at a restore point.
+    fn check_restore_point(&self) -> Result<(), LearnError> {
+        if self.at_restore_point() {
+            Ok(())
+        } else {
+            Err(LearnError::NotAtRestorePoint {
+                next: self.next_episode,
+                period: self.config.restore_period(),
+            })
+        }
+    }
+
     /// The run as it is now, to save and resume.
     ///
     /// # Errors
     /// [`LearnError::NotAtRestorePoint`] between restore points.
     pub fn checkpoint(&self) -> Result<Checkpoint, LearnError> {
-        if !self.at_restore_point() {
-            return Err(LearnError::NotAtRestorePoint {
-                next: self.next_episode,
-                period: self.config.restore_period(),
-            });
-        }
+        self.check_restore_point()?;
         Ok(Checkpoint {
             config: self.config.clone(),
             next_episode: self.next_episode,
             model: self.model.to_saved(),
         })
+    }
+
+    /// Writes the checkpoint file of the run as it is now (the bytes of
+    /// `checkpoint()?.save(path)`, without copying the learner), encoding into `buf`, which a
+    /// caller that saves again passes again.
+    ///
+    /// # Errors
+    /// As [`checkpoint`](Self::checkpoint), or the file cannot be written.
+    pub(crate) fn save_checkpoint(&self, path: &Path, buf: &mut Vec<u8>) -> Result<(), LearnError> {
+        self.check_restore_point()?;
+        let s = SavedCheckpoint::new(&self.config, self.next_episode, self.model.saved_ref());
+        Ok(CHECKPOINT.save_reusing(&s, path, buf)?)
+    }
+
+    /// Writes the weights file of the current weights (the bytes of
+    /// `policy().save(path)`, without copying the learner), encoding into `buf`.
+    ///
+    /// # Errors
+    /// The file cannot be written.
+    pub(crate) fn save_policy(&self, path: &Path, buf: &mut Vec<u8>) -> Result<(), LearnError> {
+        Ok(WEIGHTS.save_reusing(&self.model.saved_ref(), path, buf)?)
     }
 
     /// The greedy policy of the current weights (a copy).
@@ -467,6 +504,32 @@ mod tests {
         t.policy().save(&w).unwrap();
         let e = Checkpoint::load(&w).unwrap_err();
         assert!(e.to_string().contains("not a checkpoint"), "{e}");
+    }
+
+    #[test]
+    fn saves_without_copies_write_the_bytes_of_the_copies() {
+        for v in [Variant::D5, Variant::D1] {
+            let mut t = Trainer::new(small(v)).unwrap();
+            for _ in 0..10 {
+                t.run_episode().unwrap();
+            }
+            let dir = tempfile::tempdir().unwrap();
+            let (a, b) = (dir.path().join("a.bin"), dir.path().join("b.bin"));
+            // A used buffer, larger than the file.
+            let mut buf = vec![7; 1 << 20];
+            t.checkpoint().unwrap().save(&a).unwrap();
+            t.save_checkpoint(&b, &mut buf).unwrap();
+            assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+            t.policy().save(&a).unwrap();
+            t.save_policy(&b, &mut buf).unwrap();
+            assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+            t.run_episode().unwrap();
+            let e = t.save_checkpoint(&b, &mut buf).unwrap_err();
+            assert!(
+                matches!(e, LearnError::NotAtRestorePoint { next: 11, .. }),
+                "{e}"
+            );
+        }
     }
 
     #[test]

@@ -3,7 +3,8 @@
 
 use dribble_learn::protocol::{self, Hooks};
 use dribble_learn::{
-    ConfigSet, EvalOptions, JobStatus, Policy, Protocol, RunDir, TrainConfig, Trainer, Variant,
+    ConfigSet, EpisodeRow, EvalOptions, JobStatus, Policy, Protocol, RunDir, TrainConfig, Trainer,
+    Variant,
 };
 use dribble_task::{generate_start_configs, Placement};
 use rand::SeedableRng;
@@ -167,7 +168,41 @@ fn run_dir_trains_with_checkpoints_and_stops_cleanly() {
     let rows = other.log_up_to(10).unwrap();
     let done = other.train(&mut resumed, rows, &mut |_| {}, None).unwrap();
     assert_eq!(done.rows, straight.rows);
+    let same_files = |a: &RunDir, b: &RunDir| {
+        for f in [
+            RunDir::log_path,
+            RunDir::weights_path,
+            RunDir::checkpoint_path,
+        ] {
+            assert_eq!(std::fs::read(f(a)).unwrap(), std::fs::read(f(b)).unwrap());
+        }
+    };
+    same_files(&other, &run);
     assert_eq!(std::fs::read(other.weights_path()).unwrap(), final_weights);
+
+    // A crash after a log was written and before its checkpoint: the log is longer than
+    // the checkpoint (here the whole run's, beside the checkpoint of episode 10). The run
+    // resumed from the checkpoint writes its log (grown from the rows read back) and its
+    // files byte for byte as the run that never stopped.
+    let crashed = RunDir::new(dir.path().join("c"));
+    crashed.create().unwrap();
+    let mut t = Trainer::new(cfg.clone()).unwrap();
+    for _ in 0..10 {
+        t.run_episode().unwrap();
+    }
+    t.checkpoint()
+        .unwrap()
+        .save(&crashed.checkpoint_path())
+        .unwrap();
+    std::fs::copy(run.log_path(), crashed.log_path()).unwrap();
+    let cp = crashed.load_checkpoint().unwrap();
+    let rows = crashed.log_up_to(cp.next_episode()).unwrap();
+    assert_eq!(rows, straight.rows[..10]);
+    let done = crashed
+        .train(&mut Trainer::resume(cp).unwrap(), rows, &mut |_| {}, None)
+        .unwrap();
+    assert_eq!(done.rows, straight.rows);
+    same_files(&crashed, &run);
 }
 
 fn tiny() -> Protocol {
@@ -242,13 +277,35 @@ fn sharded_runs_collect_to_the_same_summary_and_finished_runs_are_reused() {
     let again = protocol::run_jobs(a.path(), &p, &p.jobs(), Hooks::default()).unwrap();
     assert!(again.iter().all(|s| *s == JobStatus::Reused));
     assert_eq!(protocol::collect(a.path(), &p).unwrap(), sa);
-    // A missing run is named.
+    // Read in parallel or not, the same summary, and the logs of the runs in job order.
+    for n in [1, 2] {
+        let c = pool(n)
+            .install(|| protocol::collect_with_logs(a.path(), &p))
+            .unwrap();
+        assert_eq!(c.summary, sa);
+        let variants: Vec<Variant> = c.logs.iter().map(|l| l.0).collect();
+        assert_eq!(variants, [Variant::D5, Variant::D1]);
+        let logs: Vec<&Vec<EpisodeRow>> = c.logs.iter().flat_map(|l| &l.1).collect();
+        assert_eq!(logs.len(), 4);
+        for (j, l) in p.jobs().iter().zip(logs) {
+            assert_eq!(*l, j.dir(a.path()).read_log().unwrap());
+        }
+    }
+    // A missing run is named: the first one in job order.
     std::fs::remove_file(a.path().join("runs/1d/run2/test.json")).unwrap();
     let e = protocol::collect(a.path(), &p).unwrap_err().to_string();
     assert!(
         e.contains("runs/1d/run2") && e.contains("not finished"),
         "{e}"
     );
+    std::fs::write(a.path().join("runs/5d/run2/weights.bin"), b"").unwrap();
+    for n in [1, 2] {
+        let e = pool(n)
+            .install(|| protocol::collect(a.path(), &p))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("runs/5d/run2"), "{e}");
+    }
 }
 
 /// Every experiment file the project documents (`docs/experiments/*.toml`) parses and

@@ -2,52 +2,57 @@
 
 use anyhow::{bail, Result};
 use dribble_learn::protocol::BIN;
-use dribble_learn::{read_log, Protocol, RunDir, Variant};
+use dribble_learn::{read_log, EpisodeRow, RunDir, Variant};
 use std::path::{Path, PathBuf};
 
 use crate::cli::PlotArgs;
 use crate::plot::{learning_curves, Curves};
 use crate::Finish;
 
-/// Writes `curves_5d`, `curves_1d` and `curves_both` (PNG and SVG) for the runs of `p`
-/// under `out`.
-pub fn protocol_curves(out: &Path, p: &Protocol) -> Result<()> {
-    let mut all = Vec::new();
-    for v in p.variants() {
-        let logs = p
-            .jobs()
-            .iter()
-            .filter(|j| j.variant == v)
-            .map(|j| j.dir(out).read_log())
-            .collect::<Result<Vec<_>, _>>()?;
-        all.push(Curves::from_logs(v.label(), &logs, BIN));
-    }
-    write_curves(out, &all, BIN)
+/// Writes `curves_5d`, `curves_1d` and `curves_both` (PNG and SVG) for the runs of a
+/// protocol under `out`: `logs` are its runs' logs per variant
+/// ([`dribble_learn::protocol::Collected::logs`]).
+pub fn protocol_curves(out: &Path, logs: &[(Variant, Vec<Vec<EpisodeRow>>)]) -> Result<()> {
+    let curves: Vec<Curves> = logs
+        .iter()
+        .map(|(v, l)| Curves::from_logs(v.label(), l, BIN))
+        .collect();
+    write_curves(out, &curves, BIN)
 }
 
+/// One plot per variant and, for several, one of them all; drawn in parallel over the
+/// current rayon pool (each file is the same as drawn alone).
 fn write_curves(out: &Path, curves: &[Curves], bin: usize) -> Result<()> {
-    for c in curves {
-        let code = if c.label == Variant::D5.label() {
-            "5d"
-        } else {
-            "1d"
-        };
-        learning_curves(
-            &out.join(format!("curves_{code}")),
-            &format!("{}: win % per {bin}-episode bin", c.label),
-            std::slice::from_ref(c),
-        )
-        .map_err(anyhow::Error::msg)?;
-    }
+    use rayon::prelude::*;
+    let mut plots: Vec<(PathBuf, String, &[Curves])> = curves
+        .iter()
+        .map(|c| {
+            let code = if c.label == Variant::D5.label() {
+                "5d"
+            } else {
+                "1d"
+            };
+            (
+                out.join(format!("curves_{code}")),
+                format!("{}: win % per {bin}-episode bin", c.label),
+                std::slice::from_ref(c),
+            )
+        })
+        .collect();
     if curves.len() > 1 {
-        learning_curves(
-            &out.join("curves_both"),
-            &format!("5-D CMAC versus 1-D CMACs: win % per {bin}-episode bin"),
+        plots.push((
+            out.join("curves_both"),
+            format!("5-D CMAC versus 1-D CMACs: win % per {bin}-episode bin"),
             curves,
-        )
-        .map_err(anyhow::Error::msg)?;
+        ));
     }
-    Ok(())
+    plots
+        .par_iter()
+        .map(|(stem, title, c)| learning_curves(stem, title, c))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect::<Result<(), String>>()
+        .map_err(anyhow::Error::msg)
 }
 
 /// `dribble plot --from DIR`: the curves of every run folder under `DIR/runs/5d` and

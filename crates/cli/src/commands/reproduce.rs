@@ -99,15 +99,14 @@ fn train_command(
     c
 }
 
-/// Runs `jobs` with progress bars; returns their statuses and the training seconds.
+/// Runs `jobs` on `pool` with progress bars; returns their statuses.
 fn run_with_progress(
-    a: &ProtocolArgs,
+    pool: &rayon::ThreadPool,
     jobs: &[SweepJob],
     experiments: &[Experiment],
     out: &Path,
     stop: &Stop,
-) -> Result<(Vec<JobStatus>, usize)> {
-    let pool = pool(a.threads)?;
+) -> Result<Vec<JobStatus>> {
     let total: u64 = jobs.iter().map(|j| j.job.config.episodes).sum();
     let tests: u64 = jobs
         .iter()
@@ -116,22 +115,24 @@ fn run_with_progress(
     let status = crate::progress::with_protocol_bars(total, tests, stop.flag(), |hooks| {
         pool.install(|| protocol::run_sweep_jobs(out, experiments, jobs, hooks))
     });
-    Ok((status?, pool.current_num_threads()))
+    Ok(status?)
 }
 
-/// `summary.json`, `REPORT.md` and the curves of a finished protocol in `out`.
+/// `summary.json`, `REPORT.md` and the curves of a finished protocol in `out`; the folders
+/// are read and the plots drawn in parallel on `pool`.
 fn write_results(
     out: &Path,
     p: &Protocol,
     statuses: &[JobStatus],
-    threads: usize,
+    pool: &rayon::ThreadPool,
     start: Instant,
     train_secs: f64,
 ) -> Result<Summary> {
-    let mut summary = protocol::collect(out, p)?;
+    let protocol::Collected { mut summary, logs } =
+        pool.install(|| protocol::collect_with_logs(out, p))?;
     summary.reused_runs = statuses.iter().filter(|s| **s == JobStatus::Reused).count() as u32;
-    summary.threads = threads;
-    crate::commands::plot::protocol_curves(out, p)?;
+    summary.threads = pool.current_num_threads();
+    pool.install(|| crate::commands::plot::protocol_curves(out, &logs))?;
     summary.wall_seconds = start.elapsed().as_secs_f64();
     let json = serde_json::to_string_pretty(&summary).context("summary.json")?;
     checked_file::write_atomic(&out.join("summary.json"), json.as_bytes())?;
@@ -177,7 +178,8 @@ pub fn reproduce(a: &ReproduceArgs, stop: &Stop) -> Result<Finish> {
         jobs = protocol::shard(jobs, s.k, s.n)?;
     }
     let experiments = [x];
-    let (statuses, threads) = run_with_progress(&a.protocol, &jobs, &experiments, &a.out, stop)?;
+    let pool = pool(a.protocol.threads)?;
+    let statuses = run_with_progress(&pool, &jobs, &experiments, &a.out, stop)?;
     let train_secs = start.elapsed().as_secs_f64();
     if let Some(f) = stopped(&statuses, &a.out) {
         return Ok(f);
@@ -193,7 +195,7 @@ pub fn reproduce(a: &ReproduceArgs, stop: &Stop) -> Result<Finish> {
         &a.out,
         &experiments[0].protocol,
         &statuses,
-        threads,
+        &pool,
         start,
         train_secs,
     )?;
@@ -249,7 +251,9 @@ pub fn sweep(a: &SweepArgs, stop: &Stop) -> Result<Finish> {
     if let Some(s) = a.protocol.shard {
         jobs = protocol::shard(jobs, s.k, s.n)?;
     }
-    let (statuses, threads) = run_with_progress(&a.protocol, &jobs, &experiments, &a.out, stop)?;
+    let pool = pool(a.protocol.threads)?;
+    let threads = pool.current_num_threads();
+    let statuses = run_with_progress(&pool, &jobs, &experiments, &a.out, stop)?;
     let train_secs = start.elapsed().as_secs_f64();
     if let Some(f) = stopped(&statuses, &a.out) {
         return Ok(f);
@@ -270,7 +274,7 @@ pub fn sweep(a: &SweepArgs, stop: &Stop) -> Result<Finish> {
             .filter(|(j, _)| experiments[j.experiment].name == x.name)
             .map(|(_, s)| *s)
             .collect();
-        let s = write_results(&dir, &x.protocol, &st, threads, start, train_secs)?;
+        let s = write_results(&dir, &x.protocol, &st, &pool, start, train_secs)?;
         rows.push((x.name.clone(), f.clone(), s));
     }
     let cmd = command_line();
