@@ -53,8 +53,10 @@ pub struct SarsaAgent {
     traces: Traces,
     /// Scratch: Q(s', ·).
     q: Vec<f64>,
-    /// Scratch: new weights of the one-step update.
-    updated: Vec<f64>,
+    /// Scratch of the one-step update: `stamps[f] == epoch` once feature `f` has moved in
+    /// this update (a repeated index moves once).
+    stamps: Vec<u32>,
+    epoch: u32,
     /// While frozen: the partial sums of the last Q(s, ·) (see [`QMemo`]).
     memo: QMemo,
 }
@@ -165,7 +167,8 @@ impl SarsaAgent {
             last_action: 0,
             traces: Traces::default(),
             q: vec![0.0; config.num_actions as usize],
-            updated: Vec::new(),
+            stamps: Vec::new(),
+            epoch: 0,
             memo: QMemo::default(),
         }
     }
@@ -367,8 +370,11 @@ impl SarsaAgent {
             self.remember(features, action);
             return action;
         }
-        let mut delta = reward - self.q_last();
-        let action = self.select(features, rng);
+        // Q(s, a) with the current weights and Q(s', ·) in one pass: their sums are
+        // independent chains of additions, so they overlap (each in its own order).
+        let q_last = self.select_after_last(features);
+        let mut delta = reward - q_last;
+        let action = epsilon_greedy(&self.q, self.config.epsilon, rng);
         delta += self.discount(duration_cycles) * self.next_value(action);
         self.update(delta);
         if self.use_traces {
@@ -448,6 +454,30 @@ impl SarsaAgent {
         epsilon_greedy(&self.q, epsilon, rng)
     }
 
+    /// For a learning agent: grows the table for `features`, fills `self.q` with Q(s', ·)
+    /// for them and returns Q(s, a) of the remembered decision (as [`Self::q_last`]), each
+    /// sum made in the order [`accumulate`] and [`Self::q_last`] make it.
+    fn select_after_last(&mut self, features: &[u32]) -> f64 {
+        self.ensure_features(features);
+        let (w, last, a) = (&self.weights, &self.last_features[..], self.last_action);
+        let q = &mut self.q;
+        match q.len() {
+            1 => accumulate_with_last::<1>(w, features, q, last, a),
+            2 => accumulate_with_last::<2>(w, features, q, last, a),
+            3 => accumulate_with_last::<3>(w, features, q, last, a),
+            4 => accumulate_with_last::<4>(w, features, q, last, a),
+            5 => accumulate_with_last::<5>(w, features, q, last, a),
+            6 => accumulate_with_last::<6>(w, features, q, last, a),
+            7 => accumulate_with_last::<7>(w, features, q, last, a),
+            8 => accumulate_with_last::<8>(w, features, q, last, a),
+            _ => {
+                let q_last = self.q_last();
+                accumulate(&self.weights, features, &mut self.q);
+                q_last
+            }
+        }
+    }
+
     fn remember(&mut self, features: &[u32], action: usize) {
         self.last_features.clear();
         self.last_features.extend_from_slice(features);
@@ -492,19 +522,27 @@ impl SarsaAgent {
                 self.weights[slot] += step * e;
             }
         } else {
-            // The implicit traces are the tiles of (s, a), each 1. Reading every old weight before
-            // writing any makes a repeated index move once, as a single replacing trace would.
+            // The implicit traces are the tiles of (s, a), each 1. A repeated index moves once,
+            // as a single replacing trace would: the stamps mark the tiles already moved.
             let n = self.num_actions();
             let a = self.last_action;
             let slot = |f: u32| f as usize * n + a;
-            self.updated.clear();
-            self.updated.extend(
-                self.last_features
-                    .iter()
-                    .map(|&f| self.weights[slot(f)] + step * 1.0),
-            );
-            for (&f, &w) in self.last_features.iter().zip(&self.updated) {
-                self.weights[slot(f)] = w;
+            let features = self.weights.len() / n;
+            if self.stamps.len() < features {
+                self.stamps.resize(features, 0);
+            }
+            self.epoch = self.epoch.wrapping_add(1);
+            if self.epoch == 0 {
+                self.stamps.fill(0);
+                self.epoch = 1;
+            }
+            let epoch = self.epoch;
+            for &f in &self.last_features {
+                let stamp = &mut self.stamps[f as usize];
+                if *stamp != epoch {
+                    *stamp = epoch;
+                    self.weights[slot(f)] += step * 1.0;
+                }
             }
         }
         debug_assert!(
@@ -593,6 +631,47 @@ fn accumulate_n<const N: usize>(weights: &[f64], features: &[u32], out: &mut [f6
         }
     }
     out.copy_from_slice(&q);
+}
+
+/// `out = Σ_f weights[f · N + ·]` over `features` (as [`accumulate`]) and the returned
+/// `Σ_g weights[g · N + a]` over `last` (as [`SarsaAgent::q_last`]), in one loop.
+#[inline]
+fn accumulate_with_last<const N: usize>(
+    weights: &[f64],
+    features: &[u32],
+    out: &mut [f64],
+    last: &[u32],
+    a: usize,
+) -> f64 {
+    let mut q = [0.0; N];
+    let mut q_last = 0.0;
+    let add_row = |q: &mut [f64; N], f: u32| {
+        let start = f as usize * N;
+        if let Some(row) = weights.get(start..start + N) {
+            let row: &[f64; N] = row.try_into().expect("a row of N weights");
+            for (q, w) in q.iter_mut().zip(row) {
+                *q += w;
+            }
+        }
+    };
+    let add_last = |q_last: &mut f64, g: u32| {
+        if let Some(w) = weights.get(g as usize * N + a) {
+            *q_last += w;
+        }
+    };
+    let common = features.len().min(last.len());
+    for (&f, &g) in features[..common].iter().zip(&last[..common]) {
+        add_row(&mut q, f);
+        add_last(&mut q_last, g);
+    }
+    for &f in &features[common..] {
+        add_row(&mut q, f);
+    }
+    for &g in &last[common..] {
+        add_last(&mut q_last, g);
+    }
+    out.copy_from_slice(&q);
+    q_last
 }
 
 /// [`accumulate_onto`] for any number of actions.
@@ -700,6 +779,67 @@ mod tests {
             }
         }
         actions
+    }
+
+    /// One-step Sarsa's steps, against a plain reference written from the definition: Q(s, a)
+    /// and Q(s', ·) summed feature by feature in order, each distinct tile of (s, a) moved once
+    /// by α/m · δ. States of different lengths with repeated indices, 1 to 9 actions (the
+    /// unrolled sums and the general one); bit for bit.
+    #[test]
+    fn one_step_updates_match_a_plain_reference() {
+        use rand::Rng;
+        for n in 1..=9u32 {
+            let config = SarsaConfig {
+                alpha: 0.3,
+                epsilon: 0.2,
+                gamma: 0.9,
+                initial_weight: 0.125,
+                ..SarsaConfig::new(n)
+            };
+            let mut ag = agent(config);
+            let mut env = Pcg64Mcg::seed_from_u64(u64::from(n));
+            let mut rng = Pcg64Mcg::seed_from_u64(99);
+            let feats = |env: &mut Pcg64Mcg| -> Vec<u32> {
+                let len = env.random_range(1..40);
+                (0..len).map(|_| env.random_range(0..60u32)).collect()
+            };
+            let s = feats(&mut env);
+            ag.start_episode(&s, &mut rng);
+            for _ in 0..300 {
+                let s2 = feats(&mut env);
+                let (r, tau) = (env.random_range(-2.0..2.0), env.random_range(1..4u32));
+                let (last, a) = (ag.last_features.clone(), ag.last_action);
+                let nu = n as usize;
+                let mut w = ag.weights().to_vec();
+                let needed = (*s2.iter().max().unwrap() as usize + 1) * nu;
+                if w.len() < needed {
+                    w.resize(needed, config.initial_weight);
+                }
+                let mut q_sa = 0.0;
+                for &f in &last {
+                    q_sa += w[f as usize * nu + a];
+                }
+                let mut q2 = vec![0.0; nu];
+                for &f in &s2 {
+                    for (b, q) in q2.iter_mut().enumerate() {
+                        *q += w[f as usize * nu + b];
+                    }
+                }
+                let mut twin = rng.clone();
+                let a2 = epsilon_greedy(&q2, config.epsilon, &mut twin);
+                let delta = r - q_sa + config.gamma.powi(tau as i32) * q2[a2];
+                let step = config.alpha / last.len() as f64 * delta;
+                let mut seen = std::collections::HashSet::new();
+                for &f in &last {
+                    if seen.insert(f) {
+                        w[f as usize * nu + a] += step;
+                    }
+                }
+                assert_eq!(ag.step(r, tau, &s2, &mut rng), a2);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(ag.weights()), bits(&w), "{n} actions");
+            }
+        }
     }
 
     #[test]
