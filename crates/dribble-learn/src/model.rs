@@ -364,10 +364,14 @@ impl Policy {
             env.set_extras(true);
         }
         let (mut obs, _) = env.try_reset_to(start)?;
-        // Consecutive states share tiles (a stall holds the ball for hundreds of cycles).
+        // Consecutive states share tiles (a stall holds the ball for hundreds of cycles):
+        // the groups whose inputs did not change keep their tiles, and the Q sums resume
+        // from the shared blocks.
+        let mut tiles = self.model.features.lookup_memo(&self.model.table);
         let mut cache = self.model.agent.q_cache();
         loop {
-            self.lookup(&obs, &mut active)?;
+            self.model.check_extras(&obs)?;
+            tiles.lookup(&obs, &mut active)?;
             cache.q_values_into(&active, q);
             let action = self
                 .task()

@@ -46,7 +46,7 @@
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
-use tilecoding::{Displacement, Group, IndexTable, Layout, TileCoder, TileError};
+use tilecoding::{Displacement, Group, IndexTable, Layout, LookupMemo, TileCoder, TileError};
 
 use crate::observation::{Extras, Observation, StateVar};
 
@@ -405,6 +405,18 @@ impl Features {
         self.coder.lookup_into(x, &n, table, out)
     }
 
+    /// Read-only lookups in `table` that remember each group's last tiles
+    /// ([`tilecoding::LookupMemo`]): for a run of observations in which some variables do not
+    /// change (a dribbler holding the ball in front of a standing adversary), with the
+    /// answers of [`lookup`](Self::lookup).
+    #[must_use]
+    pub fn lookup_memo<'a>(&'a self, table: &'a IndexTable) -> FeatureLookup<'a> {
+        FeatureLookup {
+            features: self,
+            memo: self.coder.lookup_memo(table),
+        }
+    }
+
     /// The raw integer keys of the active tiles (no table), `num_active` keys of
     /// `coder().key_width()` words each.
     ///
@@ -414,6 +426,26 @@ impl Features {
         let mut buf = [0.0; MAX_INPUTS];
         let (x, n) = self.inputs(obs, &mut buf);
         self.coder.keys(x, &n, out)
+    }
+}
+
+/// [`Features::lookup`] through a memo of each group's last tiles
+/// ([`Features::lookup_memo`]).
+#[derive(Debug)]
+pub struct FeatureLookup<'a> {
+    features: &'a Features,
+    memo: LookupMemo<'a>,
+}
+
+impl FeatureLookup<'_> {
+    /// As [`Features::lookup`] in the memo's table.
+    ///
+    /// # Errors
+    /// As [`Features::lookup`].
+    pub fn lookup(&mut self, obs: &Observation, out: &mut [u32]) -> Result<usize, TileError> {
+        let mut buf = [0.0; MAX_INPUTS];
+        let (x, n) = self.features.inputs(obs, &mut buf);
+        self.memo.lookup_into(x, &n, out)
     }
 }
 

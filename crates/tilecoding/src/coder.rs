@@ -647,6 +647,38 @@ impl TileCoder {
         Ok(misses)
     }
 
+    /// A read-only lookup that remembers each group's last tiles, for a sequence of points in
+    /// which some groups' inputs repeat (a state that changes in one variable at a time, say).
+    /// It borrows the table, so the table cannot change while the memo lives.
+    ///
+    /// ```
+    /// use tilecoding::{IndexTable, Layout, TileCoder};
+    ///
+    /// // One group per input (Stone's layout), 8 tilings.
+    /// let coder = TileCoder::builder(&[1.0, 1.0], 8).layout(Layout::PerVariable).build()?;
+    /// let mut table = IndexTable::with_capacity(1024);
+    /// let mut tiles = vec![0; coder.num_active()];
+    /// coder.encode_into(&[0.3, 2.5], &[], &mut table, &mut tiles)?;
+    ///
+    /// let mut memo = coder.lookup_memo(&table);
+    /// let (mut a, mut b) = (vec![0; coder.num_active()], vec![0; coder.num_active()]);
+    /// for x in [2.5, 2.6, 3.9] {
+    ///     // The first group's input repeats: its tiles come from the memo.
+    ///     let misses = memo.lookup_into(&[0.3, x], &[], &mut a)?;
+    ///     assert_eq!(misses, coder.lookup_into(&[0.3, x], &[], &table, &mut b)?);
+    ///     assert_eq!(a, b);
+    /// }
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    #[must_use]
+    pub fn lookup_memo<'a>(&'a self, table: &'a IndexTable) -> LookupMemo<'a> {
+        LookupMemo {
+            coder: self,
+            table,
+            groups: vec![GroupMemo::default(); self.plans.len()],
+        }
+    }
+
     /// Read-only lookup into a vector of options (`None` for an unseen tile), like tiles3's `readonly=True`.
     ///
     /// # Errors
@@ -748,6 +780,58 @@ impl TileCoder {
             };
             self.fill_cells(plan, input, ints, &mut cells);
             misses += d.lookup_cells(&cells, out, &mut probes);
+        }
+        (misses, probes)
+    }
+
+    /// [`fast_lookup_c`](Self::fast_lookup_c) through the memo `memo` of every group: a group
+    /// whose cells are those of its last lookup takes its tiles, unseen count and probes from
+    /// the memo.
+    fn memo_lookup_c<const C: usize>(
+        &self,
+        input: &[f64],
+        ints: &[i32],
+        d: &Dense,
+        memo: &mut [GroupMemo],
+        out: &mut [u32],
+    ) -> (u32, u64) {
+        let n = self.config.tilings as usize;
+        let mut misses = 0;
+        let mut probes = 0;
+        for ((plan, out), g) in self.plans.iter().zip(out.chunks_exact_mut(n)).zip(memo) {
+            let mut cells = Cells {
+                base: [0u32; C],
+                h: HASH_SEED,
+                dims: plan.coords.len(),
+                sel: [0u32; C],
+                dw: [0u32; C],
+                dh: [0u64; C],
+                thr: [u32::MAX; C],
+                offsets: &plan.coord_offsets,
+                moved: &plan.moved,
+                identity: plan.identity,
+                nested: plan.nested,
+            };
+            self.fill_cells(plan, input, ints, &mut cells);
+            // The cells (base words, thresholds, moves) fix the group's keys, so its tiles.
+            let same = g.tiles.len() == n
+                && g.base[..C] == cells.base
+                && g.thr[..C] == cells.thr
+                && g.dw[..C] == cells.dw;
+            if same {
+                out.copy_from_slice(&g.tiles);
+            } else {
+                let mut p = 0;
+                g.misses = d.lookup_cells(&cells, out, &mut p);
+                g.probes = p;
+                g.base[..C].copy_from_slice(&cells.base);
+                g.thr[..C].copy_from_slice(&cells.thr);
+                g.dw[..C].copy_from_slice(&cells.dw);
+                g.tiles.clear();
+                g.tiles.extend_from_slice(out);
+            }
+            misses += g.misses;
+            probes += g.probes;
         }
         (misses, probes)
     }
@@ -903,6 +987,69 @@ fn floor_i64(v: f64) -> i64 {
         t - 1
     } else {
         t
+    }
+}
+
+/// What a [`LookupMemo`] keeps of a group's last lookup: its cells and what they gave.
+#[derive(Clone, Debug, Default)]
+struct GroupMemo {
+    base: [u32; MAX_KEY_WORDS],
+    thr: [u32; MAX_KEY_WORDS],
+    dw: [u32; MAX_KEY_WORDS],
+    misses: u32,
+    probes: u64,
+    /// The group's indices (empty before its first lookup).
+    tiles: Vec<u32>,
+}
+
+/// A read-only lookup of one coder in one table ([`TileCoder::lookup_memo`]) that keeps each
+/// group's last tiles: a group whose quantised inputs are those of the last call is not
+/// looked up again. The answers (indices, unseen count, the table's lookup counters) are
+/// [`TileCoder::lookup_into`]'s. Tables of the dense kind take this path; with any other, a
+/// call is a plain lookup.
+#[derive(Debug)]
+pub struct LookupMemo<'a> {
+    coder: &'a TileCoder,
+    table: &'a IndexTable,
+    groups: Vec<GroupMemo>,
+}
+
+impl LookupMemo<'_> {
+    /// [`TileCoder::lookup_into`] for `input` and `ints`, in the memo's table.
+    ///
+    /// # Errors
+    /// As [`TileCoder::lookup_into`].
+    pub fn lookup_into(
+        &mut self,
+        input: &[f64],
+        ints: &[i32],
+        out: &mut [u32],
+    ) -> Result<usize, TileError> {
+        let coder = self.coder;
+        let n = coder.config.tilings as usize;
+        let dense = coder
+            .fast
+            .then(|| self.table.dense_for(n, coder.key_width - 1))
+            .flatten();
+        let Some(d) = dense else {
+            return coder.lookup_into(input, ints, self.table, out);
+        };
+        coder.check_out(out.len())?;
+        coder.validate(input, ints)?;
+        let g = &mut self.groups;
+        let (misses, probes) = match coder.key_width - 1 {
+            1 => coder.memo_lookup_c::<1>(input, ints, d, g, out),
+            2 => coder.memo_lookup_c::<2>(input, ints, d, g, out),
+            3 => coder.memo_lookup_c::<3>(input, ints, d, g, out),
+            4 => coder.memo_lookup_c::<4>(input, ints, d, g, out),
+            5 => coder.memo_lookup_c::<5>(input, ints, d, g, out),
+            6 => coder.memo_lookup_c::<6>(input, ints, d, g, out),
+            7 => coder.memo_lookup_c::<7>(input, ints, d, g, out),
+            8 => coder.memo_lookup_c::<8>(input, ints, d, g, out),
+            _ => return coder.lookup_into(input, ints, self.table, out),
+        };
+        self.table.count_lookups(out.len() as u64, probes);
+        Ok(misses as usize)
     }
 }
 

@@ -101,7 +101,9 @@ pub mod hash;
 mod table;
 mod weights;
 
-pub use coder::{Displacement, Group, Layout, TileCoder, TileCoderBuilder, MAX_TILINGS, UNSEEN};
+pub use coder::{
+    Displacement, Group, Layout, LookupMemo, TileCoder, TileCoderBuilder, MAX_TILINGS, UNSEEN,
+};
 pub use error::{ConfigError, TileError};
 pub use hash::MAX_KEY_WORDS;
 pub use table::{Capacity, IndexTable, OnCollision, Scheme, TableStats, UnhConfig, MAX_KEYS};

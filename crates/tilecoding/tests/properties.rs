@@ -79,6 +79,48 @@ fn coder_and_points(k: usize) -> impl Strategy<Value = (TileCoder, Vec<Point>)> 
 proptest! {
     #![proptest_config(cases(128))]
 
+    /// A lookup memo answers as plain read-only lookups (indices, unseen counts and the table's
+    /// lookup and probe counters) over a walk in which each step keeps some inputs of the last
+    /// point (so some groups repeat), for every table kind; half the points are in the table.
+    #[test]
+    fn lookup_memo_answers_as_plain_lookups(
+        (coder, points) in coder_and_points(24),
+        kind in 0usize..3,
+        masks in proptest::collection::vec(any::<u8>(), 24),
+    ) {
+        let mut table = match kind {
+            0 => IndexTable::growable(),
+            1 => IndexTable::with_capacity(100_000),
+            _ => IndexTable::unh(UnhConfig { memory_size: 1 << 12, seed: 5, on_collision: OnCollision::Probe }).unwrap(),
+        };
+        let mut out = Vec::new();
+        for (x, ints) in points.iter().step_by(2) {
+            coder.encode_with_ints(x, ints, &mut table, &mut out).unwrap();
+        }
+        let mut memo = coder.lookup_memo(&table);
+        let (mut got, mut want) = (vec![0; coder.num_active()], vec![0; coder.num_active()]);
+        let (mut x, mut ints) = points[0].clone();
+        for ((p, q), mask) in points.iter().zip(&masks) {
+            for (i, v) in x.iter_mut().enumerate() {
+                if mask >> (i % 8) & 1 == 1 {
+                    *v = p[i];
+                }
+            }
+            if mask >> 7 == 1 {
+                ints.clone_from(q);
+            }
+            let before = table.stats();
+            let m = memo.lookup_into(&x, &ints, &mut got).unwrap();
+            let mid = table.stats();
+            let w = coder.lookup_into(&x, &ints, &table, &mut want).unwrap();
+            let after = table.stats();
+            prop_assert_eq!(&got, &want);
+            prop_assert_eq!(m, w);
+            prop_assert_eq!(mid.lookups - before.lookups, after.lookups - mid.lookups);
+            prop_assert_eq!(mid.probes - before.probes, after.probes - mid.probes);
+        }
+    }
+
     /// Exactly `tilings` distinct tiles per group, distinct across groups, and deterministic.
     #[test]
     fn n_distinct_tiles_per_group_and_deterministic((coder, points) in coder_and_points(8)) {
