@@ -1005,8 +1005,9 @@ struct GroupMemo {
 /// A read-only lookup of one coder in one table ([`TileCoder::lookup_memo`]) that keeps each
 /// group's last tiles: a group whose quantised inputs are those of the last call is not
 /// looked up again. The answers (indices, unseen count, the table's lookup counters) are
-/// [`TileCoder::lookup_into`]'s. Tables of the dense kind take this path; with any other, a
-/// call is a plain lookup.
+/// [`TileCoder::lookup_into`]'s. Coders of two groups or more with tables of the dense kind
+/// take this path; otherwise (a joint CMAC, whose one group repeats only when the whole point
+/// does, or a hashed table) a call is a plain lookup.
 #[derive(Debug)]
 pub struct LookupMemo<'a> {
     coder: &'a TileCoder,
@@ -1027,8 +1028,8 @@ impl LookupMemo<'_> {
     ) -> Result<usize, TileError> {
         let coder = self.coder;
         let n = coder.config.tilings as usize;
-        let dense = coder
-            .fast
+        // One group (a joint CMAC) repeats only when the whole point does: not worth keeping.
+        let dense = (coder.fast && self.groups.len() > 1)
             .then(|| self.table.dense_for(n, coder.key_width - 1))
             .flatten();
         let Some(d) = dense else {
