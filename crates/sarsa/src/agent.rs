@@ -53,10 +53,14 @@ pub struct SarsaAgent {
     traces: Traces,
     /// Scratch: Q(s', ·).
     q: Vec<f64>,
-    /// Scratch of the one-step update: `stamps[f] == epoch` once feature `f` has moved in
-    /// this update (a repeated index moves once).
+    /// Scratch of the one-step update over at most [`STAMPED_FEATURES_MAX`] features:
+    /// `stamps[f] == epoch` once feature `f` has moved in this update (a repeated index
+    /// moves once).
     stamps: Vec<u32>,
     epoch: u32,
+    /// Scratch of the one-step update over more features: the moved weights, all read
+    /// before any is written.
+    moved: Vec<f64>,
     /// While frozen: the partial sums of the last Q(s, ·) (see [`QMemo`]).
     memo: QMemo,
 }
@@ -68,6 +72,20 @@ const MEMO_BLOCK: usize = 16;
 /// the few blocks it could share save (measured: 2 % more for a greedy test with 32
 /// features, 3.5 % less with 160).
 const MEMO_MIN_FEATURES: usize = 4 * MEMO_BLOCK;
+
+/// The one-step update moves weights in place, with stamps (one `u32` per feature) marking
+/// the tiles already moved, while there are at most this many features (256 KiB of stamps,
+/// which stay in cache); beyond, it reads every old weight before writing any. Both move a
+/// repeated index once. Measured: in place is 4 % faster for a task with 2,000 features
+/// (the 1-D CMACs' training); stamps for 2^18 features made a step 1.5 times as slow.
+const STAMPED_FEATURES_MAX: usize = 1 << 16;
+
+/// A learning step sums Q(s, a) and Q(s', ·) in one loop, their chains of additions
+/// overlapping, while there are at most this many weights (1 MiB of `f64`, in cache); with
+/// more, each load may miss the cache and two plain loops keep more loads in flight.
+/// Measured: one loop is 2.5 % faster for the 1-D CMACs' training (90 KB of weights), and
+/// 20 % slower for 160 features drawn from 2^18 (a 10 MB table).
+const FUSED_WEIGHTS_MAX: usize = 1 << 17;
 
 /// For a frozen agent, whose weights do not change: the state whose Q-values were summed last and the
 /// running sums after every [`MEMO_BLOCK`] of its features. Q(s, a) is summed in feature order, so a state
@@ -169,6 +187,7 @@ impl SarsaAgent {
             q: vec![0.0; config.num_actions as usize],
             stamps: Vec::new(),
             epoch: 0,
+            moved: Vec::new(),
             memo: QMemo::default(),
         }
     }
@@ -523,25 +542,37 @@ impl SarsaAgent {
             }
         } else {
             // The implicit traces are the tiles of (s, a), each 1. A repeated index moves once,
-            // as a single replacing trace would: the stamps mark the tiles already moved.
+            // as a single replacing trace would.
             let n = self.num_actions();
             let a = self.last_action;
             let slot = |f: u32| f as usize * n + a;
             let features = self.weights.len() / n;
-            if self.stamps.len() < features {
-                self.stamps.resize(features, 0);
-            }
-            self.epoch = self.epoch.wrapping_add(1);
-            if self.epoch == 0 {
-                self.stamps.fill(0);
-                self.epoch = 1;
-            }
-            let epoch = self.epoch;
-            for &f in &self.last_features {
-                let stamp = &mut self.stamps[f as usize];
-                if *stamp != epoch {
-                    *stamp = epoch;
-                    self.weights[slot(f)] += step * 1.0;
+            if features > STAMPED_FEATURES_MAX {
+                // Stamps this many would miss the cache: read every old weight, then write.
+                let w = &mut self.weights;
+                self.moved.clear();
+                self.moved
+                    .extend(self.last_features.iter().map(|&f| w[slot(f)] + step * 1.0));
+                for (&f, &v) in self.last_features.iter().zip(&self.moved) {
+                    w[slot(f)] = v;
+                }
+            } else {
+                // In place, the stamps marking the tiles already moved.
+                if self.stamps.len() < features {
+                    self.stamps.resize(features, 0);
+                }
+                self.epoch = self.epoch.wrapping_add(1);
+                if self.epoch == 0 {
+                    self.stamps.fill(0);
+                    self.epoch = 1;
+                }
+                let epoch = self.epoch;
+                for &f in &self.last_features {
+                    let stamp = &mut self.stamps[f as usize];
+                    if *stamp != epoch {
+                        *stamp = epoch;
+                        self.weights[slot(f)] += step * 1.0;
+                    }
                 }
             }
         }
@@ -634,7 +665,9 @@ fn accumulate_n<const N: usize>(weights: &[f64], features: &[u32], out: &mut [f6
 }
 
 /// `out = Σ_f weights[f · N + ·]` over `features` (as [`accumulate`]) and the returned
-/// `Σ_g weights[g · N + a]` over `last` (as [`SarsaAgent::q_last`]), in one loop.
+/// `Σ_g weights[g · N + a]` over `last` (as [`SarsaAgent::q_last`]), in one loop while the
+/// weights are few ([`FUSED_WEIGHTS_MAX`]), one after the other beyond: each sum in the
+/// same order either way.
 #[inline]
 fn accumulate_with_last<const N: usize>(
     weights: &[f64],
@@ -659,16 +692,25 @@ fn accumulate_with_last<const N: usize>(
             *q_last += w;
         }
     };
-    let common = features.len().min(last.len());
-    for (&f, &g) in features[..common].iter().zip(&last[..common]) {
-        add_row(&mut q, f);
-        add_last(&mut q_last, g);
-    }
-    for &f in &features[common..] {
-        add_row(&mut q, f);
-    }
-    for &g in &last[common..] {
-        add_last(&mut q_last, g);
+    if weights.len() <= FUSED_WEIGHTS_MAX {
+        let common = features.len().min(last.len());
+        for (&f, &g) in features[..common].iter().zip(&last[..common]) {
+            add_row(&mut q, f);
+            add_last(&mut q_last, g);
+        }
+        for &f in &features[common..] {
+            add_row(&mut q, f);
+        }
+        for &g in &last[common..] {
+            add_last(&mut q_last, g);
+        }
+    } else {
+        for &g in last {
+            add_last(&mut q_last, g);
+        }
+        for &f in features {
+            add_row(&mut q, f);
+        }
     }
     out.copy_from_slice(&q);
     q_last
@@ -784,7 +826,8 @@ mod tests {
     /// One-step Sarsa's steps, against a plain reference written from the definition: Q(s, a)
     /// and Q(s', ·) summed feature by feature in order, each distinct tile of (s, a) moved once
     /// by α/m · δ. States of different lengths with repeated indices, 1 to 9 actions (the
-    /// unrolled sums and the general one); bit for bit.
+    /// unrolled sums and the general one), tables of few and of many features (both ways of
+    /// the update); bit for bit.
     #[test]
     fn one_step_updates_match_a_plain_reference() {
         use rand::Rng;
@@ -799,13 +842,24 @@ mod tests {
             let mut ag = agent(config);
             let mut env = Pcg64Mcg::seed_from_u64(u64::from(n));
             let mut rng = Pcg64Mcg::seed_from_u64(99);
+            // Indices from 0..60, or (sparse) also beyond STAMPED_FEATURES_MAX: both paths.
+            let sparse = n % 2 == 0;
             let feats = |env: &mut Pcg64Mcg| -> Vec<u32> {
                 let len = env.random_range(1..40);
-                (0..len).map(|_| env.random_range(0..60u32)).collect()
+                (0..len)
+                    .map(|_| {
+                        let f = env.random_range(0..60u32);
+                        if sparse && env.random_bool(0.5) {
+                            f + STAMPED_FEATURES_MAX as u32
+                        } else {
+                            f
+                        }
+                    })
+                    .collect()
             };
             let s = feats(&mut env);
             ag.start_episode(&s, &mut rng);
-            for _ in 0..300 {
+            for _ in 0..if sparse { 60 } else { 300 } {
                 let s2 = feats(&mut env);
                 let (r, tau) = (env.random_range(-2.0..2.0), env.random_range(1..4u32));
                 let (last, a) = (ag.last_features.clone(), ag.last_action);
