@@ -151,6 +151,26 @@ struct GroupPlan {
     nested: bool,
 }
 
+impl GroupPlan {
+    /// The group's [`Cells`] of `C` words before [`TileCoder::fill_cells`] fills in a point.
+    #[inline(always)]
+    fn empty_cells<const C: usize>(&self) -> Cells<'_, C> {
+        Cells {
+            base: [0u32; C],
+            h: HASH_SEED,
+            dims: self.coords.len(),
+            sel: [0u32; C],
+            dw: [0u32; C],
+            dh: [0u64; C],
+            thr: [u32::MAX; C],
+            offsets: &self.coord_offsets,
+            moved: &self.moved,
+            identity: self.identity,
+            nested: self.nested,
+        }
+    }
+}
+
 /// A tile coder (CMAC): maps a point to one tile per tiling and group, and tiles to indices through an
 /// [`IndexTable`].
 ///
@@ -672,9 +692,15 @@ impl TileCoder {
     /// ```
     #[must_use]
     pub fn lookup_memo<'a>(&'a self, table: &'a IndexTable) -> LookupMemo<'a> {
+        // One group (a joint CMAC) repeats only when the whole point does: not worth keeping.
+        let n = self.config.tilings as usize;
+        let dense = (self.fast && self.plans.len() > 1)
+            .then(|| table.dense_for(n, self.key_width - 1))
+            .flatten();
         LookupMemo {
             coder: self,
             table,
+            dense,
             groups: vec![GroupMemo::default(); self.plans.len()],
         }
     }
@@ -765,19 +791,7 @@ impl TileCoder {
         let mut probes = 0;
         for (plan, out) in self.plans.iter().zip(out.chunks_exact_mut(n)) {
             // Filled in place: filling local arrays and moving them in costs store-forwarding stalls.
-            let mut cells = Cells {
-                base: [0u32; C],
-                h: HASH_SEED,
-                dims: plan.coords.len(),
-                sel: [0u32; C],
-                dw: [0u32; C],
-                dh: [0u64; C],
-                thr: [u32::MAX; C],
-                offsets: &plan.coord_offsets,
-                moved: &plan.moved,
-                identity: plan.identity,
-                nested: plan.nested,
-            };
+            let mut cells = plan.empty_cells::<C>();
             self.fill_cells(plan, input, ints, &mut cells);
             misses += d.lookup_cells(&cells, out, &mut probes);
         }
@@ -799,19 +813,7 @@ impl TileCoder {
         let mut misses = 0;
         let mut probes = 0;
         for ((plan, out), g) in self.plans.iter().zip(out.chunks_exact_mut(n)).zip(memo) {
-            let mut cells = Cells {
-                base: [0u32; C],
-                h: HASH_SEED,
-                dims: plan.coords.len(),
-                sel: [0u32; C],
-                dw: [0u32; C],
-                dh: [0u64; C],
-                thr: [u32::MAX; C],
-                offsets: &plan.coord_offsets,
-                moved: &plan.moved,
-                identity: plan.identity,
-                nested: plan.nested,
-            };
+            let mut cells = plan.empty_cells::<C>();
             self.fill_cells(plan, input, ints, &mut cells);
             // The cells (base words, thresholds, moves) fix the group's keys, so its tiles.
             let same = g.tiles.len() == n
@@ -1012,6 +1014,8 @@ struct GroupMemo {
 pub struct LookupMemo<'a> {
     coder: &'a TileCoder,
     table: &'a IndexTable,
+    /// The table's dense cells when this coder takes the memo's path.
+    dense: Option<&'a Dense>,
     groups: Vec<GroupMemo>,
 }
 
@@ -1027,12 +1031,7 @@ impl LookupMemo<'_> {
         out: &mut [u32],
     ) -> Result<usize, TileError> {
         let coder = self.coder;
-        let n = coder.config.tilings as usize;
-        // One group (a joint CMAC) repeats only when the whole point does: not worth keeping.
-        let dense = (coder.fast && self.groups.len() > 1)
-            .then(|| self.table.dense_for(n, coder.key_width - 1))
-            .flatten();
-        let Some(d) = dense else {
+        let Some(d) = self.dense else {
             return coder.lookup_into(input, ints, self.table, out);
         };
         coder.check_out(out.len())?;
