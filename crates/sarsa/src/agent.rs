@@ -653,15 +653,21 @@ fn accumulate_onto(weights: &[f64], features: &[u32], out: &mut [f64]) {
 fn accumulate_n<const N: usize>(weights: &[f64], features: &[u32], out: &mut [f64]) {
     let mut q: [f64; N] = out.try_into().expect("N sums");
     for &f in features {
-        let start = f as usize * N;
-        if let Some(row) = weights.get(start..start + N) {
-            let row: &[f64; N] = row.try_into().expect("a row of N weights");
-            for (q, w) in q.iter_mut().zip(row) {
-                *q += w;
-            }
-        }
+        add_row(weights, &mut q, f);
     }
     out.copy_from_slice(&q);
+}
+
+/// Adds feature `f`'s row of `N` weights to `q`, nothing for an index beyond the table.
+#[inline(always)]
+fn add_row<const N: usize>(weights: &[f64], q: &mut [f64; N], f: u32) {
+    let start = f as usize * N;
+    if let Some(row) = weights.get(start..start + N) {
+        let row: &[f64; N] = row.try_into().expect("a row of N weights");
+        for (q, w) in q.iter_mut().zip(row) {
+            *q += w;
+        }
+    }
 }
 
 /// `out = Σ_f weights[f · N + ·]` over `features` (as [`accumulate`]) and the returned
@@ -678,15 +684,6 @@ fn accumulate_with_last<const N: usize>(
 ) -> f64 {
     let mut q = [0.0; N];
     let mut q_last = 0.0;
-    let add_row = |q: &mut [f64; N], f: u32| {
-        let start = f as usize * N;
-        if let Some(row) = weights.get(start..start + N) {
-            let row: &[f64; N] = row.try_into().expect("a row of N weights");
-            for (q, w) in q.iter_mut().zip(row) {
-                *q += w;
-            }
-        }
-    };
     let add_last = |q_last: &mut f64, g: u32| {
         if let Some(w) = weights.get(g as usize * N + a) {
             *q_last += w;
@@ -695,11 +692,11 @@ fn accumulate_with_last<const N: usize>(
     if weights.len() <= FUSED_WEIGHTS_MAX {
         let common = features.len().min(last.len());
         for (&f, &g) in features[..common].iter().zip(&last[..common]) {
-            add_row(&mut q, f);
+            add_row(weights, &mut q, f);
             add_last(&mut q_last, g);
         }
         for &f in &features[common..] {
-            add_row(&mut q, f);
+            add_row(weights, &mut q, f);
         }
         for &g in &last[common..] {
             add_last(&mut q_last, g);
@@ -709,7 +706,7 @@ fn accumulate_with_last<const N: usize>(
             add_last(&mut q_last, g);
         }
         for &f in features {
-            add_row(&mut q, f);
+            add_row(weights, &mut q, f);
         }
     }
     out.copy_from_slice(&q);
