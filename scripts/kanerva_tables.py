@@ -6,8 +6,8 @@
 
 Each cell is the median of the bench's samples (criterion's estimates.json; criterion names a group's folder
 by its name with `/` as `_`). Bold marks the search that
-`Search::Auto` picks, by the rule of `KanervaCoder::auto_search`, which this script restates (a check, not a
-source: a change of the rule shows as bold on the wrong cell in review). Standard library only.
+`Search::Auto` picks, as the bench recorded it in criterion's folder (`kanerva_auto.tsv`, one
+`group<TAB>search` line per group). Standard library only.
 """
 
 from __future__ import annotations
@@ -37,13 +37,17 @@ def fmt(ns: float | None) -> str:
     return f"{us:.3g} µs" if us < 100 else f"{us:.1f} µs"
 
 
-def auto(d: int, n: int, activation: str) -> str:
-    few_dims = d <= 8
-    if n < 64:
-        return "scan"
-    if activation.startswith("k"):
-        return "tree" if few_dims or n >= 1000 else "scan"
-    return "tree" if few_dims and n >= 10_000 else "window"
+def auto_picks(base: Path) -> dict[str, str] | None:
+    """The search `Search::Auto` picks per group, as the bench wrote it (None without the file)."""
+    f = base / "kanerva_auto.tsv"
+    if not f.exists():
+        return None
+    picks = {}
+    for line in f.read_text().splitlines():
+        group, _, search = line.partition("\t")
+        if search:
+            picks[group] = search
+    return picks
 
 
 def main() -> int:
@@ -54,15 +58,20 @@ def main() -> int:
     if not (base / "kanerva_5d_500_k1").exists():
         print(f"kanerva_tables: no kanerva bench results under {base}", file=sys.stderr)
         return 1
+    picks = auto_picks(base)
+    if picks is None:
+        print(f"kanerva_tables: no kanerva_auto.tsv under {base} (the bench writes it after its search groups)",
+              file=sys.stderr)
+        return 1
     for d in (5, 12):
         print(f"| {d}-D: prototypes, activation | plain | scan | window | tree | plain / `Auto` |")
         print("|---|---:|---:|---:|---:|---:|")
         for n in (500, 2000, 5000, 20000):
             for a in ("k1", "k10", "r10"):
                 t = {s: median_ns(base, f"kanerva_{d}d_{n}_{a}", s) for s in SEARCHES}
-                pick = auto(d, n, a)
+                pick = picks.get(f"kanerva_{d}d_{n}_{a}")
                 cells = [f"**{fmt(t[s])}**" if s == pick else fmt(t[s]) for s in SEARCHES]
-                ratio = (f"{t['plain'] / t[pick]:.1f}×" if t["plain"] and t[pick] else "—")
+                ratio = (f"{t['plain'] / t[pick]:.1f}×" if pick in t and t["plain"] and t[pick] else "—")
                 print(f"| {n:,}, {a} | " + " | ".join(cells) + f" | {ratio} |")
         print()
     rows = [("tile coder, one joint group of 32 tilings", "cmac_joint"),

@@ -11,11 +11,16 @@
 //! * `kanerva_vs_cmac/<d>d/*`: the tile coder's lookup of the same states (32 tilings jointly, and for 12-D
 //!   also one group of 32 tilings per variable, the "1-D CMACs"), beside the Kanerva coder with 2,000 and 5,000
 //!   prototypes, `k10` and `r10`, and `Search::Auto`.
+//!
+//! The search `Search::Auto` picks for each `kanerva/<d>d_<n>/<activation>` group is written beside criterion's
+//! results, one `group<TAB>search` line each, to `kanerva_auto.tsv` in criterion's folder (`$CRITERION_HOME`,
+//! else `criterion` in the target folder), for `scripts/kanerva_tables.py` to mark.
 
 // criterion_group! generates undocumented public functions.
 #![allow(missing_docs)]
 
 use std::hint::black_box;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use cmac_tiles::{IndexTable, Layout, TileCoder};
@@ -91,7 +96,36 @@ fn coder(d: usize, n: usize, activation: Activation, search: Search) -> KanervaC
         .expect("coder")
 }
 
+/// The name a search has in the bench's ids.
+fn search_name(search: Search) -> &'static str {
+    match search {
+        Search::Plain => "plain",
+        Search::Scan => "scan",
+        Search::Window => "window",
+        Search::Tree => "tree",
+        Search::Auto => "auto",
+    }
+}
+
+/// Criterion's output folder, as criterion finds it: `$CRITERION_HOME`, else `criterion` in the target folder
+/// (`$CARGO_TARGET_DIR`, else the folder three levels above this binary, `<target>/release/deps/`).
+fn criterion_dir() -> Option<PathBuf> {
+    if let Some(home) = std::env::var_os("CRITERION_HOME") {
+        return Some(PathBuf::from(home));
+    }
+    let target = match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(t) => PathBuf::from(t),
+        None => std::env::current_exe()
+            .ok()?
+            .ancestors()
+            .nth(3)?
+            .to_path_buf(),
+    };
+    Some(target.join("criterion"))
+}
+
 fn searches(c: &mut Criterion) {
+    let mut picks = String::new();
     for d in [5usize, 12] {
         let data = states(d);
         for n in [500usize, 2000, 5000, 20000] {
@@ -101,6 +135,8 @@ fn searches(c: &mut Criterion) {
                 ("k10", Activation::Nearest { k: 10 }),
                 ("r10", Activation::Radius { radius: r }),
             ] {
+                let pick = KanervaCoder::auto_search(d, n, activation);
+                picks.push_str(&format!("kanerva_{d}d_{n}_{name}\t{}\n", search_name(pick)));
                 let mut g = c.benchmark_group(format!("kanerva/{d}d_{n}/{name}"));
                 for (sname, search) in [
                     ("plain", Search::Plain),
@@ -108,6 +144,7 @@ fn searches(c: &mut Criterion) {
                     ("window", Search::Window),
                     ("tree", Search::Tree),
                 ] {
+                    debug_assert_eq!(sname, search_name(search));
                     let coder = coder(d, n, activation, search);
                     let mut buf = EncodeBuffer::new();
                     let mut i = 0;
@@ -122,6 +159,14 @@ fn searches(c: &mut Criterion) {
                 g.finish();
             }
         }
+    }
+    // Written after the groups, so a run stopped part way leaves the previous file.
+    let written = criterion_dir().and_then(|dir| {
+        std::fs::create_dir_all(&dir).ok()?;
+        std::fs::write(dir.join("kanerva_auto.tsv"), &picks).ok()
+    });
+    if written.is_none() {
+        eprintln!("kanerva bench: could not write kanerva_auto.tsv in criterion's folder");
     }
 }
 
