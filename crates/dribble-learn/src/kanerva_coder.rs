@@ -315,8 +315,9 @@ impl KanervaFeatures {
             let coder = if config.place.is_some() {
                 // Prototypes placed at training states follow the states' distribution, which the k-d tree
                 // adapts to and the crate's `Search::Auto` rule (measured on uniform prototypes) does not
-                // assume: on kanerva_wide.toml the tree trains 16 % faster than the window `Auto` picks in
-                // 12-D (docs/kanerva.md, training speed). The answers are the same either way.
+                // assume: on a 12-D set-up (kanerva_wide.toml with `place = 0.08`, about 4,900 placed) the
+                // tree trained 16 % faster than the window `Auto` picks (docs/kanerva.md, training speed).
+                // The answers are the same either way.
                 builder.search(Search::Tree).unplaced()
             } else {
                 builder.uniform(rng)
