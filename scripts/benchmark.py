@@ -174,15 +174,17 @@ def table(paths: list[str]) -> str:
         "| learner | runs | training episodes | env steps per run | wall s | CPU s | test win % (mean ± sd) | test timeouts % | held-out win % (mean ± sd) | held-out timeouts % |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
+    def spread(r: dict, which: str) -> str:
+        mean = r[f"{which}_win_mean"]
+        # One run has no spread to show.
+        return pct(mean) if r["runs"] == 1 else f"{pct(mean)} ± {pct(r[f'{which}_win_sd'])}"
+
     for r in rows:
-        def spread(mean: float, sd: float) -> str:
-            # One run has no spread to show.
-            return pct(mean) if r["runs"] == 1 else f"{pct(mean)} ± {pct(sd)}"
         out.append(
             f"| {r['learner']} | {r['runs']} | {r['episodes']:,} | {r['env_steps_mean']:,.0f} | "
             f"{r['wall_s']:,.0f} | {r['cpu_s']:,.0f} | "
-            f"{spread(r['test_win_mean'], r['test_win_sd'])} | {pct(r['test_timeout_mean'])} | "
-            f"{spread(r['heldout_win_mean'], r['heldout_win_sd'])} | {pct(r['heldout_timeout_mean'])} |"
+            f"{spread(r, 'test')} | {pct(r['test_timeout_mean'])} | "
+            f"{spread(r, 'heldout')} | {pct(r['heldout_timeout_mean'])} |"
         )
     return "\n".join(out)
 

@@ -138,17 +138,11 @@ fn searches(c: &mut Criterion) {
                 let pick = KanervaCoder::auto_search(d, n, activation);
                 picks.push_str(&format!("kanerva_{d}d_{n}_{name}\t{}\n", search_name(pick)));
                 let mut g = c.benchmark_group(format!("kanerva/{d}d_{n}/{name}"));
-                for (sname, search) in [
-                    ("plain", Search::Plain),
-                    ("scan", Search::Scan),
-                    ("window", Search::Window),
-                    ("tree", Search::Tree),
-                ] {
-                    debug_assert_eq!(sname, search_name(search));
+                for search in [Search::Plain, Search::Scan, Search::Window, Search::Tree] {
                     let coder = coder(d, n, activation, search);
                     let mut buf = EncodeBuffer::new();
                     let mut i = 0;
-                    g.bench_function(sname, |b| {
+                    g.bench_function(search_name(search), |b| {
                         b.iter(|| {
                             let s = &data[i];
                             i = next(i, STATES);
