@@ -136,6 +136,31 @@ fn io(context: &'static str) -> impl FnOnce(std::io::Error) -> ClientError {
     move |source| ClientError::Io { context, source }
 }
 
+/// A socket on an ephemeral port of `local` that is not `server`'s own address. When
+/// nothing listens at `server` (a loopback port just freed), the kernel may hand that very
+/// port to the new socket, which would then read its own `init` back as the server's
+/// answer; such a socket is kept bound while another is taken, so the next one differs.
+fn bind_apart_from(local: IpAddr, server: SocketAddr) -> Result<UdpSocket, ClientError> {
+    apart_from(server, || UdpSocket::bind((local, 0)))
+}
+
+/// The first socket from `bind` whose address is not `server`; the others stay bound
+/// until it is found.
+fn apart_from(
+    server: SocketAddr,
+    mut bind: impl FnMut() -> std::io::Result<UdpSocket>,
+) -> Result<UdpSocket, ClientError> {
+    let mut held = Vec::new();
+    loop {
+        let socket = bind().map_err(io("bind"))?;
+        if socket.local_addr().map_err(io("bind"))? != server {
+            return Ok(socket);
+        }
+        // At most one port equals `server`, so this runs at most twice.
+        held.push(socket);
+    }
+}
+
 impl Connection {
     fn open(
         host: &str,
@@ -158,7 +183,7 @@ impl Connection {
             IpAddr::V6(ip) if ip.is_loopback() => Ipv6Addr::LOCALHOST.into(),
             IpAddr::V6(_) => Ipv6Addr::UNSPECIFIED.into(),
         };
-        let socket = UdpSocket::bind((local, 0)).map_err(io("bind"))?;
+        let socket = bind_apart_from(local, server)?;
         Ok(Connection {
             socket,
             host: host.chars().take(128).collect(),
@@ -1159,5 +1184,39 @@ impl ByeHandle {
             }
         }
         first
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A socket that landed on the server's own address (the kernel reusing a port just
+    /// freed, where nothing listens) is passed over and a second one is taken, while the
+    /// first is still held, so it cannot be handed out again.
+    #[test]
+    fn a_socket_on_the_servers_own_address_is_passed_over() {
+        let on_server = UdpSocket::bind("127.0.0.1:0").expect("bind");
+        let server = on_server.local_addr().expect("addr");
+        let mut first = Some(on_server);
+        let mut calls = 0;
+        let socket = apart_from(server, || {
+            calls += 1;
+            match first.take() {
+                Some(s) => Ok(s),
+                None => UdpSocket::bind("127.0.0.1:0"),
+            }
+        })
+        .expect("a second socket");
+        assert_eq!(calls, 2);
+        assert_ne!(socket.local_addr().expect("addr"), server);
+        // A socket elsewhere is taken at once.
+        let mut calls = 0;
+        apart_from(server, || {
+            calls += 1;
+            UdpSocket::bind("127.0.0.1:0")
+        })
+        .expect("a socket");
+        assert_eq!(calls, 1);
     }
 }
