@@ -29,6 +29,7 @@ use crate::error::{ConfigError, LearnError};
 /// [kanerva]
 /// prototypes = 4000      # per coder (one per group of variables)
 /// nearest = 12           # the k nearest prototypes are active; or `radius = 0.1`; or both
+/// norm = "l2"            # the distance: "linf" (the default), "l1" or "l2"
 /// adapt_every = 5000     # move rarely visited prototypes every 5,000 episodes (0: never)
 /// ranges = { dist_ball_adversary = [0.0, 20.0] }
 /// ```
@@ -41,16 +42,21 @@ use crate::error::{ConfigError, LearnError};
 pub struct KanervaConfig {
     /// Prototypes of each coder. Default 2,000.
     pub prototypes: u32,
+    /// The distance between a state and a prototype, in which `nearest`, `radius` and
+    /// `place` are measured: `"linf"` (the largest per-variable distance, the default),
+    /// `"l1"` (their sum) or `"l2"` (Euclidean); each variable in unit-interval units.
+    #[serde(skip_serializing_if = "is_linf")]
+    pub norm: KanervaNorm,
     /// The `k` nearest prototypes are active (with `radius`, the `k` nearest within it).
     /// Default 10 (unless `radius` is given).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub nearest: Option<u32>,
-    /// Every prototype within this L∞ distance (unit-interval units) is active (with
+    /// Every prototype within this distance (in `norm`, unit-interval units) is active (with
     /// `nearest`, at most the `k` nearest of them), the nearest one when none is.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     /// Placement on demand: the prototypes start unplaced, and a training state with no
-    /// prototype within this L∞ distance (unit-interval units) takes the lowest free one.
+    /// prototype within this distance (in `norm`, unit-interval units) takes the lowest free one.
     /// Default: none (the prototypes are placed uniformly at random at the start).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub place: Option<f64>,
@@ -79,6 +85,7 @@ impl Default for KanervaConfig {
     fn default() -> Self {
         KanervaConfig {
             prototypes: 2_000,
+            norm: KanervaNorm::LInf,
             nearest: None,
             radius: None,
             place: None,
@@ -90,6 +97,33 @@ impl Default for KanervaConfig {
             field_side_m: 20.0,
         }
     }
+}
+
+/// The distance of [`KanervaConfig::norm`], as the `kanerva` crate's [`Norm`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KanervaNorm {
+    /// Chebyshev: the largest per-variable distance.
+    #[default]
+    LInf,
+    /// Manhattan: the sum of the per-variable distances.
+    L1,
+    /// Euclidean.
+    L2,
+}
+
+impl From<KanervaNorm> for Norm {
+    fn from(n: KanervaNorm) -> Norm {
+        match n {
+            KanervaNorm::LInf => Norm::LInf,
+            KanervaNorm::L1 => Norm::L1,
+            KanervaNorm::L2 => Norm::L2,
+        }
+    }
+}
+
+fn is_linf(n: &KanervaNorm) -> bool {
+    *n == KanervaNorm::LInf
 }
 
 /// The default `k` of [`KanervaConfig::nearest`].
@@ -311,7 +345,7 @@ impl KanervaFeatures {
         for g in &config.groups {
             let dims = config.dimensions(g)?;
             let builder = KanervaCoder::builder(&dims, config.prototypes as usize, activation)
-                .norm(Norm::LInf);
+                .norm(config.norm.into());
             let coder = if config.place.is_some() {
                 // Prototypes placed at training states follow the states' distribution, which the k-d tree
                 // adapts to and the crate's `Search::Auto` rule (measured on uniform prototypes) does not
@@ -616,6 +650,41 @@ mod tests {
         }
         assert_eq!(again.weights(), t.weights());
         assert_eq!(again.tiles(), placed);
+    }
+
+    /// `norm` reaches the coders: the same run under L2 places and activates other prototypes
+    /// than under L∞ (the default, which a config file need not name and a saved one does not
+    /// write), and a norm the adapter does not know is an error naming the key.
+    #[test]
+    fn the_norm_key_chooses_the_coders_distance() {
+        let parse = |extra: &str| {
+            TrainConfig::from_toml(&format!(
+                "coder = \"kanerva\"\nepisodes = 40\n[kanerva]\nprototypes = 500\nnearest = 8\nplace = 0.05\n{extra}"
+            ))
+        };
+        let linf = parse("").unwrap();
+        assert_eq!(linf.kanerva.norm, super::KanervaNorm::LInf);
+        assert_eq!(parse("norm = \"linf\"\n").unwrap(), linf);
+        assert!(!linf.to_toml().contains("norm"));
+        let l2 = parse("norm = \"l2\"\n").unwrap();
+        assert_eq!(l2.kanerva.norm, super::KanervaNorm::L2);
+        assert!(l2.to_toml().contains("norm = \"l2\""));
+        let run = |cfg: TrainConfig| {
+            let mut t = Trainer::new(cfg).unwrap();
+            for r in t.episodes() {
+                r.unwrap();
+            }
+            (t.tiles(), t.weights().to_vec())
+        };
+        let (a, b) = (run(linf), run(l2));
+        // A point's L2 distance is at least its L∞ one, so L2 leaves more states uncovered.
+        assert!(b.0 > a.0, "placed: L∞ {} L2 {}", a.0, b.0);
+        assert_ne!(a.1, b.1);
+        let e = parse("norm = \"cosine\"\n").unwrap_err().to_string();
+        assert!(
+            e.contains("`cosine`, expected one of `linf`, `l1`, `l2`"),
+            "{e}"
+        );
     }
 
     #[test]
