@@ -654,7 +654,7 @@ mod tests {
 
     /// `norm` reaches the coders: the same run under L2 places and activates other prototypes
     /// than under L∞ (the default, which a config file need not name and a saved one does not
-    /// write), and a norm the adapter does not know is an error naming the key.
+    /// write), and a norm the adapter does not know is an error that lists the ones it knows.
     #[test]
     fn the_norm_key_chooses_the_coders_distance() {
         let parse = |extra: &str| {
