@@ -46,7 +46,7 @@ pub struct KanervaConfig {
     /// `place` are measured: `"linf"` (the largest per-variable distance, the default),
     /// `"l1"` (their sum) or `"l2"` (Euclidean); each variable in unit-interval units.
     #[serde(skip_serializing_if = "is_linf")]
-    pub norm: KanervaNorm,
+    pub norm: Norm,
     /// The `k` nearest prototypes are active (with `radius`, the `k` nearest within it).
     /// Default 10 (unless `radius` is given).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -85,7 +85,7 @@ impl Default for KanervaConfig {
     fn default() -> Self {
         KanervaConfig {
             prototypes: 2_000,
-            norm: KanervaNorm::LInf,
+            norm: Norm::LInf,
             nearest: None,
             radius: None,
             place: None,
@@ -99,31 +99,8 @@ impl Default for KanervaConfig {
     }
 }
 
-/// The distance of [`KanervaConfig::norm`], as the `kanerva` crate's [`Norm`].
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum KanervaNorm {
-    /// Chebyshev: the largest per-variable distance.
-    #[default]
-    LInf,
-    /// Manhattan: the sum of the per-variable distances.
-    L1,
-    /// Euclidean.
-    L2,
-}
-
-impl From<KanervaNorm> for Norm {
-    fn from(n: KanervaNorm) -> Norm {
-        match n {
-            KanervaNorm::LInf => Norm::LInf,
-            KanervaNorm::L1 => Norm::L1,
-            KanervaNorm::L2 => Norm::L2,
-        }
-    }
-}
-
-fn is_linf(n: &KanervaNorm) -> bool {
-    *n == KanervaNorm::LInf
+fn is_linf(n: &Norm) -> bool {
+    *n == Norm::LInf
 }
 
 /// The default `k` of [`KanervaConfig::nearest`].
@@ -345,7 +322,7 @@ impl KanervaFeatures {
         for g in &config.groups {
             let dims = config.dimensions(g)?;
             let builder = KanervaCoder::builder(&dims, config.prototypes as usize, activation)
-                .norm(config.norm.into());
+                .norm(config.norm);
             let coder = if config.place.is_some() {
                 // Prototypes placed at training states follow the states' distribution, which the k-d tree
                 // adapts to and the crate's `Search::Auto` rule (measured on uniform prototypes) does not
@@ -663,11 +640,11 @@ mod tests {
             ))
         };
         let linf = parse("").unwrap();
-        assert_eq!(linf.kanerva.norm, super::KanervaNorm::LInf);
+        assert_eq!(linf.kanerva.norm, kanerva::Norm::LInf);
         assert_eq!(parse("norm = \"linf\"\n").unwrap(), linf);
         assert!(!linf.to_toml().contains("norm"));
         let l2 = parse("norm = \"l2\"\n").unwrap();
-        assert_eq!(l2.kanerva.norm, super::KanervaNorm::L2);
+        assert_eq!(l2.kanerva.norm, kanerva::Norm::L2);
         assert!(l2.to_toml().contains("norm = \"l2\""));
         let run = |cfg: TrainConfig| {
             let mut t = Trainer::new(cfg).unwrap();

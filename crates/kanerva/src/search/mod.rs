@@ -22,8 +22,9 @@ pub(crate) const LANES: usize = 16;
 pub(crate) const PAD: u32 = u32::MAX;
 
 /// The distance between a state and a prototype in the unit cube, dimension by dimension (along the circle for a
-/// periodic dimension).
+/// periodic dimension). Named `"linf"`, `"l1"` and `"l2"` in text formats (serde).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Norm {
     /// Chebyshev: the largest per-dimension distance. With a radius, the active prototypes are those whose every
     /// coordinate is within the radius of the state's (a hypercube around the state), as in Kanerva coding
