@@ -96,17 +96,6 @@ fn coder(d: usize, n: usize, activation: Activation, search: Search) -> KanervaC
         .expect("coder")
 }
 
-/// The name a search has in the bench's ids.
-fn search_name(search: Search) -> &'static str {
-    match search {
-        Search::Plain => "plain",
-        Search::Scan => "scan",
-        Search::Window => "window",
-        Search::Tree => "tree",
-        Search::Auto => "auto",
-    }
-}
-
 /// Criterion's output folder, as criterion finds it: `$CRITERION_HOME`, else `criterion` in the target folder
 /// (`$CARGO_TARGET_DIR`, else the folder three levels above this binary, `<target>/release/deps/`).
 fn criterion_dir() -> Option<PathBuf> {
@@ -136,13 +125,13 @@ fn searches(c: &mut Criterion) {
                 ("r10", Activation::Radius { radius: r }),
             ] {
                 let pick = KanervaCoder::auto_search(d, n, activation);
-                picks.push_str(&format!("kanerva_{d}d_{n}_{name}\t{}\n", search_name(pick)));
+                picks.push_str(&format!("kanerva_{d}d_{n}_{name}\t{}\n", pick.name()));
                 let mut g = c.benchmark_group(format!("kanerva/{d}d_{n}/{name}"));
                 for search in [Search::Plain, Search::Scan, Search::Window, Search::Tree] {
                     let coder = coder(d, n, activation, search);
                     let mut buf = EncodeBuffer::new();
                     let mut i = 0;
-                    g.bench_function(search_name(search), |b| {
+                    g.bench_function(search.name(), |b| {
                         b.iter(|| {
                             let s = &data[i];
                             i = next(i, STATES);

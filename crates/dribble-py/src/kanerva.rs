@@ -305,60 +305,6 @@ impl Kanerva {
     }
 }
 
-/// `"linf"`, `"l1"` or `"l2"`.
-///
-/// # Errors
-/// Another name.
-pub fn norm_of(name: &str) -> Result<Norm, KanervaPyError> {
-    match name {
-        "linf" => Ok(Norm::LInf),
-        "l1" => Ok(Norm::L1),
-        "l2" => Ok(Norm::L2),
-        _ => Err(KanervaPyError::Config(format!(
-            "norm must be \"linf\", \"l1\" or \"l2\", got {name:?}"
-        ))),
-    }
-}
-
-/// The name of a norm ([`norm_of`]'s inverse).
-#[must_use]
-pub fn norm_name(n: Norm) -> &'static str {
-    match n {
-        Norm::LInf => "linf",
-        Norm::L1 => "l1",
-        Norm::L2 => "l2",
-    }
-}
-
-/// `"auto"`, `"plain"`, `"scan"`, `"window"` or `"tree"`.
-///
-/// # Errors
-/// Another name.
-pub fn search_of(name: &str) -> Result<Search, KanervaPyError> {
-    match name {
-        "auto" => Ok(Search::Auto),
-        "plain" => Ok(Search::Plain),
-        "scan" => Ok(Search::Scan),
-        "window" => Ok(Search::Window),
-        "tree" => Ok(Search::Tree),
-        _ => Err(KanervaPyError::Config(format!(
-            "search must be \"auto\", \"plain\", \"scan\", \"window\" or \"tree\", got {name:?}"
-        ))),
-    }
-}
-
-/// The name of a search ([`search_of`]'s inverse).
-#[must_use]
-pub fn search_name(s: Search) -> &'static str {
-    match s {
-        Search::Auto => "auto",
-        Search::Plain => "plain",
-        Search::Scan => "scan",
-        Search::Window => "window",
-        Search::Tree => "tree",
-    }
-}
-
 /// The activation from the Python arguments: `k` (the k nearest), `radius` (all within
 /// it), or both (the k nearest within the radius).
 ///
@@ -484,7 +430,6 @@ mod tests {
             activation_of(Some(2), Some(0.1)).unwrap(),
             Activation::NearestWithin { k: 2, radius: 0.1 }
         );
-        assert!(norm_of("l3").is_err() && search_of("fast").is_err());
         let ok = spec(Activation::Nearest { k: 1 });
         let e = Kanerva::at_states(&ok, &[0.0, 1.0, f64::NAN, 0.0, 1.0, 2.0])
             .unwrap_err()

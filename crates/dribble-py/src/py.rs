@@ -17,9 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 use crate::config::{merge, task_from_table, task_table_from_file, task_to_json};
-use crate::kanerva::{
-    activation_of, norm_name, norm_of, search_name, search_of, Kanerva, KanervaPyError, Spec,
-};
+use crate::kanerva::{activation_of, Kanerva, KanervaPyError, Spec};
 use crate::policy::PolicyCore;
 use crate::render;
 use crate::task_env::{EnvError, EpisodeKind, ResetInfo, StepOut, TaskEnv, OBS_LEN};
@@ -803,8 +801,8 @@ fn kanerva_spec(
         wrap,
         prototypes,
         activation: activation_of(k, radius).map_err(kanerva_err)?,
-        norm: norm_of(norm).map_err(kanerva_err)?,
-        search: search_of(search).map_err(kanerva_err)?,
+        norm: norm.parse().map_err(value_err)?,
+        search: search.parse().map_err(value_err)?,
         state_memory,
     })
 }
@@ -996,17 +994,17 @@ impl CoreKanerva {
 
     #[getter]
     fn norm(&self) -> &'static str {
-        norm_name(self.k.coder().norm())
+        self.k.coder().norm().name()
     }
 
     #[getter]
     fn search(&self) -> &'static str {
-        search_name(self.k.coder().search())
+        self.k.coder().search().name()
     }
 
     #[getter]
     fn effective_search(&self) -> &'static str {
-        search_name(self.k.coder().effective_search())
+        self.k.coder().effective_search().name()
     }
 
     #[getter]

@@ -48,6 +48,7 @@ pub enum Activation {
 /// How [`KanervaCoder::encode`] finds the active prototypes. Every choice gives the same answer as
 /// [`KanervaCoder::encode_plain`], bit for bit; they differ only in speed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Search {
     /// Chosen from the number of dimensions and prototypes and the activation
     /// ([`KanervaCoder::auto_search`]).

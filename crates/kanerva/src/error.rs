@@ -71,6 +71,16 @@ pub enum KanervaError {
     /// An [`AdaptConfig`](crate::AdaptConfig) field is out of range.
     #[error("adapt configuration: {0}")]
     BadAdaptConfig(&'static str),
+    /// A name that is not one of a [`Norm`](crate::Norm)'s or [`Search`](crate::Search)'s (`str::parse`).
+    #[error("unknown {kind} {name:?}: expected {choices}")]
+    UnknownName {
+        /// What was being named: `"norm"` or `"search"`.
+        kind: &'static str,
+        /// The name given.
+        name: String,
+        /// Every accepted name, quoted.
+        choices: String,
+    },
     /// Saved coder data is inconsistent (wrong number of coordinates, a coordinate outside the unit cube, …).
     #[error("corrupt saved coder: {0}")]
     Corrupt(&'static str),

@@ -90,6 +90,7 @@ mod adapt;
 mod coder;
 mod dimension;
 mod error;
+mod names;
 mod search;
 
 pub use adapt::{AdaptConfig, AdaptReport, ReleaseConfig};
