@@ -115,24 +115,30 @@ impl fmt::Display for Search {
 mod tests {
     use super::*;
 
+    /// Each of `all` parses back from its name, displays as it, and serde writes that name.
+    fn check_names<T>(all: &[T], name_of: fn(T) -> &'static str)
+    where
+        T: Copy
+            + fmt::Debug
+            + PartialEq
+            + fmt::Display
+            + FromStr<Err = KanervaError>
+            + serde::Serialize,
+    {
+        for &v in all {
+            assert_eq!(name_of(v).parse::<T>(), Ok(v));
+            assert_eq!(v.to_string(), name_of(v));
+            assert_eq!(
+                serde_json::to_string(&v).unwrap(),
+                format!("{:?}", name_of(v))
+            );
+        }
+    }
+
     #[test]
     fn every_name_parses_back_and_is_the_serde_name() {
-        for n in Norm::ALL {
-            assert_eq!(n.name().parse::<Norm>(), Ok(n));
-            assert_eq!(n.to_string(), n.name());
-            assert_eq!(
-                serde_json::to_string(&n).unwrap(),
-                format!("{:?}", n.name())
-            );
-        }
-        for s in Search::ALL {
-            assert_eq!(s.name().parse::<Search>(), Ok(s));
-            assert_eq!(s.to_string(), s.name());
-            assert_eq!(
-                serde_json::to_string(&s).unwrap(),
-                format!("{:?}", s.name())
-            );
-        }
+        check_names(&Norm::ALL, Norm::name);
+        check_names(&Search::ALL, Search::name);
     }
 
     #[test]
