@@ -1442,5 +1442,13 @@ fn dribble_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|a| a.name())
             .collect::<Vec<_>>(),
     )?;
+    m.add(
+        "KANERVA_NORMS",
+        kanerva::Norm::ALL.map(kanerva::Norm::name).to_vec(),
+    )?;
+    m.add(
+        "KANERVA_SEARCHES",
+        kanerva::Search::ALL.map(kanerva::Search::name).to_vec(),
+    )?;
     Ok(())
 }

@@ -225,6 +225,22 @@ def test_bad_coders_raise(args, kwargs, exc, match):
         KanervaCoder(*args, **kwargs)
 
 
+def test_names_are_the_crates():
+    """The norms and searches the binding accepts are the crate's (`Norm::ALL`, `Search::ALL`): each builds a
+    coder that reports it back, and a wrong one is refused with the list."""
+    from dribble import kanerva
+
+    assert kanerva._NORMS == ("linf", "l1", "l2")
+    assert kanerva._SEARCHES == ("auto", "plain", "scan", "window", "tree")
+    for norm in kanerva._NORMS:
+        for search in kanerva._SEARCHES:
+            c = KanervaCoder([0], [1], 20, k=2, norm=norm, search=search, seed=1)
+            assert (c.norm, c.search) == (norm, search)
+            assert c.effective_search in kanerva._SEARCHES[1:]
+    with pytest.raises(ValueError, match=r"norm must be one of \['linf', 'l1', 'l2'\], got 'L2'"):
+        KanervaCoder([0], [1], 20, k=2, norm="L2")
+
+
 def test_bad_states_for_at_states():
     with pytest.raises(ValueError, match=r"row 1, value 0 is not finite"):
         KanervaCoder.at_states([[0.0], [np.nan]], [0], [1], k=1)

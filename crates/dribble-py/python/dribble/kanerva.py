@@ -12,8 +12,9 @@ from . import _dribble
 from ._common import as_seed
 from .tiles import _reals
 
-_NORMS = ("linf", "l1", "l2")
-_SEARCHES = ("auto", "plain", "scan", "window", "tree")
+# The names the Rust crate parses (`Norm::ALL`, `Search::ALL`), checked here to raise before the native call.
+_NORMS: tuple[str, ...] = tuple(_dribble.KANERVA_NORMS)
+_SEARCHES: tuple[str, ...] = tuple(_dribble.KANERVA_SEARCHES)
 
 
 def _count(value: Any, name: str, low: int, high: int) -> int:
