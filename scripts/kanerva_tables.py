@@ -5,9 +5,9 @@
     python3 scripts/kanerva_tables.py [CRITERION_DIR]   # default: $CARGO_TARGET_DIR/criterion or target/criterion
 
 Each cell is the median of the bench's samples (criterion's estimates.json; criterion names a group's folder
-by its name with `/` as `_`). Bold marks the search that
-`Search::Auto` picks, as the bench recorded it in criterion's folder (`kanerva_auto.tsv`, one
-`group<TAB>search` line per group). Standard library only.
+by its name with `/` as `_`). Bold marks the search that `Search::Auto` picks, which the bench names
+`<search>+auto` (if a group holds more than one such folder, from runs before the rule changed, the most
+recently written). Standard library only.
 """
 
 from __future__ import annotations
@@ -37,17 +37,13 @@ def fmt(ns: float | None) -> str:
     return f"{us:.3g} µs" if us < 100 else f"{us:.1f} µs"
 
 
-def auto_picks(base: Path) -> dict[str, str] | None:
-    """The search `Search::Auto` picks per group, as the bench wrote it (None without the file)."""
-    f = base / "kanerva_auto.tsv"
-    if not f.exists():
-        return None
-    picks = {}
-    for line in f.read_text().splitlines():
-        group, _, search = line.partition("\t")
-        if search:
-            picks[group] = search
-    return picks
+def group_medians(base: Path, group: str) -> tuple[dict[str, float | None], str | None]:
+    """The median of each search in a group, and the search `Search::Auto` picks (None if no `+auto` folder)."""
+    folder = base / group
+    autos = sorted(folder.glob("*+auto/new/estimates.json"), key=lambda f: f.stat().st_mtime)
+    pick = autos[-1].parent.parent.name.removesuffix("+auto") if autos else None
+    t = {s: median_ns(base, group, f"{s}+auto" if s == pick else s) for s in SEARCHES}
+    return t, pick
 
 
 def main() -> int:
@@ -58,18 +54,12 @@ def main() -> int:
     if not (base / "kanerva_5d_500_k1").exists():
         print(f"kanerva_tables: no kanerva bench results under {base}", file=sys.stderr)
         return 1
-    picks = auto_picks(base)
-    if picks is None:
-        print(f"kanerva_tables: no kanerva_auto.tsv under {base} (the bench writes it after its search groups)",
-              file=sys.stderr)
-        return 1
     for d in (5, 12):
         print(f"| {d}-D: prototypes, activation | plain | scan | window | tree | plain / `Auto` |")
         print("|---|---:|---:|---:|---:|---:|")
         for n in (500, 2000, 5000, 20000):
             for a in ("k1", "k10", "r10"):
-                t = {s: median_ns(base, f"kanerva_{d}d_{n}_{a}", s) for s in SEARCHES}
-                pick = picks.get(f"kanerva_{d}d_{n}_{a}")
+                t, pick = group_medians(base, f"kanerva_{d}d_{n}_{a}")
                 cells = [f"**{fmt(t[s])}**" if s == pick else fmt(t[s]) for s in SEARCHES]
                 ratio = (f"{t['plain'] / t[pick]:.1f}×" if pick in t and t["plain"] and t[pick] else "—")
                 print(f"| {n:,}, {a} | " + " | ".join(cells) + f" | {ratio} |")

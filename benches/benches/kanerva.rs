@@ -7,20 +7,20 @@
 //! uniform random states, cycled; prototypes uniform from a seeded generator. Benchmarks:
 //! * `kanerva/<d>d_<n>/<activation>/<search>`: one `encode` per iteration, for `d` in {5, 12}, `n` prototypes in
 //!   {500, 2000, 5000, 20000}, activation `k1` and `k10` (the nearest 1 or 10) or `r10` (an L∞ radius at which
-//!   a state activates about 10 prototypes on average), search `plain`, `scan`, `window` or `tree`;
+//!   a state activates about 10 prototypes on average), search `plain`, `scan`, `window` or `tree` (with `+auto`
+//!   on the one `Search::Auto` picks);
 //! * `kanerva_vs_cmac/<d>d/*`: the tile coder's lookup of the same states (32 tilings jointly, and for 12-D
 //!   also one group of 32 tilings per variable, the "1-D CMACs"), beside the Kanerva coder with 2,000 and 5,000
 //!   prototypes, `k10` and `r10`, and `Search::Auto`.
 //!
-//! The search `Search::Auto` picks for each `kanerva/<d>d_<n>/<activation>` group is written beside criterion's
-//! results, one `group<TAB>search` line each, to `kanerva_auto.tsv` in criterion's folder (`$CRITERION_HOME`,
-//! else `criterion` in the target folder), for `scripts/kanerva_tables.py` to mark.
+//! In each `kanerva/<d>d_<n>/<activation>` group the search `Search::Auto` picks is benchmarked as
+//! `<search>+auto` (`tree+auto`, say), so criterion's own results record the pick for `scripts/kanerva_tables.py`
+//! to mark.
 
 // criterion_group! generates undocumented public functions.
 #![allow(missing_docs)]
 
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Duration;
 
 use cmac_tiles::{IndexTable, Layout, TileCoder};
@@ -96,25 +96,7 @@ fn coder(d: usize, n: usize, activation: Activation, search: Search) -> KanervaC
         .expect("coder")
 }
 
-/// Criterion's output folder, as criterion finds it: `$CRITERION_HOME`, else `criterion` in the target folder
-/// (`$CARGO_TARGET_DIR`, else the folder three levels above this binary, `<target>/release/deps/`).
-fn criterion_dir() -> Option<PathBuf> {
-    if let Some(home) = std::env::var_os("CRITERION_HOME") {
-        return Some(PathBuf::from(home));
-    }
-    let target = match std::env::var_os("CARGO_TARGET_DIR") {
-        Some(t) => PathBuf::from(t),
-        None => std::env::current_exe()
-            .ok()?
-            .ancestors()
-            .nth(3)?
-            .to_path_buf(),
-    };
-    Some(target.join("criterion"))
-}
-
 fn searches(c: &mut Criterion) {
-    let mut picks = String::new();
     for d in [5usize, 12] {
         let data = states(d);
         for n in [500usize, 2000, 5000, 20000] {
@@ -125,13 +107,17 @@ fn searches(c: &mut Criterion) {
                 ("r10", Activation::Radius { radius: r }),
             ] {
                 let pick = KanervaCoder::auto_search(d, n, activation);
-                picks.push_str(&format!("kanerva_{d}d_{n}_{name}\t{}\n", pick.name()));
                 let mut g = c.benchmark_group(format!("kanerva/{d}d_{n}/{name}"));
                 for search in [Search::Plain, Search::Scan, Search::Window, Search::Tree] {
                     let coder = coder(d, n, activation, search);
                     let mut buf = EncodeBuffer::new();
                     let mut i = 0;
-                    g.bench_function(search.name(), |b| {
+                    let id = if search == pick {
+                        format!("{}+auto", search.name())
+                    } else {
+                        search.name().to_owned()
+                    };
+                    g.bench_function(id, |b| {
                         b.iter(|| {
                             let s = &data[i];
                             i = next(i, STATES);
@@ -142,14 +128,6 @@ fn searches(c: &mut Criterion) {
                 g.finish();
             }
         }
-    }
-    // Written after the groups, so a run stopped part way leaves the previous file.
-    let written = criterion_dir().and_then(|dir| {
-        std::fs::create_dir_all(&dir).ok()?;
-        std::fs::write(dir.join("kanerva_auto.tsv"), &picks).ok()
-    });
-    if written.is_none() {
-        eprintln!("kanerva bench: could not write kanerva_auto.tsv in criterion's folder");
     }
 }
 
