@@ -115,10 +115,15 @@ fn box_step<K: Kernel, const CIRCULAR: bool>(
     let mut out = [0.0f32; 4];
     for l in 0..4 {
         let t = if CIRCULAR {
-            let a = diff(lo[l], q, 1.0);
-            let c = diff(hi[l], q, 1.0);
-            let nearer = if a < c { a } else { c };
-            let inside = q >= lo[l] && q <= hi[l];
+            // `min(diff(lo, q, 1), diff(hi, q, 1))`, the smallest of `a`, `c`, `1 − a` and `1 − c`, bit for bit:
+            // `1 − x` rounds monotonically, so the smaller of `1 − a` and `1 − c` is `1 − max(a, c)`.
+            let a = (lo[l] - q).abs();
+            let c = (hi[l] - q).abs();
+            let (near, far) = if a < c { (a, c) } else { (c, a) };
+            let round = 1.0 - far;
+            let nearer = if round < near { round } else { near };
+            // `&`, not `&&`: both compares in one pass, no branch.
+            let inside = (q >= lo[l]) & (q <= hi[l]);
             if inside {
                 0.0
             } else {
