@@ -2,7 +2,7 @@
 //! boxes grouped sixteen to a node, level above level, so that one SIMD pass bounds sixteen children at once.
 
 use super::blocks::Blocks;
-use super::{diff, Collector, Kernel, Query, LANES, PAD};
+use super::{Collector, Kernel, Query, LANES, PAD};
 
 /// A stack entry's tag: the node's level above the leaf blocks in the top bits, its index below.
 const LEVEL_SHIFT: u32 = 26;
