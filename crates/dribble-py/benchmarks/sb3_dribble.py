@@ -12,6 +12,15 @@ the package; they are imported inside main). Training runs on one environment, s
 episode k is episode k of ``dribble train --seed S`` (the same placement and noise
 streams); torch runs on one thread.
 
+``--checkpoint DIR`` (DQN) saves the run every ``--checkpoint-every`` episodes (the model
+with its optimiser, the replay buffer, the random generators' states and the episode count)
+and, with ``--max-train-s``, stops at the first checkpoint past that time instead of testing
+early (exit status 3); the same command with ``--resume`` continues it. A checkpoint is
+taken where SB3 has just finished a train-frequency round at the end of a run episode that
+is a multiple of 5 (where the task restores stamina), and the script completes that round
+as SB3 would, so a run stopped and resumed any number of times is the same, bit for bit,
+as one that never stopped.
+
 ``--check-weights weights.bin`` runs the same greedy test with a trained Sarsa policy
 (``dribble train``'s weights, ties broken as ``dribble eval`` breaks them) and prints it
 beside ``Policy.evaluate`` (``dribble eval`` itself): the two must agree, which shows the
@@ -23,9 +32,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import pickle
 import platform
+import random
+import shutil
 import sys
 import time
+from pathlib import Path
 from typing import Any, Callable
 
 import gymnasium as gym
@@ -209,6 +223,80 @@ def check_weights(path: str, count: int) -> None:
             sys.exit(f"{name}: the script's test differs from dribble eval")
 
 
+#: Exit status of a run stopped at a checkpoint by ``--max-train-s`` (resume it with ``--resume``).
+EXIT_SUSPENDED = 3
+#: The keys a checkpoint must share with the command that resumes it.
+RUN_KEYS = ("algo", "seed", "episode_budget", "gamma", "settings")
+
+
+def parse_set(items: list[str], settings: dict[str, Any]) -> dict[str, Any]:
+    """``settings`` with each ``key=value`` of ``--set`` applied (the value as JSON, else a
+    string); an unknown key is refused."""
+    out = dict(settings)
+    for item in items:
+        key, eq, text = item.partition("=")
+        if not eq or key not in settings or key == "policy":
+            raise ValueError(f"--set {item!r}: expected key=value with key one of "
+                             f"{sorted(k for k in settings if k != 'policy')}")
+        try:
+            out[key] = json.loads(text)
+        except json.JSONDecodeError:
+            out[key] = text
+    return out
+
+
+def latest_checkpoint(folder: Path) -> Path | None:
+    """The newest complete checkpoint in ``folder`` (``gen-N`` with the largest N), if any."""
+    gens = [(int(p.name[4:]), p) for p in folder.glob("gen-*") if p.name[4:].isdigit()]
+    return max(gens)[1] if gens else None
+
+
+def save_checkpoint(folder: Path, model: Any, state: dict[str, Any]) -> Path:
+    """Writes generation ``state["episodes"]`` of the run into ``folder``: into a temporary
+    folder first, renamed when complete, then the older generations are removed (a crash
+    leaves the previous generation whole)."""
+    import torch
+
+    folder.mkdir(parents=True, exist_ok=True)
+    gen = folder / f"gen-{state['episodes']}"
+    tmp = folder / f"tmp-{state['episodes']}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    model.save(tmp / "model.zip", exclude=["exploration_schedule"])
+    model.save_replay_buffer(tmp / "replay.pkl")
+    rngs = {
+        "numpy": np.random.get_state(),
+        "torch": torch.get_rng_state(),
+        "python": random.getstate(),
+        "action_space": model.action_space.np_random.bit_generator.state,
+    }
+    with open(tmp / "rng.pkl", "wb") as f:
+        pickle.dump(rngs, f)
+    (tmp / "state.json").write_text(json.dumps(state, indent=1) + "\n", encoding="utf-8")
+    if gen.exists():
+        shutil.rmtree(gen)
+    os.replace(tmp, gen)
+    for old in folder.glob("gen-*"):
+        if old != gen:
+            shutil.rmtree(old, ignore_errors=True)
+    return gen
+
+
+def finish_dqn_round(model: Any, step: dict[str, Any]) -> None:
+    """What SB3's DQN does after its callback's last step of a train-frequency round, when
+    the callback stopped it there instead: store the transition, count the step (target
+    network, exploration), count the finished episodes, then train as ``learn`` does after
+    a round (stable-baselines3 2.x, off_policy_algorithm.py)."""
+    infos, dones = step["infos"], step["dones"]
+    model._update_info_buffer(infos, dones)
+    model._store_transition(model.replay_buffer, step["buffer_actions"], step["new_obs"], step["rewards"], dones, infos)
+    model._update_current_progress_remaining(model.num_timesteps, model._total_timesteps)
+    model._on_step()
+    model._episode_num += int(np.sum(dones))
+    if model.num_timesteps > 0 and model.num_timesteps > model.learning_starts and model.gradient_steps > 0:
+        model.train(batch_size=model.batch_size, gradient_steps=model.gradient_steps)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", choices=["dqn", "ppo"], default="ppo")
@@ -217,43 +305,95 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--gamma", type=float, default=1.0, help="discount per macro-step (1, the study's)")
     p.add_argument("--test-count", type=int, default=TEST_COUNT, help="configurations of each test set")
     p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one of the tuned settings (repeatable; the value is read as JSON), e.g. "
+        "--set learning_starts=1000; the JSON line records the settings used",
+    )
+    p.add_argument(
         "--max-train-s",
         type=float,
         help="stop training after this many wall seconds even if the budget is not reached "
-        "(the JSON line then says complete: false and how many episodes were trained)",
+        "(the JSON line then says complete: false and how many episodes were trained); with "
+        "--checkpoint, stop at the next checkpoint instead, without testing (exit status 3)",
     )
+    p.add_argument("--checkpoint", metavar="DIR", help="DQN: keep a checkpoint of the run in DIR (see above)")
+    p.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=10_000,
+        metavar="EPISODES",
+        help="episodes between checkpoints (a multiple of 5; default 10000)",
+    )
+    p.add_argument("--resume", action="store_true", help="continue the run checkpointed in --checkpoint")
     p.add_argument("--out", help="append the JSON line to this file (it is always printed)")
     p.add_argument("--check-weights", metavar="WEIGHTS", help="test a dribble weights file instead (see above)")
     args = p.parse_args(argv)
     if args.episodes < 1 or not 1 <= args.test_count <= TEST_COUNT or not 0.0 < args.gamma <= 1.0:
         p.error("--episodes >= 1, --test-count in [1, 10000] and --gamma in (0, 1] please")
+    if args.checkpoint_every < 5 or args.checkpoint_every % GROUP:
+        p.error("--checkpoint-every must be a positive multiple of 5")
+    if (args.checkpoint or args.resume) and args.algo != "dqn":
+        p.error("--checkpoint and --resume are for --algo dqn (PPO's rollouts are not checkpointed)")
+    if args.resume and not args.checkpoint:
+        p.error("--resume needs --checkpoint DIR")
+    try:
+        settings = parse_set(args.set, settings_of(args.algo, args.gamma))
+    except ValueError as e:
+        p.error(str(e))
     if args.check_weights:
         check_weights(args.check_weights, args.test_count)
         return 0
+    folder = Path(args.checkpoint) if args.checkpoint else None
+    run_id = {"algo": args.algo, "seed": args.seed, "episode_budget": args.episodes, "gamma": args.gamma,
+              "settings": settings}
+    saved: dict[str, Any] | None = None
+    if folder is not None:
+        gen = latest_checkpoint(folder)
+        if gen is not None and not args.resume:
+            p.error(f"{folder} already holds a checkpoint ({gen.name}): add --resume to continue it, "
+                    "or give another --checkpoint")
+        if args.resume:
+            if gen is None:
+                p.error(f"--resume: no checkpoint in {folder}")
+            saved = json.loads((gen / "state.json").read_text(encoding="utf-8"))
+            differ = [k for k in RUN_KEYS if saved[k] != run_id[k]]
+            if differ:
+                p.error(f"--resume: the checkpoint in {folder} has other "
+                        + ", ".join(f"{k} ({saved[k]!r}, not {run_id[k]!r})" for k in differ))
+            if saved.get("finished"):
+                p.error(f"--resume: the run in {folder} is finished (its JSON line was written)")
 
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
     torch.set_num_threads(1)
-    settings = settings_of(args.algo, args.gamma)
     print(f"{args.algo} settings: {json.dumps(settings)}", file=sys.stderr)
 
     class EpisodeBudget(BaseCallback):
-        """Counts finished training episodes (and wins); stops at the budget."""
+        """Counts finished training episodes (and wins); stops at the budget, and (with a
+        checkpoint) at the checkpoints, with the step's data for :func:`finish_dqn_round`."""
 
-        def __init__(self, budget: int, max_s: float | None) -> None:
+        def __init__(self, budget: int, max_s: float | None, every: int | None) -> None:
             super().__init__()
             self.budget, self.episodes, self.wins = budget, 0, 0
             self.next_report = time.monotonic() + 60
             self.deadline = None if max_s is None else time.monotonic() + max_s
             self.out_of_time = False
+            self.every = every
+            self.next_checkpoint = every
+            self.paused: dict[str, Any] | None = None
 
         def _on_step(self) -> bool:
+            ended = False
             for done, info in zip(self.locals["dones"], self.locals["infos"]):
                 if done:
                     self.episodes += 1
                     self.wins += info.get("outcome") == "win"
+                    ended = True
             if time.monotonic() > self.next_report:
                 self.next_report += 60
                 print(
@@ -263,15 +403,49 @@ def main(argv: list[str] | None = None) -> int:
                 )
             if self.deadline is not None and time.monotonic() > self.deadline:
                 self.out_of_time = True
+                if self.every is None:
+                    return False
+            if self.episodes >= self.budget:
                 return False
-            return self.episodes < self.budget
+            if (
+                self.every is not None
+                and ended
+                and self.episodes % GROUP == 0
+                and (self.episodes >= self.next_checkpoint or self.out_of_time)
+                and self.locals["num_collected_steps"] == self.model.train_freq.frequency
+            ):
+                self.paused = {k: self.locals[k] for k in ("buffer_actions", "new_obs", "rewards", "dones", "infos")}
+                return False
+            return True
 
     env = ScaledObservation(gym.make("dribble/Dribble-v0"))
     env.reset(seed=args.seed)  # run seed: episode k starts as dribble train --seed's
-    counter = EpisodeBudget(args.episodes, args.max_train_s)
+    counter = EpisodeBudget(args.episodes, args.max_train_s, args.checkpoint_every if folder else None)
     common = {"gamma": args.gamma, "seed": args.seed, "device": "cpu", "verbose": 0}
     net = {"net_arch": settings["net_arch"]}
-    if args.algo == "ppo":
+    if saved is not None:
+        gen = latest_checkpoint(folder)  # type: ignore[arg-type]
+        model = sb3.DQN.load(gen / "model.zip", env=env, device="cpu")
+        model.load_replay_buffer(gen / "replay.pkl")
+        with open(gen / "rng.pkl", "rb") as f:
+            rngs = pickle.load(f)
+        np.random.set_state(rngs["numpy"])
+        torch.set_rng_state(rngs["torch"])
+        random.setstate(rngs["python"])
+        model.action_space.np_random.bit_generator.state = rngs["action_space"]
+        # The environment at run episode `episodes` (a multiple of 5: stamina restored), as
+        # SB3 had it: its first observation is the one the next step acts on.
+        raw = model.get_env().envs[0]
+        obs, _ = raw.reset(seed=args.seed)
+        for _ in range(saved["episodes"]):
+            obs, _ = raw.reset()
+        model._last_obs = np.asarray(obs, dtype=np.float32)[None]
+        model._last_original_obs = model._last_obs
+        model._last_episode_starts = np.ones((1,), dtype=bool)
+        counter.episodes, counter.wins = saved["episodes"], saved["wins"]
+        counter.next_checkpoint = saved["episodes"] + args.checkpoint_every
+        print(f"resuming {folder} at episode {saved['episodes']} ({gen.name})", file=sys.stderr)
+    elif args.algo == "ppo":
         model = sb3.PPO(
             "MlpPolicy",
             env,
@@ -301,15 +475,44 @@ def main(argv: list[str] | None = None) -> int:
             policy_kwargs=net,
             **common,
         )
+    if args.algo == "dqn":
         e0, e1 = settings["exploration_initial_eps"], settings["exploration_final_eps"]
         span = max(1.0, settings["exploration_fraction_of_episodes"] * args.episodes)
         model.exploration_schedule = lambda _progress: e0 + (e1 - e0) * min(1.0, counter.episodes / span)
 
     # SB3 learns until a number of steps; the callback ends the run at the episode budget
-    # first (an episode is at most 600 cycles, so at most 600 macro-steps).
+    # first (an episode is at most 600 cycles, so at most 600 macro-steps), or pauses it at
+    # a checkpoint.
+    prior_wall = saved["train_wall_s"] if saved else 0.0
+    prior_cpu = saved["train_cpu_s"] if saved else 0.0
+    segments = saved["segments"] + 1 if saved else 1
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    model.learn(total_timesteps=600 * args.episodes, callback=counter, reset_num_timesteps=True)
-    train_wall, train_cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    fresh = saved is None
+    while True:
+        model.learn(total_timesteps=600 * args.episodes, callback=counter, reset_num_timesteps=fresh)
+        fresh = False
+        if counter.paused is None:
+            break
+        finish_dqn_round(model, counter.paused)
+        counter.paused = None
+        counter.next_checkpoint = counter.episodes + args.checkpoint_every
+        state = {
+            **run_id,
+            "episodes": counter.episodes,
+            "wins": counter.wins,
+            "num_timesteps": int(model.num_timesteps),
+            "train_wall_s": prior_wall + time.perf_counter() - wall0,
+            "train_cpu_s": prior_cpu + time.process_time() - cpu0,
+            "segments": segments,
+        }
+        gen = save_checkpoint(folder, model, state)  # type: ignore[arg-type]
+        print(f"  checkpoint {gen} at episode {counter.episodes}", file=sys.stderr)
+        if counter.out_of_time:
+            print(f"suspended at episode {counter.episodes} of {args.episodes}: run the same command "
+                  "with --resume to continue", file=sys.stderr)
+            return EXIT_SUSPENDED
+    train_wall = prior_wall + time.perf_counter() - wall0
+    train_cpu = prior_cpu + time.process_time() - cpu0
     if counter.episodes < args.episodes and not counter.out_of_time:
         sys.exit(f"training stopped after {counter.episodes} of {args.episodes} episodes")
 
@@ -327,7 +530,7 @@ def main(argv: list[str] | None = None) -> int:
     (_, make_test, _), (_, make_held, _) = test_sets()
     test = greedy_test(make_test, act, args.test_count)
     held = greedy_test(make_held, act, args.test_count)
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    wall, cpu = prior_wall + time.perf_counter() - wall0, prior_cpu + time.process_time() - cpu0
     line = {
         "algo": args.algo,
         "seed": args.seed,
@@ -343,6 +546,8 @@ def main(argv: list[str] | None = None) -> int:
         "steps_per_s": round(model.num_timesteps / train_wall, 1),
         "wall_s": round(wall, 1),
         "cpu_s": round(cpu, 1),
+        "segments": segments,
+        "checkpoint_every": args.checkpoint_every if folder else None,
         "test": {"configs": f"the {args.test_count} first fixed test configurations", **test},
         "heldout": {"configs": f"the {args.test_count} first of seed {HELDOUT_SEED}", **held},
         "test_win_pct": test["win_pct"],
@@ -361,6 +566,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         with open(args.out, "a", encoding="utf-8") as f:
             f.write(text + "\n")
+    last = latest_checkpoint(folder) if folder else None
+    if last is not None:  # a later --resume is refused
+        state = json.loads((last / "state.json").read_text(encoding="utf-8"))
+        (last / "state.json").write_text(json.dumps({**state, "finished": True}, indent=1) + "\n", encoding="utf-8")
     return 0 if math.isfinite(test["win_pct"]) else 1
 
 

@@ -32,9 +32,19 @@ def test_the_greedy_test_equals_dribble_eval(trained):
             assert ours[key] == pytest.approx(ref[key], abs=1e-9)
 
 
-def test_bad_arguments_are_refused():
+def test_bad_arguments_are_refused(tmp_path):
     out = run("--episodes", "0")
     assert out.returncode == 2 and "--episodes" in out.stderr
+    for args, message in [
+        (("--algo", "ppo", "--checkpoint", str(tmp_path)), "--algo dqn"),
+        (("--algo", "dqn", "--resume"), "--resume needs --checkpoint"),
+        (("--algo", "dqn", "--checkpoint", str(tmp_path), "--resume"), "no checkpoint in"),
+        (("--algo", "dqn", "--checkpoint-every", "7"), "multiple of 5"),
+        (("--algo", "dqn", "--set", "learning_start=10"), "key one of"),
+        (("--algo", "dqn", "--set", "learning_starts"), "key=value"),
+    ]:
+        out = run(*args)
+        assert out.returncode == 2 and message in out.stderr, (args, out.stderr)
 
 
 @pytest.mark.skipif(
@@ -54,3 +64,34 @@ def test_a_tiny_run_writes_its_json_line(algo, tmp_path):
         assert sum(line[key]["outcomes"].values()) == 10
         assert 0.0 <= line[f"{key}_win_pct"] <= 100.0 and 0.0 <= line[f"{key}_timeout_pct"] <= 100.0
     assert line["wall_s"] >= line["train_wall_s"] >= 0 and line["cpu_s"] >= line["train_cpu_s"] >= 0
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("stable_baselines3") is None or importlib.util.find_spec("torch") is None,
+    reason="stable-baselines3 and torch are not installed (benchmark-only dependencies)",
+)
+def test_a_dqn_run_stopped_at_checkpoints_and_resumed_is_the_same_run(tmp_path):
+    """Stopped at every checkpoint (--max-train-s 0) and resumed until done, a DQN run gives
+    the line of the run that never stopped: the same steps, training wins and test outcomes."""
+    common = ("--algo", "dqn", "--seed", "3", "--episodes", "150", "--test-count", "20",
+              "--set", "learning_starts=100", "--set", "target_update_interval=50")
+    whole = run(*common)
+    assert whole.returncode == 0, whole.stderr
+    ckpt = str(tmp_path / "ckpt")
+    out = run(*common, "--checkpoint", ckpt, "--checkpoint-every", "20", "--max-train-s", "0")
+    assert out.returncode == 3 and "--resume" in out.stderr, out.stderr
+    again = run(*common, "--checkpoint", ckpt)
+    assert again.returncode == 2 and "already holds a checkpoint" in again.stderr
+    other = run(*common[:3], "4", *common[4:], "--checkpoint", ckpt, "--resume")
+    assert other.returncode == 2 and "seed (3, not 4)" in other.stderr, other.stderr
+    for _ in range(40):
+        out = run(*common, "--checkpoint", ckpt, "--checkpoint-every", "20", "--max-train-s", "0", "--resume")
+        if out.returncode != 3:
+            break
+    assert out.returncode == 0, out.stderr
+    a, b = (json.loads(o.stdout.strip().splitlines()[-1]) for o in (whole, out))
+    assert b["segments"] > 2 and a["segments"] == 1
+    for key in ("episodes", "env_steps", "train_win_pct", "test", "heldout"):
+        assert a[key] == b[key], key
+    done = run(*common, "--checkpoint", ckpt, "--resume")
+    assert done.returncode == 2 and "is finished" in done.stderr
