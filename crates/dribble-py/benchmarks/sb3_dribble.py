@@ -251,6 +251,13 @@ def latest_checkpoint(folder: Path) -> Path | None:
     return max(gens)[1] if gens else None
 
 
+def write_state(gen: Path, state: dict[str, Any]) -> None:
+    """Writes ``state.json`` of checkpoint folder ``gen`` whole (a temporary file, renamed)."""
+    tmp = gen / "state.json.tmp"
+    tmp.write_text(json.dumps(state, indent=1) + "\n", encoding="utf-8")
+    os.replace(tmp, gen / "state.json")
+
+
 def save_checkpoint(folder: Path, model: Any, state: dict[str, Any]) -> Path:
     """Writes generation ``state["episodes"]`` of the run into ``folder``: into a temporary
     folder first, renamed when complete, then the older generations are removed (a crash
@@ -272,7 +279,7 @@ def save_checkpoint(folder: Path, model: Any, state: dict[str, Any]) -> Path:
     }
     with open(tmp / "rng.pkl", "wb") as f:
         pickle.dump(rngs, f)
-    (tmp / "state.json").write_text(json.dumps(state, indent=1) + "\n", encoding="utf-8")
+    write_state(tmp, state)
     if gen.exists():
         shutil.rmtree(gen)
     os.replace(tmp, gen)
@@ -350,6 +357,7 @@ def main(argv: list[str] | None = None) -> int:
     run_id = {"algo": args.algo, "seed": args.seed, "episode_budget": args.episodes, "gamma": args.gamma,
               "settings": settings}
     saved: dict[str, Any] | None = None
+    gen: Path | None = None  # the newest checkpoint: the one resumed, then each one written
     if folder is not None:
         gen = latest_checkpoint(folder)
         if gen is not None and not args.resume:
@@ -358,7 +366,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.resume:
             if gen is None:
                 p.error(f"--resume: no checkpoint in {folder}")
-            saved = json.loads((gen / "state.json").read_text(encoding="utf-8"))
+            try:
+                saved = json.loads((gen / "state.json").read_text(encoding="utf-8"))
+                missing = [k for k in (*RUN_KEYS, "episodes", "wins", "train_wall_s", "train_cpu_s", "segments")
+                           if k not in saved]
+            except (OSError, ValueError, TypeError) as e:
+                p.error(f"--resume: cannot read {gen / 'state.json'}: {e}")
+            if missing:
+                p.error(f"--resume: {gen / 'state.json'} lacks {', '.join(missing)}")
             differ = [k for k in RUN_KEYS if saved[k] != run_id[k]]
             if differ:
                 p.error(f"--resume: the checkpoint in {folder} has other "
@@ -424,7 +439,7 @@ def main(argv: list[str] | None = None) -> int:
     common = {"gamma": args.gamma, "seed": args.seed, "device": "cpu", "verbose": 0}
     net = {"net_arch": settings["net_arch"]}
     if saved is not None:
-        gen = latest_checkpoint(folder)  # type: ignore[arg-type]
+        assert gen is not None
         model = sb3.DQN.load(gen / "model.zip", env=env, device="cpu")
         model.load_replay_buffer(gen / "replay.pkl")
         with open(gen / "rng.pkl", "rb") as f:
@@ -488,6 +503,7 @@ def main(argv: list[str] | None = None) -> int:
     segments = saved["segments"] + 1 if saved else 1
     wall0, cpu0 = time.perf_counter(), time.process_time()
     fresh = saved is None
+    state = saved  # of the newest checkpoint, `gen`
     while True:
         model.learn(total_timesteps=600 * args.episodes, callback=counter, reset_num_timesteps=fresh)
         fresh = False
@@ -566,10 +582,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         with open(args.out, "a", encoding="utf-8") as f:
             f.write(text + "\n")
-    last = latest_checkpoint(folder) if folder else None
-    if last is not None:  # a later --resume is refused
-        state = json.loads((last / "state.json").read_text(encoding="utf-8"))
-        (last / "state.json").write_text(json.dumps({**state, "finished": True}, indent=1) + "\n", encoding="utf-8")
+    if gen is not None:  # a later --resume is refused
+        write_state(gen, {**state, "finished": True})  # type: ignore[dict-item]
     return 0 if math.isfinite(test["win_pct"]) else 1
 
 

@@ -95,3 +95,13 @@ def test_a_dqn_run_stopped_at_checkpoints_and_resumed_is_the_same_run(tmp_path):
         assert a[key] == b[key], key
     done = run(*common, "--checkpoint", ckpt, "--resume")
     assert done.returncode == 2 and "is finished" in done.stderr
+
+
+
+def test_a_corrupt_checkpoint_state_is_refused_by_name(tmp_path):
+    gen = tmp_path / "gen-5"
+    gen.mkdir()
+    for text, message in [("{not json", "cannot read"), ('{"algo": "dqn"}', "lacks seed")]:
+        (gen / "state.json").write_text(text, encoding="utf-8")
+        out = run("--algo", "dqn", "--checkpoint", str(tmp_path), "--resume")
+        assert out.returncode == 2 and message in out.stderr and "state.json" in out.stderr, out.stderr
