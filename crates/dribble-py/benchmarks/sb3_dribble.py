@@ -12,14 +12,21 @@ the package; they are imported inside main). Training runs on one environment, s
 episode k is episode k of ``dribble train --seed S`` (the same placement and noise
 streams); torch runs on one thread.
 
-``--checkpoint DIR`` (DQN) saves the run every ``--checkpoint-every`` episodes (the model
-with its optimiser, the replay buffer, the random generators' states and the episode count)
+``--checkpoint DIR`` saves the run every ``--checkpoint-every`` episodes (the model with
+its optimiser, DQN's replay buffer, the random generators' states and the episode count)
 and, with ``--max-train-s``, stops at the first checkpoint past that time instead of testing
-early (exit status 3); the same command with ``--resume`` continues it. A checkpoint is
-taken where SB3 has just finished a train-frequency round at the end of a run episode that
-is a multiple of 5 (where the task restores stamina), and the script completes that round
-as SB3 would, so a run stopped and resumed any number of times is the same, bit for bit,
-as one that never stopped.
+early (exit status 3); the same command with ``--resume`` continues it. A run stopped and
+resumed any number of times is the same, bit for bit, as one that never stopped:
+
+* DQN: a checkpoint is taken where SB3 has just finished a train-frequency round at the end
+  of a run episode that is a multiple of 5 (where the task restores stamina), and the
+  script completes that round as SB3 would;
+* PPO: the run learns one rollout (``n_steps`` steps, then its update) per ``learn`` call,
+  which is what one long call does, and a checkpoint is taken between two calls, most often
+  in the middle of an episode: it keeps that episode's actions so far, and the resumed run
+  replays them on the environment rebuilt at that run episode, reaching the same state
+  (the task is deterministic for its seed, episode and actions), checked against the
+  observation the checkpoint kept.
 
 ``--check-weights weights.bin`` runs the same greedy test with a trained Sarsa policy
 (``dribble train``'s weights, ties broken as ``dribble eval`` breaks them) and prints it
@@ -258,10 +265,11 @@ def write_state(gen: Path, state: dict[str, Any]) -> None:
     os.replace(tmp, gen / "state.json")
 
 
-def save_checkpoint(folder: Path, model: Any, state: dict[str, Any]) -> Path:
+def save_checkpoint(folder: Path, model: Any, state: dict[str, Any], extra: dict[str, Any] | None = None) -> Path:
     """Writes generation ``state["episodes"]`` of the run into ``folder``: into a temporary
     folder first, renamed when complete, then the older generations are removed (a crash
-    leaves the previous generation whole)."""
+    leaves the previous generation whole). ``extra`` (PPO: the running episode) goes to
+    ``episode.pkl``."""
     import torch
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -270,7 +278,8 @@ def save_checkpoint(folder: Path, model: Any, state: dict[str, Any]) -> Path:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     model.save(tmp / "model.zip", exclude=["exploration_schedule"])
-    model.save_replay_buffer(tmp / "replay.pkl")
+    if hasattr(model, "replay_buffer"):
+        model.save_replay_buffer(tmp / "replay.pkl")
     rngs = {
         "numpy": np.random.get_state(),
         "torch": torch.get_rng_state(),
@@ -279,6 +288,9 @@ def save_checkpoint(folder: Path, model: Any, state: dict[str, Any]) -> Path:
     }
     with open(tmp / "rng.pkl", "wb") as f:
         pickle.dump(rngs, f)
+    if extra is not None:
+        with open(tmp / "episode.pkl", "wb") as f:
+            pickle.dump(extra, f)
     write_state(tmp, state)
     if gen.exists():
         shutil.rmtree(gen)
@@ -326,7 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         "(the JSON line then says complete: false and how many episodes were trained); with "
         "--checkpoint, stop at the next checkpoint instead, without testing (exit status 3)",
     )
-    p.add_argument("--checkpoint", metavar="DIR", help="DQN: keep a checkpoint of the run in DIR (see above)")
+    p.add_argument("--checkpoint", metavar="DIR", help="keep a checkpoint of the run in DIR (see above)")
     p.add_argument(
         "--checkpoint-every",
         type=int,
@@ -342,8 +354,6 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--episodes >= 1, --test-count in [1, 10000] and --gamma in (0, 1] please")
     if args.checkpoint_every < 5 or args.checkpoint_every % GROUP:
         p.error("--checkpoint-every must be a positive multiple of 5")
-    if (args.checkpoint or args.resume) and args.algo != "dqn":
-        p.error("--checkpoint and --resume are for --algo dqn (PPO's rollouts are not checkpointed)")
     if args.resume and not args.checkpoint:
         p.error("--resume needs --checkpoint DIR")
     try:
@@ -390,10 +400,14 @@ def main(argv: list[str] | None = None) -> int:
 
     class EpisodeBudget(BaseCallback):
         """Counts finished training episodes (and wins); stops at the budget, and (with a
-        checkpoint) at the checkpoints, with the step's data for :func:`finish_dqn_round`."""
+        checkpoint folder) DQN at the checkpoints, with the step's data for
+        :func:`finish_dqn_round`, while for PPO it keeps the running episode's actions."""
 
-        def __init__(self, budget: int, max_s: float | None, every: int | None) -> None:
+        def __init__(self, budget: int, max_s: float | None, every: int | None, dqn: bool) -> None:
             super().__init__()
+            self.dqn = dqn
+            # PPO with checkpoints: the actions of the running episode (the replay of a resume).
+            self.episode_actions: list[int] = []
             self.budget, self.episodes, self.wins = budget, 0, 0
             self.next_report = time.monotonic() + 60
             self.deadline = None if max_s is None else time.monotonic() + max_s
@@ -409,6 +423,11 @@ def main(argv: list[str] | None = None) -> int:
                     self.episodes += 1
                     self.wins += info.get("outcome") == "win"
                     ended = True
+            if self.every is not None and not self.dqn:
+                if ended:
+                    self.episode_actions.clear()
+                else:
+                    self.episode_actions.append(int(self.locals["actions"][0]))
             if time.monotonic() > self.next_report:
                 self.next_report += 60
                 print(
@@ -424,6 +443,7 @@ def main(argv: list[str] | None = None) -> int:
                 return False
             if (
                 self.every is not None
+                and self.dqn
                 and ended
                 and self.episodes % GROUP == 0
                 and (self.episodes >= self.next_checkpoint or self.out_of_time)
@@ -435,28 +455,47 @@ def main(argv: list[str] | None = None) -> int:
 
     env = ScaledObservation(gym.make("dribble/Dribble-v0"))
     env.reset(seed=args.seed)  # run seed: episode k starts as dribble train --seed's
-    counter = EpisodeBudget(args.episodes, args.max_train_s, args.checkpoint_every if folder else None)
+    counter = EpisodeBudget(args.episodes, args.max_train_s, args.checkpoint_every if folder else None,
+                            args.algo == "dqn")
     common = {"gamma": args.gamma, "seed": args.seed, "device": "cpu", "verbose": 0}
     net = {"net_arch": settings["net_arch"]}
     if saved is not None:
         assert gen is not None
-        model = sb3.DQN.load(gen / "model.zip", env=env, device="cpu")
-        model.load_replay_buffer(gen / "replay.pkl")
-        with open(gen / "rng.pkl", "rb") as f:
-            rngs = pickle.load(f)
+        try:
+            if args.algo == "dqn":
+                model = sb3.DQN.load(gen / "model.zip", env=env, device="cpu")
+                model.load_replay_buffer(gen / "replay.pkl")
+                running: dict[str, Any] = {"actions": [], "episode_start": True}
+            else:
+                model = sb3.PPO.load(gen / "model.zip", env=env, device="cpu")
+                with open(gen / "episode.pkl", "rb") as f:
+                    running = pickle.load(f)
+            with open(gen / "rng.pkl", "rb") as f:
+                rngs = pickle.load(f)
+        except (OSError, ValueError, KeyError, EOFError, pickle.UnpicklingError) as e:
+            sys.exit(f"--resume: cannot read the checkpoint {gen}: {e}")
         np.random.set_state(rngs["numpy"])
         torch.set_rng_state(rngs["torch"])
         random.setstate(rngs["python"])
         model.action_space.np_random.bit_generator.state = rngs["action_space"]
-        # The environment at run episode `episodes` (a multiple of 5: stamina restored), as
-        # SB3 had it: its first observation is the one the next step acts on.
+        # The environment at run episode `episodes` as SB3 had it (DQN: at its start, a
+        # multiple of 5, stamina restored; PPO: after the running episode's actions so far):
+        # its observation is the one the next step acts on.
         raw = model.get_env().envs[0]
         obs, _ = raw.reset(seed=args.seed)
         for _ in range(saved["episodes"]):
             obs, _ = raw.reset()
+        for a in running["actions"]:
+            obs, _, terminated, truncated, _ = raw.step(a)
+            if terminated or truncated:
+                sys.exit(f"--resume: the replay of {gen}'s running episode ended early")
         model._last_obs = np.asarray(obs, dtype=np.float32)[None]
-        model._last_original_obs = model._last_obs
-        model._last_episode_starts = np.ones((1,), dtype=bool)
+        if "last_obs" in running and not np.array_equal(model._last_obs, running["last_obs"]):
+            sys.exit(f"--resume: the replay of {gen}'s running episode does not reach its observation")
+        if args.algo == "dqn":
+            model._last_original_obs = model._last_obs
+        model._last_episode_starts = np.array([running["episode_start"]], dtype=bool)
+        counter.episode_actions = list(running["actions"])
         counter.episodes, counter.wins = saved["episodes"], saved["wins"]
         counter.next_checkpoint = saved["episodes"] + args.checkpoint_every
         print(f"resuming {folder} at episode {saved['episodes']} ({gen.name})", file=sys.stderr)
@@ -504,13 +543,28 @@ def main(argv: list[str] | None = None) -> int:
     wall0, cpu0 = time.perf_counter(), time.process_time()
     fresh = saved is None
     state = saved  # of the newest checkpoint, `gen`
+    # With checkpoints PPO learns one rollout and its update per call (SB3 adds the steps
+    # done to a call's total when `reset_num_timesteps` is false), as one long call would.
+    steps_per_call = settings["n_steps"] if folder is not None and args.algo == "ppo" else 600 * args.episodes
     while True:
-        model.learn(total_timesteps=600 * args.episodes, callback=counter, reset_num_timesteps=fresh)
+        model.learn(total_timesteps=steps_per_call, callback=counter, reset_num_timesteps=fresh)
         fresh = False
-        if counter.paused is None:
-            break
-        finish_dqn_round(model, counter.paused)
-        counter.paused = None
+        extra = None
+        if args.algo == "dqn":
+            if counter.paused is None:
+                break
+            finish_dqn_round(model, counter.paused)
+            counter.paused = None
+        else:
+            if folder is None or counter.episodes >= args.episodes:
+                break
+            if counter.episodes < counter.next_checkpoint and not counter.out_of_time:
+                continue
+            extra = {
+                "actions": list(counter.episode_actions),
+                "episode_start": bool(model._last_episode_starts[0]),
+                "last_obs": np.array(model._last_obs),
+            }
         counter.next_checkpoint = counter.episodes + args.checkpoint_every
         state = {
             **run_id,
@@ -521,7 +575,7 @@ def main(argv: list[str] | None = None) -> int:
             "train_cpu_s": prior_cpu + time.process_time() - cpu0,
             "segments": segments,
         }
-        gen = save_checkpoint(folder, model, state)  # type: ignore[arg-type]
+        gen = save_checkpoint(folder, model, state, extra)  # type: ignore[arg-type]
         print(f"  checkpoint {gen} at episode {counter.episodes}", file=sys.stderr)
         if counter.out_of_time:
             print(f"suspended at episode {counter.episodes} of {args.episodes}: run the same command "
