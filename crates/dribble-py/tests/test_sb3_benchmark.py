@@ -105,7 +105,6 @@ def test_a_run_stopped_at_checkpoints_and_resumed_is_the_same_run(algo, tmp_path
     assert done.returncode == 2 and "is finished" in done.stderr
 
 
-
 def check_the_replay_is_verified(folder: pathlib.Path, common: tuple[str, ...]) -> int:
     """If the PPO checkpoint in ``folder`` fell inside an episode (1 is returned, else 0), a
     copy with its last action changed is refused on resume: the replay is checked."""
