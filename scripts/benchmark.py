@@ -45,6 +45,7 @@ SETUPS = [
     ("beyond", "docs/experiments/beyond.toml", ["5d", "1d"], "Sarsa over CMACs, the beyond set-up"),
     ("kanerva_study", "docs/experiments/kanerva_study.toml", ["5d"], "Sarsa over Kanerva coding, the study's state"),
     ("kanerva_study_fast", "docs/experiments/kanerva_study_fast.toml", ["5d"], "Sarsa over Kanerva coding, the study's state, coarser"),
+    ("kanerva_study_annealed", "docs/experiments/kanerva_study_annealed.toml", ["5d"], "Sarsa over Kanerva coding, the study's state, coarser, ε and α annealed"),
     ("kanerva_wide", "docs/experiments/kanerva_wide.toml", ["5d"], "Sarsa over Kanerva coding, a wide state"),
     ("kanerva_long", "docs/experiments/kanerva_long.toml", ["5d"], "Sarsa over Kanerva coding, a wide state, long kicks"),
     ("shaping", "docs/experiments/shaping.toml", ["5d"], "shaped Sarsa over the 5-D CMAC"),

@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use super::{diff, Collector, Kernel, Query, LANES, PAD};
+use super::{diff, lanes_within, Collector, Kernel, Query, LANES, PAD};
 
 /// Prototypes in blocks of [`LANES`]: block `b` holds, for dimension 0, then 1, …, the coordinates of its
 /// `LANES` prototypes side by side, and `ids[b · LANES + l]` names the prototype in lane `l` ([`PAD`] for a
@@ -157,19 +157,18 @@ impl Blocks {
             a2 = step::<K, false>(a2, &col[8..12], qj);
             a3 = step::<K, false>(a3, &col[12..16], qj);
         }
-        let bound = c.bound();
-        // The block's nearest lane, by a tree of minima; most blocks stop here.
-        let min = |a: f32, b: f32| if b < a { b } else { a };
-        let mut m = [0.0f32; 4];
-        for l in 0..4 {
-            m[l] = min(min(a0[l], a1[l]), min(a2[l], a3[l]));
-        }
-        if min(min(m[0], m[2]), min(m[1], m[3])) > bound {
+        // Most blocks have no lane within the bound and stop here.
+        let acc = [a0, a1, a2, a3];
+        let mut mask = lanes_within(&acc, c.bound());
+        if mask == 0 {
             return;
         }
-        let acc = [a0, a1, a2, a3];
         let ids = self.ids(b);
-        for l in 0..LANES {
+        // Lane by lane in order, as a plain scan offers them; a lane outside the mask is beyond the bound, which
+        // only shrinks as lanes are offered.
+        while mask != 0 {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
             let d = acc[l / 4][l % 4];
             // A k-nearest collector's bound may shrink as lanes are offered.
             if d <= c.bound() && ids[l] != PAD {

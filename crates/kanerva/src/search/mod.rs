@@ -85,6 +85,23 @@ impl Kernel for KL2 {
     }
 }
 
+/// The lanes of four groups of four distances (lane `4g + l` in `groups[g][l]`) that are within `bound`, as a
+/// 16-bit mask: written so that each group is one compare and one `movmskps` where the target has them, for a
+/// loop over the set bits instead of sixteen unpredictable branches.
+#[inline(always)]
+pub(crate) fn lanes_within(groups: &[[f32; 4]; 4], bound: f32) -> u32 {
+    let group = |a: &[f32; 4]| {
+        u32::from(a[0] <= bound)
+            | (u32::from(a[1] <= bound) << 1)
+            | (u32::from(a[2] <= bound) << 2)
+            | (u32::from(a[3] <= bound) << 3)
+    };
+    group(&groups[0])
+        | (group(&groups[1]) << 4)
+        | (group(&groups[2]) << 8)
+        | (group(&groups[3]) << 12)
+}
+
 /// The distance between unit coordinates `p` and `q` along one dimension, `min(|p − q|, wrap − |p − q|)`: with
 /// `wrap` = 1 the distance along the circle of a periodic dimension, with `wrap` = ∞ (where `∞ − d = ∞`) exactly
 /// `|p − q|`. One branch-free formula for both kinds keeps the SIMD kernels free of branches.
@@ -311,7 +328,7 @@ impl Collector for Nearest<'_> {
         self.bound
     }
 
-    #[inline]
+    #[inline(always)]
     fn offer(&mut self, dist: f32, index: u32) {
         if self.sorted {
             self.insert(key(dist, index));
@@ -367,6 +384,26 @@ mod tests {
             assert_eq!(diff(p, q, line), (p - q).abs());
         }
         assert_eq!(diff(1.0, 0.0, circle), 0.0);
+    }
+
+    #[test]
+    fn lanes_within_marks_each_lane_at_or_below_the_bound() {
+        let groups = [
+            [0.1f32, 0.5, 0.3, 0.9],
+            [0.3, 0.3, 0.0, 1.0],
+            [f32::INFINITY, 0.29, 0.31, 0.3],
+            [0.7, 0.2, 0.4, 0.3],
+        ];
+        for bound in [0.0f32, 0.29, 0.3, 0.5, 1.0, f32::INFINITY, -1.0] {
+            let mut want = 0u32;
+            for l in 0..LANES {
+                if groups[l / 4][l % 4] <= bound {
+                    want |= 1 << l;
+                }
+            }
+            assert_eq!(lanes_within(&groups, bound), want, "bound {bound}");
+        }
+        assert_eq!(lanes_within(&groups, 0.3), 0b1010_1010_0111_0101);
     }
 
     #[test]
