@@ -106,6 +106,12 @@ impl Server {
         let mut buf = vec![0u8; 16_384];
         loop {
             if self.stop.load(Ordering::SeqCst) {
+                // What the clients sent before the stop still counts: a datagram already in a
+                // socket is read and applied, so the report sees every command sent before
+                // `finish` was called.
+                if let Err(end) = self.receive(&mut buf) {
+                    return self.finish(end);
+                }
                 return self.finish(EndReason::Stopped);
             }
             if self.cfg.lifetime.is_some_and(|l| start.elapsed() > l) {
@@ -133,55 +139,13 @@ impl Server {
                 }
             }
             // 2. Everything that arrived; a closed client port disconnects that client.
-            let mut got: Vec<(Source, SocketAddr, String)> = Vec::new();
-            let mut refused: Vec<Source> = Vec::new();
-            {
-                let mut sockets: Vec<(Source, &UdpSocket)> = vec![
-                    (Source::PlayerWk, &self.player_wk),
-                    (Source::TrainerWk, &self.trainer_wk),
-                ];
-                if let Some(t) = &self.trainer {
-                    sockets.push((Source::Trainer, &t.sock));
+            match self.receive(&mut buf) {
+                Ok(true) => {
+                    progress = true;
+                    last_datagram = Instant::now();
                 }
-                for (k, p) in self.players.iter().enumerate() {
-                    if let (Some(c), false) = (&p.conn, p.gone) {
-                        sockets.push((Source::Player(k), &c.sock));
-                    }
-                }
-                for (src, sock) in sockets {
-                    for _ in 0..256 {
-                        match sock.recv_from(&mut buf) {
-                            Ok((n, from)) => {
-                                let text = String::from_utf8_lossy(&buf[..n]).into_owned();
-                                got.push((src, from, text));
-                            }
-                            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
-                            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
-                                refused.push(src);
-                                break;
-                            }
-                            Err(_) => return self.finish(EndReason::SocketError),
-                        }
-                    }
-                }
-            }
-            for src in refused {
-                self.disconnect(src);
-            }
-            if !got.is_empty() {
-                progress = true;
-                last_datagram = Instant::now();
-            }
-            for (src, from, text) in got {
-                if self.silent {
-                    continue;
-                }
-                match src {
-                    Source::PlayerWk => self.player_init(from, &text),
-                    Source::TrainerWk => self.trainer_init(from, &text),
-                    Source::Trainer => self.trainer_command(&text),
-                    Source::Player(k) => self.player_command(k, &text),
-                }
+                Ok(false) => {}
+                Err(end) => return self.finish(end),
             }
             // 3. Step when every (done) is in, or after the step timeout.
             if self.in_think && !self.silent {
@@ -198,6 +162,60 @@ impl Server {
                 std::thread::sleep(Duration::from_micros(50));
             }
         }
+    }
+
+    /// Reads every datagram waiting on the server's sockets and handles it (nothing while
+    /// silent); a closed client port disconnects that client. Whether anything arrived, or
+    /// why the server must end.
+    fn receive(&mut self, buf: &mut [u8]) -> Result<bool, EndReason> {
+        let mut got: Vec<(Source, SocketAddr, String)> = Vec::new();
+        let mut refused: Vec<Source> = Vec::new();
+        {
+            let mut sockets: Vec<(Source, &UdpSocket)> = vec![
+                (Source::PlayerWk, &self.player_wk),
+                (Source::TrainerWk, &self.trainer_wk),
+            ];
+            if let Some(t) = &self.trainer {
+                sockets.push((Source::Trainer, &t.sock));
+            }
+            for (k, p) in self.players.iter().enumerate() {
+                if let (Some(c), false) = (&p.conn, p.gone) {
+                    sockets.push((Source::Player(k), &c.sock));
+                }
+            }
+            for (src, sock) in sockets {
+                for _ in 0..256 {
+                    match sock.recv_from(buf) {
+                        Ok((n, from)) => {
+                            let text = String::from_utf8_lossy(&buf[..n]).into_owned();
+                            got.push((src, from, text));
+                        }
+                        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
+                        Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
+                            refused.push(src);
+                            break;
+                        }
+                        Err(_) => return Err(EndReason::SocketError),
+                    }
+                }
+            }
+        }
+        for src in refused {
+            self.disconnect(src);
+        }
+        let arrived = !got.is_empty();
+        for (src, from, text) in got {
+            if self.silent {
+                continue;
+            }
+            match src {
+                Source::PlayerWk => self.player_init(from, &text),
+                Source::TrainerWk => self.trainer_init(from, &text),
+                Source::Trainer => self.trainer_command(&text),
+                Source::Player(k) => self.player_command(k, &text),
+            }
+        }
+        Ok(arrived)
     }
 
     fn step(&mut self) {
