@@ -200,6 +200,9 @@ impl Tree {
             let lbs = boxes.lower_bounds::<K>(self.dims, n, query);
             let ids = &boxes.ids[n * LANES..(n + 1) * LANES];
             let bound = c.bound();
+            // A plain loop, not the blocks' `lanes_within` bitmask, which measured slower here: 3.29 s of
+            // CPU against 3.16 s for 20,000 episodes of kanerva_study.toml's training (medians of five
+            // interleaved rounds).
             let mut m = 0;
             for l in 0..LANES {
                 if lbs[l] <= bound && ids[l] != PAD {
