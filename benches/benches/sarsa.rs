@@ -1,5 +1,6 @@
 //! One Sarsa decision (ε-greedy selection over Q(s', ·) plus the update of the last (s, a)), with 32
-//! and 160 active features and 5 actions, as the dribbling task's 5-D and 1-D feature layouts have.
+//! and 160 active features and 5 actions, as the dribbling task's 5-D and 1-D feature layouts have:
+//! one-step, with replacing traces and with true online Sarsa(λ)'s dutch traces.
 //!
 //! Run with `cargo bench -p dribble-benches --bench sarsa`.
 // criterion_group! and criterion_main! generate undocumented functions.
@@ -10,7 +11,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use sarsa::{SarsaAgent, SarsaConfig};
+use sarsa::{Rule, SarsaAgent, SarsaConfig};
 
 /// Features are drawn from this many indices (a 10 MB table at 5 actions), like hashed tiles.
 const TABLE_FEATURES: u32 = 1 << 18;
@@ -59,6 +60,15 @@ fn step(c: &mut Criterion) {
         "sarsa/step_lambda0.9",
         SarsaConfig {
             lambda: 0.9,
+            ..SarsaConfig::new(5)
+        },
+    );
+    bench_config(
+        c,
+        "sarsa/step_true_online0.9",
+        SarsaConfig {
+            lambda: 0.9,
+            rule: Rule::TrueOnlineSarsa,
             ..SarsaConfig::new(5)
         },
     );

@@ -260,7 +260,8 @@ pub struct TrainConfig {
     pub alpha_decay: Option<Decay>,
     // Beyond the study. Every key is optional and its default is the study's; a
     // default is not written to a run's config.toml, so the study's files stay as they were.
-    /// The learner's bootstrap target: `sarsa` (default), `q_learning` or `expected_sarsa`.
+    /// The learning rule: `sarsa` (default), `q_learning`, `expected_sarsa` or
+    /// `true_online_sarsa` (Sarsa's target with dutch traces; see `sarsa::Rule`).
     #[serde(skip_serializing_if = "is_sarsa")]
     pub rule: Rule,
     /// Optimistic initialisation: the value Q(s, a) of a state–action no update has reached
@@ -730,6 +731,10 @@ mod tests {
             (Rule::Sarsa, 0.0, 5)
         );
         assert_eq!(d, SarsaConfig::new(5));
+        let t = TrainConfig::from_toml("rule = \"true_online_sarsa\"\nlambda = 0.5").unwrap();
+        assert_eq!(t.sarsa_config().rule, Rule::TrueOnlineSarsa);
+        assert!(t.to_toml().contains("rule = \"true_online_sarsa\""));
+        assert_eq!(TrainConfig::from_toml(&t.to_toml()).unwrap(), t);
     }
 
     #[test]

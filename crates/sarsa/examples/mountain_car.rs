@@ -9,7 +9,8 @@
 //!
 //! Run with `cargo run --release -p sarsa --example mountain_car -- --seeds 10`.
 //! Options: `--seeds N` (default 10), `--episodes N` (default 2000), `--tilings N` (default 16),
-//! `--alpha A` (default 0.5), `--lambda L` (default 0: one-step Sarsa), `--svg PATH` (write the learning
+//! `--alpha A` (default 0.5), `--lambda L` (default 0: one-step Sarsa), `--true-online` (true online
+//! Sarsa(λ), dutch traces, instead of replacing traces), `--svg PATH` (write the learning
 //! curve, steps per episode averaged over seeds on a log scale, as Sutton & Barto's Fig. 10.2),
 //! `--csv PATH` (the same curve as numbers).
 use std::error::Error;
@@ -18,7 +19,7 @@ use std::fmt::Write as _;
 use cmac_tiles::{Displacement, IndexTable, TileCoder};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use sarsa::{EpisodeEnd, SarsaAgent, SarsaConfig};
+use sarsa::{EpisodeEnd, Rule, SarsaAgent, SarsaConfig};
 
 // ---- The environment: Gymnasium's MountainCar-v0 --------------------------------------------------
 
@@ -155,6 +156,11 @@ fn run_seed(seed: u64, args: &Args) -> Result<SeedResult, Box<dyn Error>> {
         alpha: args.alpha,
         epsilon: 0.0,
         lambda: args.lambda,
+        rule: if args.true_online {
+            Rule::TrueOnlineSarsa
+        } else {
+            Rule::Sarsa
+        },
         ..SarsaConfig::new(3)
     };
     let mut agent = SarsaAgent::new(config)?;
@@ -312,6 +318,7 @@ struct Args {
     tilings: u32,
     alpha: f64,
     lambda: f64,
+    true_online: bool,
     episodes: usize,
     svg: Option<String>,
     csv: Option<String>,
@@ -323,6 +330,7 @@ fn parse_args() -> Result<Args, Box<dyn Error>> {
         tilings: 16,
         alpha: 0.5,
         lambda: 0.0,
+        true_online: false,
         episodes: 2000,
         svg: None,
         csv: None,
@@ -336,6 +344,7 @@ fn parse_args() -> Result<Args, Box<dyn Error>> {
             "--tilings" => args.tilings = value()?.parse()?,
             "--alpha" => args.alpha = value()?.parse()?,
             "--lambda" => args.lambda = value()?.parse()?,
+            "--true-online" => args.true_online = true,
             "--svg" => args.svg = Some(value()?),
             "--csv" => args.csv = Some(value()?),
             other => return Err(format!("unknown option {other}").into()),
@@ -350,8 +359,10 @@ fn parse_args() -> Result<Args, Box<dyn Error>> {
 fn main() -> Result<(), Box<dyn Error>> {
     let args = parse_args()?;
     println!(
-        "mountain car: {} tilings of 8 x 8, alpha {}, lambda {}; {} seeds, {} training episodes each, then {GREEDY_EPISODES} greedy episodes (limit {GREEDY_STEP_LIMIT} steps)",
-        args.tilings, args.alpha, args.lambda, args.seeds, args.episodes
+        "mountain car: {} tilings of 8 x 8, alpha {}, lambda {} ({} traces); {} seeds, {} training episodes each, then {GREEDY_EPISODES} greedy episodes (limit {GREEDY_STEP_LIMIT} steps)",
+        args.tilings, args.alpha, args.lambda,
+        if args.true_online { "true online" } else { "replacing" },
+        args.seeds, args.episodes
     );
     let mut results = Vec::new();
     for seed in 0..args.seeds {
@@ -377,9 +388,17 @@ fn main() -> Result<(), Box<dyn Error>> {
             println!("mean steps in episode {:4}: {v:8.1}", e + 1);
         }
     }
+    // Sutton & Barto's measure of learning speed (Figs. 12.10, 12.11).
+    let early = curve.len().min(50);
+    println!(
+        "mean steps over the first {early} episodes: {:.1}",
+        mean(curve[..early].iter().copied())
+    );
     if let Some(path) = &args.svg {
         let sarsa = if args.lambda == 0.0 {
             "one-step Sarsa".to_string()
+        } else if args.true_online {
+            format!("true online Sarsa(lambda = {})", args.lambda)
         } else {
             format!("Sarsa(lambda = {})", args.lambda)
         };

@@ -63,6 +63,11 @@ pub struct SarsaAgent {
     moved: Vec<f64>,
     /// While frozen: the partial sums of the last Q(s, ·) (see [`QMemo`]).
     memo: QMemo,
+    /// True online traces: the value of the remembered (s, a) when the last update
+    /// bootstrapped from it (`Q_old`).
+    q_old: f64,
+    /// True online traces: the weight slots of the remembered (s, a), each once.
+    x_slots: Vec<usize>,
 }
 
 /// Features per block of [`QMemo`].
@@ -189,6 +194,8 @@ impl SarsaAgent {
             epoch: 0,
             moved: Vec::new(),
             memo: QMemo::default(),
+            q_old: 0.0,
+            x_slots: Vec::new(),
         }
     }
 
@@ -254,9 +261,18 @@ impl SarsaAgent {
         Ok(())
     }
 
-    /// Sets the bootstrap target for later updates (to continue a run under another rule, say).
+    /// Sets the learning rule for later updates (to continue a run under another rule, say).
+    /// Switching to or from [`Rule::TrueOnlineSarsa`] mid-episode restarts the traces from
+    /// the current (s, a).
     pub fn set_rule(&mut self, rule: Rule) {
+        let dutch = (rule == Rule::TrueOnlineSarsa) != (self.config.rule == Rule::TrueOnlineSarsa);
         self.config.rule = rule;
+        if dutch && self.use_traces {
+            self.traces.clear();
+            if self.in_episode && !self.frozen {
+                self.start_traces(self.last_action);
+            }
+        }
     }
 
     /// Freezes (`true`) or thaws the agent. A frozen agent acts greedily (ε = 0, ties still broken at
@@ -271,7 +287,7 @@ impl SarsaAgent {
             self.traces.clear();
             if self.in_episode && !frozen {
                 self.ensure_features_of_last();
-                self.trace_state(self.last_action);
+                self.start_traces(self.last_action);
             }
         }
     }
@@ -387,7 +403,7 @@ impl SarsaAgent {
         let action = self.select(features, rng);
         self.remember(features, action);
         if self.use_traces && !self.frozen {
-            self.trace_state(action);
+            self.start_traces(action);
         }
         self.in_episode = true;
         action
@@ -400,6 +416,7 @@ impl SarsaAgent {
     /// value of `s'` in place of `Q(s', a')`), every traced weight moves by `(α / m) · δ · e`,
     /// `m` being the number of active features of `s`. Traces then decay by γ·λ, the other actions'
     /// traces at `s'` are cleared and those of (s', a') set to 1 (replacing traces).
+    /// [`Rule::TrueOnlineSarsa`] keeps dutch traces instead (see [`Rule`]).
     ///
     /// # Panics
     /// Outside an episode, if `reward` is not finite, or if a feature index is not below
@@ -426,7 +443,18 @@ impl SarsaAgent {
         let q_last = self.select_after_last(features);
         let mut delta = reward - q_last;
         let action = epsilon_greedy(&self.q, self.config.epsilon, rng);
-        delta += self.discount(duration_cycles) * self.next_value(action);
+        let discount = self.discount(duration_cycles);
+        let next = self.next_value(action);
+        delta += discount * next;
+        if self.true_online() {
+            self.update_true_online(delta, q_last);
+            self.q_old = next;
+            self.traces
+                .decay(discount * self.config.lambda, self.trace_cutoff);
+            self.remember(features, action);
+            self.add_dutch_trace(action);
+            return action;
+        }
         self.update(delta);
         if self.use_traces {
             if self.config.rule == Rule::QLearning && self.q[action] < max_of(&self.q) {
@@ -473,12 +501,17 @@ impl SarsaAgent {
         );
         assert!(reward.is_finite(), "non-finite reward {reward}");
         if !self.frozen {
-            let mut delta = reward - self.q_last();
+            let q_last = self.q_last();
+            let mut delta = reward - q_last;
             if let EpisodeEnd::Truncated(features) = end {
                 let action = self.select(features, rng);
                 delta += self.discount(duration_cycles) * self.next_value(action);
             }
-            self.update(delta);
+            if self.true_online() {
+                self.update_true_online(delta, q_last);
+            } else {
+                self.update(delta);
+            }
         }
         self.traces.clear();
         self.in_episode = false;
@@ -607,6 +640,68 @@ impl SarsaAgent {
                     }
                 }
             }
+        }
+        debug_assert!(
+            self.weights.iter().all(|w| w.is_finite()),
+            "a weight became non-finite"
+        );
+    }
+
+    /// Whether the agent keeps true online (dutch) traces.
+    fn true_online(&self) -> bool {
+        self.use_traces && self.config.rule == Rule::TrueOnlineSarsa
+    }
+
+    /// The traces of an episode's (or a thawed agent's) first decision, all others cleared.
+    fn start_traces(&mut self, action: usize) {
+        if self.config.rule == Rule::TrueOnlineSarsa {
+            self.q_old = 0.0;
+            self.add_dutch_trace(action);
+        } else {
+            self.trace_state(action);
+        }
+    }
+
+    /// The step of one weight, `α / m`, for the remembered state's `m` features.
+    fn weight_step(&self) -> f64 {
+        self.config.alpha / self.last_features.len().max(1) as f64
+    }
+
+    /// The dutch-trace step for (remembered state, `action`), the traces already decayed:
+    /// `e ← e + (1 − α' eᵀx) x`. Records the slots of `x`.
+    fn add_dutch_trace(&mut self, action: usize) {
+        let n = self.num_actions();
+        self.x_slots.clear();
+        self.x_slots
+            .extend(self.last_features.iter().map(|&f| f as usize * n + action));
+        self.x_slots.sort_unstable();
+        self.x_slots.dedup();
+        let overlap: f64 = self.x_slots.iter().map(|&slot| self.traces.get(slot)).sum();
+        let add = 1.0 - self.weight_step() * overlap;
+        let capacity = self.config.max_traces as usize;
+        for k in 0..self.x_slots.len() {
+            let slot = self.x_slots[k];
+            while !self.traces.add(slot, add, capacity) {
+                self.trace_cutoff *= 1.1;
+                self.traces.drop_below(self.trace_cutoff);
+            }
+        }
+    }
+
+    /// True online Sarsa(λ)'s update, `q` being Q(s, a) with the current weights:
+    /// `w ← w + α' (δ + Q − Q_old) e − α' (Q − Q_old) x`.
+    fn update_true_online(&mut self, delta: f64, q: f64) {
+        if self.last_features.is_empty() {
+            return;
+        }
+        let step = self.weight_step();
+        let correction = q - self.q_old;
+        let traced = step * (delta + correction);
+        for (slot, e) in self.traces.iter() {
+            self.weights[slot] += traced * e;
+        }
+        for &slot in &self.x_slots {
+            self.weights[slot] -= step * correction;
         }
         debug_assert!(
             self.weights.iter().all(|w| w.is_finite()),
@@ -965,23 +1060,49 @@ mod tests {
         assert_eq!(ag.live_traces(), 0);
     }
 
-    #[test]
-    fn other_actions_traces_are_cleared_on_revisit() {
+    /// An agent under `rule` (α 0.5, λ 1) that chose action 1 at feature 0, then action 0
+    /// there (the weights set to make each greedy in turn), and its generator.
+    fn revisited(rule: Rule) -> (SarsaAgent, Pcg64Mcg) {
         let config = SarsaConfig {
-            alpha: 1.0,
+            alpha: 0.5,
             epsilon: 0.0,
             lambda: 1.0,
+            rule,
             ..SarsaConfig::new(2)
         };
         let mut ag = agent(config);
-        // Make action 1 greedy at feature 0 once, action 0 afterwards.
         ag.weights = vec![0.0, 1.0];
         let mut rng = Pcg64Mcg::seed_from_u64(0);
         assert_eq!(ag.start_episode(&[0], &mut rng), 1);
         ag.weights = vec![2.0, 1.0];
         assert_eq!(ag.step(0.0, 1, &[0], &mut rng), 0);
+        (ag, rng)
+    }
+
+    #[test]
+    fn other_actions_traces_are_cleared_on_revisit() {
+        let (ag, _) = revisited(Rule::Sarsa);
         // The trace of (0, 1) was cleared, (0, 0) set to 1: a single live trace.
         assert_eq!(ag.live_traces(), 1);
+    }
+
+    #[test]
+    fn dutch_traces_keep_the_other_actions_and_a_rule_switch_restarts_them() {
+        let (mut ag, mut rng) = revisited(Rule::TrueOnlineSarsa);
+        // Unlike replacing traces, (0, 1) keeps its trace beside the new (0, 0).
+        assert_eq!(ag.live_traces(), 2);
+        assert_eq!(ag.traces.get(1), 1.0);
+        // e(0, 0) = 0 + (1 - α' · 0) = 1: it had no trace.
+        assert_eq!(ag.traces.get(0), 1.0);
+        // Back to replacing traces mid-episode: only the current (s, a) is traced.
+        ag.set_rule(Rule::Sarsa);
+        assert_eq!(ag.live_traces(), 1);
+        assert_eq!(ag.traces.get(0), 1.0);
+        // And a dutch step from there accumulates: e(0, 0) = 1 + (1 - 0.5 · 1) = 1.5.
+        ag.set_rule(Rule::TrueOnlineSarsa);
+        ag.weights = vec![2.0, 1.0];
+        assert_eq!(ag.step(0.0, 1, &[0], &mut rng), 0);
+        assert_eq!(ag.traces.get(0), 1.5);
     }
 
     #[test]

@@ -2,7 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The bootstrap target of an update: what the value of the next state is taken to be.
+/// The learning rule: the bootstrap target of an update (what the value of the next state is
+/// taken to be) and, for true online Sarsa, how the traces are kept.
 ///
 /// With `q = Q(s', ·)` and the next action `a'` (drawn ε-greedily in every case, so the
 /// behaviour is the same):
@@ -12,9 +13,26 @@ use serde::{Deserialize, Serialize};
 /// | [`Rule::Sarsa`] (default) | `q[a']` (on-policy) |
 /// | [`Rule::QLearning`] | `max q` (off-policy, the greedy policy's value) |
 /// | [`Rule::ExpectedSarsa`] | `(1 − ε) · max q + ε · mean q`, the expectation of `q[a']` under ε-greedy |
+/// | [`Rule::TrueOnlineSarsa`] | `q[a']`, as Sarsa |
 ///
 /// With λ > 0, Q-learning is Watkins's Q(λ): the traces are cleared after an exploratory
-/// (non-greedy) action. Expected Sarsa keeps Sarsa's traces.
+/// (non-greedy) action. Expected Sarsa keeps Sarsa's traces: replacing, as keepaway's
+/// `LinearSarsaAgent` (see [`SarsaAgent::step`](crate::SarsaAgent::step)).
+///
+/// True online Sarsa(λ) (van Seijen, Mahmood, Pilarski, Machado & Sutton, "True online
+/// temporal-difference learning", JMLR 2016; Sutton & Barto 2018, §12.8) keeps dutch traces
+/// instead. With `x` the active features of (s, a) (a repeated index counts once), `α' = α / m`
+/// the step of one weight and a decision of τ cycles:
+///
+/// ```text
+/// e ← γ^τ λ e + (1 − α' γ^τ λ eᵀx) x          (when (s, a) is chosen)
+/// w ← w + α' (δ + Q − Q_old) e − α' (Q − Q_old) x
+/// ```
+///
+/// where `Q` is Q(s, a) with the current weights and `Q_old` its value when the update one
+/// decision before bootstrapped from it. Its weights are those of the online λ-return
+/// algorithm (the forward view) at every step, for a constant `α'`. With λ = 0 (or γλ below
+/// the trace cut-off) it is one-step Sarsa.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Rule {
@@ -25,6 +43,8 @@ pub enum Rule {
     QLearning,
     /// Expected Sarsa: the ε-greedy expectation.
     ExpectedSarsa,
+    /// True online Sarsa(λ): Sarsa's target, dutch traces.
+    TrueOnlineSarsa,
 }
 
 impl Rule {
@@ -35,6 +55,7 @@ impl Rule {
     /// use sarsa::Rule;
     /// let q = [1.0, 3.0, 2.0];
     /// assert_eq!(Rule::Sarsa.target_value(&q, 2, 0.1), 2.0);
+    /// assert_eq!(Rule::TrueOnlineSarsa.target_value(&q, 2, 0.1), 2.0);
     /// assert_eq!(Rule::QLearning.target_value(&q, 2, 0.1), 3.0);
     /// assert!((Rule::ExpectedSarsa.target_value(&q, 2, 0.1) - (0.9 * 3.0 + 0.1 * 2.0)).abs() < 1e-12);
     /// ```
@@ -44,7 +65,7 @@ impl Rule {
     #[must_use]
     pub fn target_value(self, q: &[f64], next: usize, epsilon: f64) -> f64 {
         match self {
-            Rule::Sarsa => q[next],
+            Rule::Sarsa | Rule::TrueOnlineSarsa => q[next],
             Rule::QLearning => max_of(q),
             Rule::ExpectedSarsa => {
                 let mean = q.iter().sum::<f64>() / q.len() as f64;
@@ -96,7 +117,7 @@ pub struct SarsaConfig {
     /// Feature indices must be below this, at least 1. The weight table grows to the largest index
     /// seen, so this bounds memory at `max_features · A · 8` bytes. Default 2^22 (4,194,304).
     pub max_features: u32,
-    /// The bootstrap target ([`Rule`]). Default [`Rule::Sarsa`].
+    /// The learning rule ([`Rule`]). Default [`Rule::Sarsa`].
     #[serde(default)]
     pub rule: Rule,
     /// The weight a feature starts with when the table grows to it, and the weight of an index

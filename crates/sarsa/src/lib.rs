@@ -16,7 +16,8 @@
 //!   ε-greedy expectation as options ([`Rule`]). New weights start at
 //!   [`SarsaConfig::initial_weight`] (0 by default; above 0 for optimistic initialisation).
 //! * **Traces**: one-step Sarsa by default (λ = 0, no trace list at all); optional replacing traces
-//!   with a cut-off, as in keepaway.
+//!   with a cut-off, as in keepaway, or dutch traces: true online Sarsa(λ)
+//!   ([`Rule::TrueOnlineSarsa`]), whose weights are the online λ-return algorithm's at every step.
 //! * **Episodes**: [`SarsaAgent::start_episode`], [`SarsaAgent::step`], then
 //!   [`SarsaAgent::end_episode`] with Gymnasium's two endings, [`EpisodeEnd::Terminated`] (the target
 //!   is the reward) or [`EpisodeEnd::Truncated`] (bootstrap from the last state).
@@ -65,7 +66,9 @@
 //! # References
 //!
 //! * R. S. Sutton and A. G. Barto, *Reinforcement Learning: An Introduction*, 2nd ed., 2018: §10.1
-//!   (episodic semi-gradient Sarsa, Mountain Car) and §12.7 (Sarsa(λ)).
+//!   (episodic semi-gradient Sarsa, Mountain Car), §12.7 (Sarsa(λ)) and §12.8 (true online Sarsa(λ)).
+//! * H. van Seijen, A. R. Mahmood, P. M. Pilarski, M. C. Machado and R. S. Sutton, "True online
+//!   temporal-difference learning", *Journal of Machine Learning Research* 17(145), 2016.
 //! * P. Stone, R. S. Sutton and G. Kuhlmann, "Reinforcement learning for RoboCup soccer keepaway",
 //!   *Adaptive Behavior* 13(3), 2005.
 

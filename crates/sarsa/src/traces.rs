@@ -37,10 +37,11 @@ impl Traces {
         self.drop_below(cutoff);
     }
 
-    /// Drops every trace below `cutoff`; loops downwards so that swap-removal visits each once.
+    /// Drops every trace whose magnitude is below `cutoff`; loops downwards so that
+    /// swap-removal visits each once.
     pub(crate) fn drop_below(&mut self, cutoff: f64) {
         for k in (0..self.slots.len()).rev() {
-            if self.values[k] < cutoff {
+            if self.values[k].abs() < cutoff {
                 self.remove_at(k);
             }
         }
@@ -73,6 +74,21 @@ impl Traces {
         self.slots.push(slot);
         self.values.push(value);
         true
+    }
+
+    /// The trace of `slot` (0 when it has none).
+    pub(crate) fn get(&self, slot: usize) -> f64 {
+        match self.pos.get(slot) {
+            Some(&p) if p != NONE => self.values[p as usize],
+            _ => 0.0,
+        }
+    }
+
+    /// Adds `value` to the trace of `slot` (accumulating; a slot without a trace starts at 0).
+    /// Returns `false`, doing nothing, as [`set`](Self::set) does when there is no room.
+    pub(crate) fn add(&mut self, slot: usize, value: f64, capacity: usize) -> bool {
+        let current = self.get(slot);
+        self.set(slot, current + value, capacity)
     }
 
     fn remove_at(&mut self, k: usize) {
@@ -115,5 +131,21 @@ mod tests {
         assert_eq!(t.len(), 0);
         assert!(t.set(9, 0.25, 1));
         assert_eq!(sorted(&t), vec![(9, 0.25)]);
+    }
+
+    #[test]
+    fn add_accumulates_and_drop_uses_the_magnitude() {
+        let mut t = Traces::default();
+        assert!(t.add(4, 0.5, 2));
+        assert!(t.add(4, 0.25, 2));
+        assert!(t.add(2, -0.5, 2));
+        assert!(!t.add(6, 1.0, 2));
+        assert_eq!(t.get(4), 0.75);
+        assert_eq!(t.get(6), 0.0);
+        t.decay(0.5, 0.3);
+        assert_eq!(sorted(&t), vec![(4, 0.375)]);
+        assert!(t.add(2, -0.5, 2));
+        t.drop_below(0.4);
+        assert_eq!(sorted(&t), vec![(2, -0.5)]);
     }
 }
