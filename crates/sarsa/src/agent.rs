@@ -268,10 +268,7 @@ impl SarsaAgent {
         let dutch = (rule == Rule::TrueOnlineSarsa) != (self.config.rule == Rule::TrueOnlineSarsa);
         self.config.rule = rule;
         if dutch && self.use_traces {
-            self.traces.clear();
-            if self.in_episode && !self.frozen {
-                self.start_traces(self.last_action);
-            }
+            self.restart_traces();
         }
     }
 
@@ -284,11 +281,7 @@ impl SarsaAgent {
         self.frozen = frozen;
         self.memo.clear();
         if self.use_traces {
-            self.traces.clear();
-            if self.in_episode && !frozen {
-                self.ensure_features_of_last();
-                self.start_traces(self.last_action);
-            }
+            self.restart_traces();
         }
     }
 
@@ -652,6 +645,16 @@ impl SarsaAgent {
         self.use_traces && self.config.rule == Rule::TrueOnlineSarsa
     }
 
+    /// Clears the traces and, mid-episode in a learning agent, traces the current (s, a)
+    /// afresh, as at an episode's start.
+    fn restart_traces(&mut self) {
+        self.traces.clear();
+        if self.in_episode && !self.frozen {
+            self.ensure_features_of_last();
+            self.start_traces(self.last_action);
+        }
+    }
+
     /// The traces of an episode's (or a thawed agent's) first decision, all others cleared.
     fn start_traces(&mut self, action: usize) {
         if self.config.rule == Rule::TrueOnlineSarsa {
@@ -678,13 +681,8 @@ impl SarsaAgent {
         self.x_slots.dedup();
         let overlap: f64 = self.x_slots.iter().map(|&slot| self.traces.get(slot)).sum();
         let add = 1.0 - self.weight_step() * overlap;
-        let capacity = self.config.max_traces as usize;
         for k in 0..self.x_slots.len() {
-            let slot = self.x_slots[k];
-            while !self.traces.add(slot, add, capacity) {
-                self.trace_cutoff *= 1.1;
-                self.traces.drop_below(self.trace_cutoff);
-            }
+            self.put_trace(self.x_slots[k], add, true);
         }
     }
 
@@ -712,13 +710,27 @@ impl SarsaAgent {
     /// Sets the traces of (remembered state, `action`) to 1, raising the cut-off if there is no room.
     fn trace_state(&mut self, action: usize) {
         let n = self.num_actions();
+        for k in 0..self.last_features.len() {
+            let slot = self.last_features[k] as usize * n + action;
+            self.put_trace(slot, 1.0, false);
+        }
+    }
+
+    /// Sets the trace of `slot` to `value` (with `accumulate`, adds `value` to it), first raising
+    /// the cut-off by 10 % at a time, dropping the traces below it, until there is room.
+    fn put_trace(&mut self, slot: usize, value: f64, accumulate: bool) {
         let capacity = self.config.max_traces as usize;
-        for &f in &self.last_features {
-            let slot = f as usize * n + action;
-            while !self.traces.set(slot, 1.0, capacity) {
-                self.trace_cutoff *= 1.1;
-                self.traces.drop_below(self.trace_cutoff);
+        loop {
+            let done = if accumulate {
+                self.traces.add(slot, value, capacity)
+            } else {
+                self.traces.set(slot, value, capacity)
+            };
+            if done {
+                return;
             }
+            self.trace_cutoff *= 1.1;
+            self.traces.drop_below(self.trace_cutoff);
         }
     }
 
